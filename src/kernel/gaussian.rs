@@ -1,0 +1,31 @@
+use super::Kernel;
+
+/// Gaussian truncated at 3h (Gingold & Monaghan 1977), renormalised for the lost tail:
+/// σ₂ = 1/(π(1 − e⁻⁹)) (PHYSICS.md §2). The kernel jumps by e⁻⁹σ₂/h² at r = 3h.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Gaussian;
+
+impl Kernel for Gaussian {
+    const NAME: &'static str = "gaussian";
+    const SUPPORT: f64 = 3.0;
+    // e⁻⁹ = 1.2340980408667956e-4
+    const SIGMA_2D: f64 = 1.0 / (std::f64::consts::PI * (1.0 - 1.234_098_040_866_795_6e-4));
+
+    #[inline(always)]
+    fn w(q: f64) -> f64 {
+        if q < 3.0 {
+            (-q * q).exp()
+        } else {
+            0.0
+        }
+    }
+
+    #[inline(always)]
+    fn dw(q: f64) -> f64 {
+        if q < 3.0 {
+            -2.0 * q * (-q * q).exp()
+        } else {
+            0.0
+        }
+    }
+}

@@ -1,0 +1,147 @@
+//! Smoothing kernels as zero-sized types (the salva pattern): each kernel is a type with
+//! associated constants and functions, and the solver is generic over it, so every kernel
+//! compiles to its own branch-free pair loop.
+//!
+//! Convention (PHYSICS.md §1–2): W(r, h) = σ₂/h² · w(q), q = r/h, and
+//! ∇_a W_ab = F_ab r_ab with F_ab = (1/r) dW/dr ≤ 0.
+
+mod cubic_spline;
+mod gaussian;
+mod quintic_spline;
+mod wendland_c2;
+mod wendland_c4;
+
+pub use cubic_spline::CubicSpline;
+pub use gaussian::Gaussian;
+pub use quintic_spline::QuinticSpline;
+pub use wendland_c2::WendlandC2;
+pub use wendland_c4::WendlandC4;
+
+/// A radially symmetric 2D smoothing kernel with compact support `SUPPORT · h`.
+pub trait Kernel: Copy + Send + Sync + 'static {
+    /// Registry name, as written in variant files.
+    const NAME: &'static str;
+    /// Support radius in units of h.
+    const SUPPORT: f64;
+    /// 2D normalisation σ₂ so that ∫ W dA = 1.
+    const SIGMA_2D: f64;
+    /// Dimensionless shape w(q).
+    fn w(q: f64) -> f64;
+    /// Its derivative dw/dq.
+    fn dw(q: f64) -> f64;
+}
+
+/// A kernel at a fixed smoothing length, with the factors of W and F precomputed.
+#[derive(Clone, Copy, Debug)]
+pub struct Scaled<K: Kernel> {
+    pub h: f64,
+    inv_h: f64,
+    w_factor: f64,
+    f_factor: f64,
+    /// Squared support radius (2h or 3h, squared).
+    pub support2: f64,
+    _k: std::marker::PhantomData<K>,
+}
+
+impl<K: Kernel> Scaled<K> {
+    pub fn new(h: f64) -> Self {
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            w_factor: K::SIGMA_2D / (h * h),
+            f_factor: K::SIGMA_2D / (h * h * h),
+            support2: (K::SUPPORT * h).powi(2),
+            _k: std::marker::PhantomData,
+        }
+    }
+
+    /// Support radius.
+    pub fn support(&self) -> f64 {
+        K::SUPPORT * self.h
+    }
+
+    /// W(r).
+    #[inline(always)]
+    pub fn w(&self, r: f64) -> f64 {
+        self.w_factor * K::w(r * self.inv_h)
+    }
+
+    /// dW/dr.
+    #[inline(always)]
+    pub fn dw_dr(&self, r: f64) -> f64 {
+        self.f_factor * K::dw(r * self.inv_h)
+    }
+
+    /// F = (1/r) dW/dr, for r > 0.
+    #[inline(always)]
+    pub fn f(&self, r: f64) -> f64 {
+        self.dw_dr(r) / r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫ W dA = 2π ∫₀^R W(r) r dr by composite Simpson.
+    fn integral<K: Kernel>() -> f64 {
+        let k = Scaled::<K>::new(0.7);
+        let n = 20_000;
+        let r_max = k.support();
+        let dr = r_max / n as f64;
+        let mut s = 0.0;
+        for i in 0..=n {
+            let r = i as f64 * dr;
+            let wgt = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            s += wgt * k.w(r) * r;
+        }
+        2.0 * std::f64::consts::PI * s * dr / 3.0
+    }
+
+    fn gradient_matches_fd<K: Kernel>() {
+        let k = Scaled::<K>::new(1.3);
+        let eps = 1e-6;
+        for i in 1..200 {
+            let r = i as f64 * k.support() / 200.0;
+            let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
+            let an = k.dw_dr(r);
+            assert!((fd - an).abs() < 1e-6 * (1.0 + an.abs()), "{} r={r}: fd {fd} vs {an}", K::NAME);
+            assert!(an <= 1e-15, "{}: dW/dr must be ≤ 0, got {an} at r={r}", K::NAME);
+        }
+    }
+
+    macro_rules! kernel_tests {
+        ($($name:ident: $k:ty, $tol:expr;)*) => {$(
+            mod $name {
+                use super::*;
+                #[test]
+                fn normalised() {
+                    let i = integral::<$k>();
+                    assert!((i - 1.0).abs() < $tol, "∫W dA = {i}");
+                }
+                #[test]
+                fn gradient() { gradient_matches_fd::<$k>(); }
+                #[test]
+                fn vanishes_at_support() {
+                    let k = Scaled::<$k>::new(1.0);
+                    assert!(k.w(k.support()).abs() < 2e-4 * k.w(0.0));
+                }
+            }
+        )*};
+    }
+
+    kernel_tests! {
+        cubic: CubicSpline, 1e-9;
+        quintic: QuinticSpline, 1e-9;
+        wendland2: WendlandC2, 1e-9;
+        wendland4: WendlandC4, 1e-9;
+        gauss: Gaussian, 1e-9;
+    }
+
+    #[test]
+    fn cubic_self_contribution() {
+        // PHYSICS.md §2: W(0) = 0.45473/h² for the 2D cubic spline.
+        let k = Scaled::<CubicSpline>::new(1.0);
+        assert!((k.w(0.0) - 0.454_73).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,21 @@
+//! sphbench: a verification and benchmarking harness for weakly-compressible SPH on confined,
+//! low-Reynolds flows (Coelho & Bertoldi's three cases, scored against exact solutions,
+//! Ghia et al. 1982 and an independent finite-difference solver).
+
+pub mod error;
+pub mod kernel;
+pub mod metrics;
+pub mod neighbors;
+pub mod output;
+pub mod particles;
+pub mod reference;
+pub mod registry;
+pub mod report;
+pub mod run;
+pub mod scene;
+pub mod scheme;
+pub mod solver;
+pub mod study;
+pub mod variant;
+
+pub use error::{Error, Result};

@@ -1,0 +1,76 @@
+//! Struct-of-arrays particle state. Fluid particles move and are re-sorted by cell every step;
+//! wall particles are fixed, carry their prescribed velocity, and are sorted once.
+
+use crate::neighbors::{permute, CellGrid};
+
+/// Moving fluid particles (all of the same mass).
+#[derive(Clone, Debug, Default)]
+pub struct Fluid {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    /// (a_x, a_y, dρ/dt) from the last rate evaluation.
+    pub rate: Vec<[f64; 3]>,
+    /// Stable identity of each particle, permuted with it (for failure reports).
+    pub id: Vec<u32>,
+    pub mass: f64,
+}
+
+impl Fluid {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Re-sorts every array by the grid's cell order (the grid must be built on x, y).
+    pub fn sort_by(&mut self, grid: &CellGrid, f64_scratch: &mut Vec<f64>) {
+        let o = grid.order();
+        for a in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.rho, &mut self.p] {
+            permute(a, o, f64_scratch);
+        }
+        let mut s3 = Vec::with_capacity(o.len());
+        permute(&mut self.rate, o, &mut s3);
+        let mut si = Vec::with_capacity(o.len());
+        permute(&mut self.id, o, &mut si);
+    }
+}
+
+/// Fixed wall particles with a prescribed velocity, density and pressure.
+#[derive(Clone, Debug, Default)]
+pub struct Walls {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    /// Velocity used in the continuity sum: the prescribed one, or zero ("kinematic": wall
+    /// particles do not move, so they add no divergence). See `WallContinuity`.
+    pub uc: Vec<f64>,
+    pub vc: Vec<f64>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    pub mass: f64,
+}
+
+impl Walls {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    pub fn sort_by(&mut self, grid: &CellGrid) {
+        let o = grid.order();
+        let mut s = Vec::new();
+        for a in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.uc, &mut self.vc, &mut self.rho, &mut self.p] {
+            permute(a, o, &mut s);
+        }
+    }
+}

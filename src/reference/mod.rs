@@ -1,0 +1,5 @@
+//! References the SPH results are scored against.
+
+pub mod analytic;
+pub mod fd_cavity;
+pub mod ghia;

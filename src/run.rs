@@ -1,0 +1,325 @@
+//! One simulation of one variant on one scene: the executor (steady-state rule, observer,
+//! termination reason) and the single `match` that picks the monomorphised solver.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::{Instability, Result};
+use crate::kernel::{CubicSpline, Gaussian, Kernel, QuinticSpline, WendlandC2, WendlandC4};
+use crate::metrics::{profile_rms, ProfileRow};
+use crate::reference::{analytic, fd_cavity, ghia::RefPoint};
+use crate::scene::{cavity_reference, Scene, SceneConfig};
+use crate::scheme::body_force::{BodyForce, MmsForce, NoForce};
+use crate::scheme::density::{Continuity, DensityForm, Summation};
+use crate::scheme::viscosity::{MonaghanLaminar, Morris, Viscosity};
+use crate::scheme::wall::LennardJones;
+use crate::solver::{Params, Sim};
+use crate::variant::{DensityKind, KernelKind, Variant, ViscosityKind, WallKind};
+
+/// How a run ended.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+#[serde(tag = "status", rename_all = "kebab-case")]
+pub enum Termination {
+    /// The steady-state rule was met.
+    Steady,
+    /// The time cap was reached first.
+    MaxTime,
+    /// The run went unstable.
+    Failed { reason: Instability },
+}
+
+impl Termination {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Termination::Steady => "steady",
+            Termination::MaxTime => "max-time",
+            Termination::Failed { .. } => "failed",
+        }
+    }
+
+    pub fn reason(&self) -> String {
+        match self {
+            Termination::Failed { reason } => reason.to_string(),
+            _ => String::new(),
+        }
+    }
+}
+
+/// Progress report passed to the observer every steady-state window.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub step: u64,
+    pub time: f64,
+    pub t_max: f64,
+    pub residual: Option<f64>,
+}
+
+/// Error norms of a run, each relative to the scene's velocity scale.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Errors {
+    /// stokes-mms: RMS over all fluid particles of |u − u_exact| / max|u_exact|.
+    pub field_rms: Option<f64>,
+    /// RMS of (u − u_ref) on x = 0.5 and (v − v_ref) on y = 0.5 over the CSV rows that count.
+    pub u_rms: Option<f64>,
+    pub v_rms: Option<f64>,
+    /// cavity-re100: the same against the finite-difference reference, at Ghia's points.
+    pub u_rms_fd: Option<f64>,
+    pub v_rms_fd: Option<f64>,
+}
+
+/// Everything a run produces.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunResult {
+    pub scene: Scene,
+    pub variant: String,
+    pub nx: usize,
+    pub n_fluid: usize,
+    pub n_wall: usize,
+    pub h_over_dx: f64,
+    pub h: f64,
+    pub dt: f64,
+    pub sound_speed: f64,
+    pub reynolds: f64,
+    pub steps: u64,
+    pub simulated_time: f64,
+    /// Simulated time in the scene's time unit (L/U for cavities, L²/ν for the MMS).
+    pub simulated_time_scaled: f64,
+    pub wall_seconds: f64,
+    #[serde(flatten)]
+    pub termination: Termination,
+    pub steady_residual: Option<f64>,
+    pub steady_tol: f64,
+    pub reference: String,
+    pub errors: Errors,
+    #[serde(skip)]
+    pub u_line: Vec<ProfileRow>,
+    #[serde(skip)]
+    pub v_line: Vec<ProfileRow>,
+    /// Final fluid positions and velocities, non-dimensional (x/L, y/L, u/U₀, v/U₀).
+    #[serde(skip)]
+    pub field: Vec<[f64; 4]>,
+}
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct RunRequest {
+    pub scene: Scene,
+    pub variant: Variant,
+    pub nx: usize,
+    /// Overrides the scene's Reynolds number.
+    pub reynolds: Option<f64>,
+}
+
+/// Checks the request, then runs it. Validation errors come before any work.
+pub fn run(req: &RunRequest, observer: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+    let mut cfg = SceneConfig::new(req.scene, req.nx)?;
+    if let Some(re) = req.reynolds {
+        cfg = cfg.with_reynolds(re)?;
+    }
+    let h_over_dx = req.variant.h_over_dx.unwrap_or(cfg.default_h_over_dx);
+    crate::variant::check_h_over_dx(&req.variant, h_over_dx)?;
+    dispatch(&cfg, &req.variant, h_over_dx, observer)
+}
+
+/// The one match over the variant's families.
+fn dispatch(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+    match v.kernel {
+        KernelKind::Cubic => with_kernel::<CubicSpline>(cfg, v, hdx, obs),
+        KernelKind::Quintic => with_kernel::<QuinticSpline>(cfg, v, hdx, obs),
+        KernelKind::WendlandC2 => with_kernel::<WendlandC2>(cfg, v, hdx, obs),
+        KernelKind::WendlandC4 => with_kernel::<WendlandC4>(cfg, v, hdx, obs),
+        KernelKind::Gaussian => with_kernel::<Gaussian>(cfg, v, hdx, obs),
+    }
+}
+
+fn with_kernel<K: Kernel>(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+    match v.density {
+        DensityKind::Continuity => with_density::<K, Continuity>(cfg, v, hdx, obs),
+        DensityKind::Summation => with_density::<K, Summation>(cfg, v, hdx, obs),
+    }
+}
+
+fn with_density<K: Kernel, D: DensityForm>(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+    match v.viscosity {
+        ViscosityKind::Morris => with_viscosity::<K, D, Morris>(cfg, v, hdx, obs),
+        ViscosityKind::Monaghan => with_viscosity::<K, D, MonaghanLaminar>(cfg, v, hdx, obs),
+    }
+}
+
+fn with_viscosity<K: Kernel, D: DensityForm, V: Viscosity>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
+    if cfg.scene == Scene::StokesMms {
+        let force = MmsForce { nu: cfg.nu, amplitude: cfg.mms_amplitude, length: cfg.length };
+        simulate::<K, D, V, MmsForce>(cfg, v, hdx, force, obs)
+    } else {
+        simulate::<K, D, V, NoForce>(cfg, v, hdx, NoForce, obs)
+    }
+}
+
+fn norm(a: &[[f64; 2]]) -> f64 {
+    a.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>().sqrt()
+}
+
+fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    body: F,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
+    let t0 = Instant::now();
+    let h = hdx * cfg.dx;
+    let c2 = cfg.sound_speed2(v.delta);
+    let dt = cfg.time_step(h, c2);
+    let WallKind::LennardJones(lj) = &v.wall;
+    let wall = LennardJones::new(lj.d_over_umax2 * cfg.u_scale * cfg.u_scale, lj.r0_over_dx * cfg.dx, lj.n1, lj.n2);
+    let params = Params {
+        h,
+        rho0: cfg.rho0,
+        c2,
+        nu: cfg.nu,
+        dt,
+        eos: v.eos,
+        integrator: v.integrator,
+        length: cfg.length,
+        density_bound: v.density_bound,
+    };
+    let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
+    let mut sim = Sim::<K, D, V, LennardJones, F>::new(params, cfg.fluid(), cfg.walls(p0, v.wall_continuity), wall, body);
+    let rule = cfg.steady;
+    let steps_per_window = (rule.window / dt).ceil().max(1.0) as u64;
+    let probes = cfg.probes();
+    let mut previous: Option<Vec<[f64; 2]>> = None;
+    let mut residual = None;
+    let termination = 'outer: loop {
+        for _ in 0..steps_per_window {
+            if let Err(reason) = sim.advance() {
+                break 'outer Termination::Failed { reason };
+            }
+        }
+        let now = sim.sample_velocity(&probes);
+        if let Some(prev) = &previous {
+            let diff: Vec<[f64; 2]> = now.iter().zip(prev).map(|(a, b)| [a[0] - b[0], a[1] - b[1]]).collect();
+            residual = Some(norm(&diff) / norm(&now).max(f64::MIN_POSITIVE));
+        }
+        previous = Some(now);
+        obs(Progress { step: sim.step, time: sim.time, t_max: rule.t_max, residual });
+        if residual.is_some_and(|r| r < rule.tol) {
+            break Termination::Steady;
+        }
+        if sim.time >= rule.t_max {
+            break Termination::MaxTime;
+        }
+    };
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let failed = matches!(termination, Termination::Failed { .. });
+    let (reference, errors, u_line, v_line) = if failed { (String::new(), Errors::default(), vec![], vec![]) } else { evaluate(cfg, &sim)? };
+    let (l, u0) = (cfg.length, cfg.u_scale);
+    let f = &sim.fluid;
+    let field = (0..f.len()).map(|i| [f.x[i] / l, f.y[i] / l, f.u[i] / u0, f.v[i] / u0]).collect();
+    let time_unit = if cfg.scene == Scene::StokesMms { l * l / cfg.nu } else { l / u0 };
+    Ok(RunResult {
+        scene: cfg.scene,
+        variant: v.name.clone(),
+        nx: cfg.nx,
+        n_fluid: sim.fluid.len(),
+        n_wall: sim.walls.len(),
+        h_over_dx: hdx,
+        h,
+        dt,
+        sound_speed: c2.sqrt(),
+        reynolds: cfg.reynolds(),
+        steps: sim.step,
+        simulated_time: sim.time,
+        simulated_time_scaled: sim.time / time_unit,
+        wall_seconds,
+        termination,
+        steady_residual: residual,
+        steady_tol: rule.tol,
+        reference,
+        errors,
+        u_line,
+        v_line,
+        field,
+    })
+}
+
+/// Samples the SPH velocity (non-dimensional) at the points of a line.
+fn sample_line<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
+    cfg: &SceneConfig,
+    sim: &Sim<K, D, V, LennardJones, F>,
+    points: &[RefPoint],
+    vertical: bool,
+) -> Vec<ProfileRow> {
+    let l = cfg.length;
+    let xy: Vec<[f64; 2]> = points.iter().map(|p| if vertical { [0.5 * l, p.s * l] } else { [p.s * l, 0.5 * l] }).collect();
+    let vel = sim.sample_velocity(&xy);
+    points
+        .iter()
+        .zip(vel)
+        .map(|(p, w)| ProfileRow {
+            s: p.s,
+            value: if vertical { w[0] } else { w[1] } / cfg.u_scale,
+            reference: Some(p.value),
+            in_norm: p.in_norm,
+        })
+        .collect()
+}
+
+type Evaluated = (String, Errors, Vec<ProfileRow>, Vec<ProfileRow>);
+
+fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
+    cfg: &SceneConfig,
+    sim: &Sim<K, D, V, LennardJones, F>,
+) -> Result<Evaluated> {
+    let mut errors = Errors::default();
+    let (u_pts, v_pts, source) = match cfg.scene {
+        Scene::StokesMms => {
+            let n = 40;
+            let a = analytic::mms_max_speed();
+            let pts = |vertical: bool| -> Vec<RefPoint> {
+                (0..=n)
+                    .map(|k| {
+                        let s = k as f64 / n as f64;
+                        let value = if vertical { analytic::mms_velocity(0.5, s)[0] } else { analytic::mms_velocity(s, 0.5)[1] } / a;
+                        RefPoint { s, value, in_norm: k != 0 && k != n }
+                    })
+                    .collect()
+            };
+            let f = &sim.fluid;
+            let l = cfg.length;
+            let sq: f64 = (0..f.len())
+                .map(|i| {
+                    let e = analytic::mms_velocity(f.x[i] / l, f.y[i] / l);
+                    let s = cfg.mms_amplitude;
+                    (f.u[i] - s * e[0]).powi(2) + (f.v[i] - s * e[1]).powi(2)
+                })
+                .sum();
+            errors.field_rms = Some((sq / f.len() as f64).sqrt() / cfg.u_scale);
+            (pts(true), pts(false), "exact manufactured solution".to_string())
+        }
+        scene => match cavity_reference(scene)? {
+            Some(r) => (r.u, r.v, r.source),
+            None => return Ok(("missing".into(), errors, vec![], vec![])),
+        },
+    };
+    let u_line = sample_line(cfg, sim, &u_pts, true);
+    let v_line = sample_line(cfg, sim, &v_pts, false);
+    errors.u_rms = profile_rms(&u_line);
+    errors.v_rms = profile_rms(&v_line);
+    if cfg.scene == Scene::CavityRe100 {
+        if let Some(fd) = fd_cavity::cached_reference(100.0)? {
+            let swap = |rows: &[ProfileRow], f: &dyn Fn(f64) -> f64| -> Vec<ProfileRow> {
+                rows.iter().map(|r| ProfileRow { reference: Some(f(r.s)), ..*r }).collect()
+            };
+            errors.u_rms_fd = profile_rms(&swap(&u_line, &|y| fd.u_at(y)));
+            errors.v_rms_fd = profile_rms(&swap(&v_line, &|x| fd.v_at(x)));
+        }
+    }
+    Ok((source, errors, u_line, v_line))
+}

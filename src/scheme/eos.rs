@@ -1,0 +1,29 @@
+//! Equations of state (PHYSICS.md §5). Evaluated once per particle, not per pair, so a data
+//! enum costs nothing measurable here.
+
+use serde::Serialize;
+
+/// P(ρ) with the sound speed c and reference density ρ₀.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Eos {
+    /// Morris 1997, the paper's eq. (3): P = c² ρ (a built-in background c²ρ₀).
+    Morris,
+    /// P = c² (ρ − ρ₀) + P_b, with P_b = `background` · c²ρ₀.
+    Linear { background: f64 },
+    /// Tait (Cole 1948; Monaghan 1994): P = (ρ₀c²/γ)[(ρ/ρ₀)^γ − 1] + P_b, γ = 7.
+    Tait { background: f64 },
+}
+
+impl Eos {
+    #[inline(always)]
+    pub fn pressure(&self, rho: f64, rho0: f64, c2: f64) -> f64 {
+        match *self {
+            Eos::Morris => c2 * rho,
+            Eos::Linear { background } => c2 * (rho - rho0) + background * c2 * rho0,
+            Eos::Tait { background } => {
+                let b = rho0 * c2 / 7.0;
+                b * ((rho / rho0).powi(7) - 1.0) + background * c2 * rho0
+            }
+        }
+    }
+}
