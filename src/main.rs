@@ -37,6 +37,35 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Solve the cavity with the finite-difference reference solver.
+    Reference {
+        /// Reynolds number U L / nu (>= 0; 0 is Stokes flow).
+        #[arg(long)]
+        re: Option<f64>,
+        /// Cells per side (even, >= 8).
+        #[arg(long, default_value_t = 128)]
+        n: usize,
+        /// Output folder (created or replaced whole).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Instead of one solve: the full study (Re = 0, 1, 100, 400, 1000 on n = 64, 128, 256),
+        /// reports/reference.md and the caches in reference_data/.
+        #[arg(long, conflicts_with_all = ["re", "out"])]
+        report: bool,
+    },
+    /// Run the variants on the three scenes at several resolutions; write
+    /// reports/convergence.md, reports/convergence.csv and SVG figures.
+    Convergence {
+        /// Resolutions 20, 40, 80 (minutes) instead of 20, 40, 80, 160.
+        #[arg(long)]
+        quick: bool,
+        /// Comma-separated variant names or paths (default: every file in variants/).
+        #[arg(long, value_delimiter = ',')]
+        variants: Option<Vec<String>>,
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
     /// List every component and variant with a one-line description and citation.
     List,
 }
@@ -90,6 +119,139 @@ fn cmd_run(scene: Scene, variant_arg: &str, nx: usize, re: Option<f64>, out: Opt
     Ok(())
 }
 
+fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
+    use sphbench::reference::fd_cavity;
+    use std::fmt::Write as _;
+    let sol = fd_cavity::solve(n, re, Default::default()).with_context(|| format!("finite-difference solve at Re = {re}, n = {n}"))?;
+    // Grid study n/4, n/2, n when those grids are valid (even, >= 8).
+    let grids: Vec<usize> = [n / 4, n / 2].into_iter().filter(|&g| g >= 8 && g % 2 == 0 && g * (n / g) == n).collect();
+    let mut studies = Vec::new();
+    for &g in &grids {
+        studies.push(fd_cavity::solve(g, re, Default::default())?);
+    }
+    studies.push(sol.clone());
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/reference-re{re}-n{n}")));
+    let stage = sphbench::output::StagedDir::new(&out)?;
+    let p = stage.path();
+    let csv = |rows: Vec<(f64, f64)>, a: &str, b: &str| {
+        let mut s = format!("{a},{b}\n");
+        for (x, y) in rows {
+            let _ = writeln!(s, "{x},{y}");
+        }
+        s
+    };
+    std::fs::write(p.join("centerline_u.csv"), csv(sol.u_centerline(), "y", "u"))?;
+    std::fs::write(p.join("centerline_v.csv"), csv(sol.v_centerline(), "x", "v"))?;
+    let mut hist = String::from("iteration,re,residual\n");
+    for (k, (r, res)) in sol.residuals.iter().enumerate() {
+        let _ = writeln!(hist, "{k},{r},{res:e}");
+    }
+    std::fs::write(p.join("newton_residuals.csv"), hist)?;
+    let study = fd_cavity::cache::GridStudy {
+        re,
+        grids: studies.into_iter().map(|solution| fd_cavity::cache::GridResult { solution, peak_rss_mib: None }).collect(),
+    };
+    let mut conv = String::from("n,u_rms_change,v_rms_change,order_u,order_v\n");
+    let (ou, ov) = (study.observed_orders(0), study.observed_orders(1));
+    for (k, g) in study.grids.iter().enumerate() {
+        let ch = |w: usize| {
+            if k == 0 {
+                String::new()
+            } else {
+                let (a, b) = (study.line_on_coarse(k - 1, w), study.line_on_coarse(k, w));
+                let d = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+                format!("{d:e}")
+            }
+        };
+        let ord = |o: &Vec<f64>| if k >= 2 { format!("{}", o[k - 2]) } else { String::new() };
+        let _ = writeln!(conv, "{},{},{},{},{}", g.solution.n, ch(0), ch(1), ord(&ou), ord(&ov));
+    }
+    std::fs::write(p.join("grid_convergence.csv"), conv)?;
+    let (x, y, psi) = sol.primary_vortex();
+    let ghia = if re.fract() == 0.0 && sphbench::reference::ghia::RE.contains(&(re as u32)) {
+        let c = sphbench::study::reference::compare_with_ghia(&sol, re as u32)?;
+        serde_json::json!({"u_max": c.u_max, "u_rms": c.u_rms, "v_max": c.v_max, "v_rms": c.v_rms})
+    } else {
+        serde_json::Value::Null
+    };
+    let summary = serde_json::json!({
+        "re": re, "n": n, "seconds": sol.seconds, "newton_iterations": sol.residuals.len() - 1,
+        "vortex": {"x": x, "y": y, "psi": psi}, "deviation_from_ghia": ghia,
+    });
+    std::fs::write(p.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")?;
+    let dir = stage.commit()?;
+    println!("FD cavity Re = {re}, n = {n}: {:.2} s, {} Newton iterations, vortex ({x:.4}, {y:.4}) psi = {psi:.6}; deviation from Ghia: {ghia}; written to {}", sol.seconds, sol.residuals.len() - 1, dir.display());
+    Ok(())
+}
+
+fn cmd_reference_report() -> Result<()> {
+    let grids = sphbench::reference::fd_cavity::cache::CACHE_GRIDS;
+    let mut cases = Vec::new();
+    let pb = ProgressBar::new(5);
+    for re in [0.0, 1.0, 100.0, 400.0, 1000.0] {
+        pb.set_message(format!("Re = {re}"));
+        cases.push(sphbench::study::reference::run_case(re, &grids).with_context(|| format!("grid study at Re = {re}"))?);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let rev = sphbench::output::git_revision();
+    sphbench::report::reference_md::write(std::path::Path::new("reports"), &cases, "cargo run --release -- reference --report", &rev, &sphbench::output::environment())?;
+    println!("wrote reports/reference.md and the caches reference_data/fd_cavity_re1.csv, fd_cavity_re100.csv");
+    Ok(())
+}
+
+fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Path) -> Result<()> {
+    use sphbench::study::convergence::{run_study, table, write_csv, StudySpec};
+    let names: Vec<String> = match names {
+        Some(n) => n,
+        None => variant::all_paths().iter().map(|p| p.to_string_lossy().into_owned()).collect(),
+    };
+    anyhow::ensure!(!names.is_empty(), "no variants given and none found in variants/");
+    let variants = names
+        .iter()
+        .map(|n| variant::load(n).with_context(|| format!("loading variant '{n}'")))
+        .collect::<Result<Vec<_>>>()?;
+    // Fetch (or build) the FD references first, so a missing cache fails before any SPH run.
+    let fd100 = sphbench::reference::fd_cavity::cached_reference(100.0).context("finite-difference reference at Re = 100")?;
+    sphbench::reference::fd_cavity::cached_reference(1.0).context("finite-difference reference at Re = 1")?;
+    let resolutions = if quick { StudySpec::quick_resolutions() } else { StudySpec::full_resolutions() };
+    let spec = StudySpec { scenes: Scene::ALL.to_vec(), variants, resolutions };
+    let bar = progress_bar("run".into());
+    bar.set_length(spec.len() as u64 * 1000);
+    let t0 = std::time::Instant::now();
+    let bar2 = bar.clone();
+    let base = std::cell::Cell::new(0u64);
+    let runs = run_study(
+        &spec,
+        &mut |k, n, label| {
+            base.set(k as u64 * 1000);
+            bar2.set_prefix(format!("[{}/{n}] {label}", k + 1));
+        },
+        &mut |p: Progress| {
+            bar.set_position(base.get() + (1000.0 * p.time / p.t_max).min(1000.0) as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut df = table(&runs)?;
+    write_csv(&mut df, &out.join("convergence.csv")).context("writing convergence.csv")?;
+    let fd_vs_ghia = fd100.map(|fd| {
+        let rms = |pts: Vec<sphbench::reference::ghia::RefPoint>, f: &dyn Fn(f64) -> f64| {
+            let d: Vec<f64> = pts.iter().filter(|p| p.in_norm).map(|p| f(p.s) - p.value).collect();
+            (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+        };
+        (
+            rms(sphbench::reference::ghia::u_vertical(100).unwrap_or_default(), &|y| fd.u_at(y)),
+            rms(sphbench::reference::ghia::v_horizontal(100).unwrap_or_default(), &|x| fd.v_at(x)),
+        )
+    });
+    let command = format!("cargo run --release -- convergence{}", if quick { " --quick" } else { "" });
+    sphbench::report::markdown::write(out, &runs, fd_vs_ghia, &command, &sphbench::output::environment()).context("writing convergence.md")?;
+    let failed = runs.iter().filter(|r| r.termination.label() == "failed").count();
+    println!("{} runs ({failed} failed) in {:.0} s; wrote {}/convergence.md and convergence.csv", runs.len(), t0.elapsed().as_secs_f64(), out.display());
+    Ok(())
+}
+
 fn cmd_list() -> Result<()> {
     for fam in Family::ALL {
         println!("{}:", fam.key());
@@ -116,6 +278,17 @@ fn main() {
     let r = match cli.command {
         Command::Run { scene, variant, nx, re, out } => cmd_run(scene, &variant, nx, re, out),
         Command::List => cmd_list(),
+        Command::Convergence { quick, variants, out } => cmd_convergence(quick, variants, &out),
+        Command::Reference { re, n, out, report } => {
+            if report {
+                cmd_reference_report()
+            } else {
+                match re {
+                    Some(re) => cmd_reference(re, n, out),
+                    None => Err(anyhow::anyhow!("--re is required (or use --report)")),
+                }
+            }
+        }
     };
     if let Err(e) = r {
         eprintln!("error: {e:#}");

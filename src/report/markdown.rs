@@ -1,1 +1,171 @@
+//! reports/convergence.md and its figures, rendered from the study's runs and table.
 
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::run_output::profile_series;
+use super::svg::{self, Axes, Series, Style};
+use crate::error::Result;
+use crate::metrics::observed_order;
+use crate::run::RunResult;
+use crate::scene::Scene;
+
+fn fmt(x: Option<f64>) -> String {
+    x.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "—".into())
+}
+
+/// The error a scene is ranked by: the MMS field error, else the mean of the u and v errors.
+pub fn primary_error(r: &RunResult) -> Option<f64> {
+    match r.scene {
+        Scene::StokesMms => r.errors.field_rms,
+        _ => Some(0.5 * (r.errors.u_rms? + r.errors.v_rms?)),
+    }
+}
+
+fn order_cell(prev: Option<&RunResult>, r: &RunResult, e: &dyn Fn(&RunResult) -> Option<f64>) -> String {
+    match prev.and_then(|p| observed_order(p.nx, e(p)?, r.nx, e(r)?)) {
+        Some(p) => format!("{p:.2}"),
+        None => "—".into(),
+    }
+}
+
+fn scene_table(out: &mut String, runs: &[&RunResult]) {
+    out.push_str("| variant | nx | fluid + wall | h/Δx | Δt (s) | steps | t_end | wall s | status | field RMS | u RMS | v RMS | order field | order u | order v |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (k, r) in runs.iter().enumerate() {
+        let prev = (k > 0 && runs[k - 1].variant == r.variant).then(|| runs[k - 1]);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} + {} | {} | {:.3e} | {} | {:.3} | {:.1} | {} | {} | {} | {} | {} | {} | {} |",
+            r.variant,
+            r.nx,
+            r.n_fluid,
+            r.n_wall,
+            r.h_over_dx,
+            r.dt,
+            r.steps,
+            r.simulated_time_scaled,
+            r.wall_seconds,
+            r.termination.label(),
+            fmt(r.errors.field_rms),
+            fmt(r.errors.u_rms),
+            fmt(r.errors.v_rms),
+            order_cell(prev, r, &|r| r.errors.field_rms),
+            order_cell(prev, r, &|r| r.errors.u_rms),
+            order_cell(prev, r, &|r| r.errors.v_rms),
+        );
+    }
+}
+
+fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<String>> {
+    let mut series = Vec::new();
+    let mut variants: Vec<&str> = runs.iter().map(|r| r.variant.as_str()).collect();
+    variants.dedup();
+    let mut all = Vec::new();
+    for v in &variants {
+        let rs: Vec<&&RunResult> = runs.iter().filter(|r| r.variant == *v).collect();
+        let pts = |e: &dyn Fn(&RunResult) -> Option<f64>| rs.iter().filter_map(|r| Some((r.nx as f64, e(r)?))).collect::<Vec<_>>();
+        if scene == Scene::StokesMms {
+            let p = pts(&|r| r.errors.field_rms);
+            all.extend(p.clone());
+            series.push(Series::new(format!("{v}: field RMS"), p, Style::LinePoints));
+        }
+        for (name, e) in [("u RMS", &(|r: &RunResult| r.errors.u_rms) as &dyn Fn(&RunResult) -> Option<f64>), ("v RMS", &|r: &RunResult| r.errors.v_rms)] {
+            let p = pts(e);
+            all.extend(p.clone());
+            series.push(Series::new(format!("{v}: {name}"), p, Style::LinePoints));
+        }
+    }
+    let Some(&(x0, y0)) = all.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else { return Ok(None) };
+    let x1 = all.iter().map(|p| p.0).fold(x0, f64::max);
+    for (slope, name) in [(1.0, "slope -1"), (2.0, "slope -2")] {
+        series.push(Series::new(name, vec![(x0, y0), (x1, y0 * (x0 / x1).powf(slope))], Style::Dashed));
+    }
+    let name = format!("convergence_{}.svg", scene.name());
+    let axes = Axes { title: format!("{}: error against resolution", scene.name()), x_label: "nx (fluid particles per side)".into(), y_label: "relative RMS error".into(), log_x: true, log_y: true };
+    svg::line_chart(&dir.join(&name), &axes, &series)?;
+    Ok(Some(name))
+}
+
+fn profile_figure(dir: &Path, scene: Scene, runs: &[&RunResult], variant: &str) -> Result<Option<String>> {
+    let rs: Vec<&&RunResult> = runs.iter().filter(|r| r.variant == variant && !r.u_line.is_empty()).collect();
+    let Some(first) = rs.first() else { return Ok(None) };
+    let mut left = vec![profile_series(&first.u_line, "", &first.reference_label()).remove(0)];
+    let mut right = vec![profile_series(&first.v_line, "", &first.reference_label()).remove(0)];
+    for r in &rs {
+        left.push(Series::new(format!("SPH nx = {}", r.nx), r.u_line.iter().map(|p| (p.s, p.value)).collect(), Style::Line));
+        right.push(Series::new(format!("SPH nx = {}", r.nx), r.v_line.iter().map(|p| (p.s, p.value)).collect(), Style::Line));
+    }
+    let name = format!("profiles_{}_{variant}.svg", scene.name());
+    let ax = |t: String, x: &str, y: &str| Axes { title: t, x_label: x.into(), y_label: y.into(), log_x: false, log_y: false };
+    svg::line_chart_pair(
+        &dir.join(&name),
+        (&ax(format!("{}: u on x = 0.5 ({variant})", scene.name()), "y/L", "u/U"), &left),
+        (&ax(format!("{}: v on y = 0.5 ({variant})", scene.name()), "x/L", "v/U"), &right),
+    )?;
+    Ok(Some(name))
+}
+
+/// Writes convergence.md and its SVGs into `dir`. `notes` is appended per scene (the
+/// measured limits of the scheme), `command` is the command that regenerates the report.
+pub fn write(dir: &Path, runs: &[RunResult], fd_vs_ghia: Option<(f64, f64)>, command: &str, env: &str) -> Result<()> {
+    let mut out = String::new();
+    out.push_str("# Convergence of the SPH variants\n\n");
+    out.push_str("Each row is one run to a steady state (or its time cap, or a failure). Errors are relative RMS \
+errors, velocities divided by the scene's velocity scale: for `stokes-mms` over all fluid particles (field) and on the \
+two centrelines (u on x = 0.5, v on y = 0.5, 39 interior points); for the cavities at the reference's interior points \
+(Ghia's 15 per line for Re = 100, the 127 interior nodes of the FD reference for Re = 1). The observed order is \
+log(e₁/e₂)/log(nx₂/nx₁) between successive resolutions of the same variant. The full table is `convergence.csv`.\n\n");
+    for scene in Scene::ALL {
+        let rs: Vec<&RunResult> = runs.iter().filter(|r| r.scene == scene).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let _ = writeln!(out, "## {}\n", scene.name());
+        if let Some(r) = rs.first() {
+            let _ = writeln!(out, "Reference: {}. Re = {}.\n", if r.reference.is_empty() { "—" } else { &r.reference }, r.reynolds);
+        }
+        scene_table(&mut out, &rs);
+        let failed: Vec<&&RunResult> = rs.iter().filter(|r| !r.termination.reason().is_empty()).collect();
+        if !failed.is_empty() {
+            out.push_str("\nFailed runs:\n\n");
+            for r in failed {
+                let _ = writeln!(out, "- {} nx = {}: {}", r.variant, r.nx, r.termination.reason());
+            }
+        }
+        if scene == Scene::CavityRe100 {
+            let best = rs.iter().filter(|r| r.errors.u_rms.is_some()).max_by_key(|r| r.nx);
+            let fdg = fd_vs_ghia.map(|(u, v)| format!("{u:.2e} / {v:.2e}")).unwrap_or_else(|| "—".into());
+            out.push_str("\nSide by side at the largest resolution that finished (u RMS / v RMS at Ghia's interior points):\n\n| comparison | u / v |\n|---|---|\n");
+            match best {
+                Some(r) => {
+                    let _ = writeln!(out, "| SPH ({}, nx = {}) against Ghia | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms), fmt(r.errors.v_rms));
+                    let _ = writeln!(out, "| SPH ({}, nx = {}) against the FD reference | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms_fd), fmt(r.errors.v_rms_fd));
+                }
+                None => out.push_str("| SPH against Ghia | no run finished |\n| SPH against the FD reference | no run finished |\n"),
+            }
+            let _ = writeln!(out, "| FD reference (Richardson, n = 128/256) against Ghia | {fdg} |");
+        }
+        out.push('\n');
+        if let Some(f) = error_figure(dir, scene, &rs)? {
+            let _ = writeln!(out, "![error against nx]({f})\n");
+        }
+        let mut variants: Vec<&str> = rs.iter().map(|r| r.variant.as_str()).collect();
+        variants.dedup();
+        for v in variants {
+            if let Some(f) = profile_figure(dir, scene, &rs, v)? {
+                let _ = writeln!(out, "![profiles {v}]({f})\n");
+            }
+        }
+        if scene == Scene::StokesMms {
+            if let Some(r) = rs.iter().filter(|r| !r.field.is_empty()).max_by_key(|r| r.nx) {
+                let name = format!("velocity_field_stokes-mms_{}.svg", r.variant);
+                svg::quiver(&dir.join(&name), &format!("stokes-mms velocity vectors, {} nx = {}", r.variant, r.nx), &r.field, 1.2 / r.nx as f64)?;
+                let _ = writeln!(out, "![velocity field]({name})\n");
+            }
+        }
+    }
+    let _ = write!(out, "---\nRegenerate with `{command}`.  \nGenerated by {env}.\n");
+    crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
+    Ok(())
+}

@@ -1,3 +1,4 @@
 //! Studies: many runs, one table (a polars DataFrame, one row per run).
 
 pub mod convergence;
+pub mod reference;

@@ -193,7 +193,16 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
 
 /// Runs the grid study for the cache and writes it atomically.
 pub fn write_cache(re: f64, revision: &str) -> Result<CachedReference> {
-    let study = grid_study(re, &CACHE_GRIDS)?;
+    write_cache_from(&grid_study(re, &CACHE_GRIDS)?, revision)
+}
+
+/// Writes the cache from a study already run on `CACHE_GRIDS`.
+pub fn write_cache_from(study: &GridStudy, revision: &str) -> Result<CachedReference> {
+    let re = study.re;
+    let ns: Vec<usize> = study.grids.iter().map(|g| g.solution.n).collect();
+    if ns != CACHE_GRIDS {
+        return Err(Error::Reference { path: cache_path(re), message: format!("cache needs grids {CACHE_GRIDS:?}, got {ns:?}") });
+    }
     // The cache holds the two finest grids' extrapolation at the middle grid's nodes.
     let mid = GridStudy { re, grids: study.grids[1..].to_vec() };
     let (u, est_error_u) = mid.richardson(0);

@@ -370,7 +370,7 @@ pub fn interp_cubic(values: &[f64], s: f64) -> f64 {
     acc
 }
 
-mod cache;
+pub mod cache;
 pub use cache::{cached_reference, grid_study, write_cache, CachedReference, GridStudy};
 
 #[cfg(test)]
