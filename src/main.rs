@@ -31,7 +31,7 @@ enum Command {
         #[arg(long, default_value_t = 40)]
         nx: usize,
         /// Override the scene's Reynolds number (U L / nu > 0).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         re: Option<f64>,
         /// Output folder (created or replaced whole).
         #[arg(long)]
@@ -40,7 +40,7 @@ enum Command {
     /// Solve the cavity with the finite-difference reference solver.
     Reference {
         /// Reynolds number U L / nu (>= 0; 0 is Stokes flow).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         re: Option<f64>,
         /// Cells per side (even, >= 8).
         #[arg(long, default_value_t = 128)]

@@ -329,3 +329,82 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         [f.u.iter().sum::<f64>() * f.mass, f.v.iter().sum::<f64>() * f.mass]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::CubicSpline;
+    use crate::scheme::body_force::NoForce;
+    use crate::scheme::density::Continuity;
+    use crate::scheme::viscosity::{MonaghanLaminar, Morris};
+    use crate::scheme::wall::LennardJones;
+
+    /// A jittered lattice with random velocities and densities, no walls, no body force.
+    fn blob() -> Fluid {
+        let (n, dx) = (12usize, 0.1);
+        let mut s = 7u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut f = Fluid { mass: 1000.0 * dx * dx, ..Default::default() };
+        for j in 0..n {
+            for i in 0..n {
+                f.x.push(0.3 + (i as f64 + 0.3 * r()) * dx);
+                f.y.push(0.3 + (j as f64 + 0.3 * r()) * dx);
+                f.u.push(0.01 * r());
+                f.v.push(0.01 * r());
+                f.rho.push(1000.0 * (1.0 + 0.01 * r()));
+            }
+        }
+        f.id = (0..(n * n) as u32).collect();
+        f
+    }
+
+    fn conserves<V: Viscosity>() {
+        let params = Params {
+            h: 0.13,
+            rho0: 1000.0,
+            c2: 1.0,
+            nu: 1e-3,
+            dt: 1e-3,
+            eos: Eos::Morris,
+            integrator: Integrator::KickDriftKick,
+            length: 2.0,
+            density_bound: 0.5,
+        };
+        let lj = LennardJones::new(1.0, 0.05, 12, 6);
+        let mut sim = Sim::<CubicSpline, Continuity, V, LennardJones, NoForce>::new(params, blob(), Walls::default(), lj, NoForce);
+        let p0 = sim.momentum();
+        for _ in 0..50 {
+            sim.advance().unwrap();
+        }
+        let p1 = sim.momentum();
+        let scale = sim.fluid.mass * 0.01 * sim.fluid.len() as f64;
+        for c in 0..2 {
+            assert!((p1[c] - p0[c]).abs() < 1e-12 * scale, "momentum {c}: {} -> {}", p0[c], p1[c]);
+        }
+    }
+
+    #[test]
+    fn pair_forces_conserve_momentum() {
+        conserves::<Morris>();
+        conserves::<MonaghanLaminar>();
+    }
+
+    #[test]
+    fn results_do_not_depend_on_thread_count() {
+        let go = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let params = Params { h: 0.13, rho0: 1000.0, c2: 1.0, nu: 1e-3, dt: 1e-3, eos: Eos::Morris, integrator: Integrator::KickDriftKick, length: 2.0, density_bound: 0.5 };
+                let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(params, blob(), Walls::default(), LennardJones::new(1.0, 0.05, 12, 6), NoForce);
+                for _ in 0..20 {
+                    sim.advance().unwrap();
+                }
+                sim.fluid.u.clone()
+            })
+        };
+        assert_eq!(go(1), go(2));
+    }
+}
