@@ -246,7 +246,12 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
         )
     });
     let command = format!("cargo run --release -- convergence{}", if quick { " --quick" } else { "" });
-    sphbench::report::markdown::write(out, &runs, fd_vs_ghia, &command, &sphbench::output::environment()).context("writing convergence.md")?;
+    let paper = spec.variants.iter().find(|v| v.name == "paper").unwrap_or(&spec.variants[0]);
+    let balances = [Scene::CavityRe1, Scene::CavityRe100]
+        .into_iter()
+        .map(|s| Ok((s, sphbench::run::initial_balance(s, paper, 40)?)))
+        .collect::<Result<Vec<_>>>()?;
+    sphbench::report::markdown::write(out, &runs, &balances, fd_vs_ghia, &command, &sphbench::output::environment()).context("writing convergence.md")?;
     let failed = runs.iter().filter(|r| r.termination.label() == "failed").count();
     println!("{} runs ({failed} failed) in {:.0} s; wrote {}/convergence.md and convergence.csv", runs.len(), t0.elapsed().as_secs_f64(), out.display());
     Ok(())

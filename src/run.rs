@@ -249,6 +249,46 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     })
 }
 
+/// The wall-force balance at t = 0 of a variant on a scene at rest: the largest fluid
+/// acceleration (which, at rest, is the pressure-gradient error of the wall model, plus the
+/// body force), in units of c²/Δx, and where it acts; beside it the Lennard-Jones scale D/r₀
+/// in the same unit. Used by the report to say what limits a failing scheme.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct InitialBalance {
+    pub max_accel: f64,
+    pub at: [f64; 2],
+    pub lj_scale: f64,
+}
+
+pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBalance> {
+    let mut cfg = SceneConfig::new(scene, nx)?;
+    // Lid at rest too, so that the only non-zero force is the pressure term.
+    cfg.lid_speed = 0.0;
+    let hdx = v.h_over_dx.unwrap_or(cfg.default_h_over_dx);
+    crate::variant::check_h_over_dx(v, hdx)?;
+    let h = hdx * cfg.dx;
+    let c2 = cfg.sound_speed2(v.delta);
+    let WallKind::LennardJones(lj) = &v.wall;
+    let (d, r0) = (lj.d_over_umax2 * cfg.u_scale * cfg.u_scale, lj.r0_over_dx * cfg.dx);
+    let params = Params { h, rho0: cfg.rho0, c2, nu: cfg.nu, dt: 1.0, eos: v.eos, integrator: v.integrator, length: cfg.length, density_bound: 1.0 };
+    let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
+    // Cubic/continuity/Morris: at rest the kernel is what matters for this diagnostic.
+    let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(
+        params,
+        cfg.fluid(),
+        cfg.walls(p0, v.wall_continuity),
+        LennardJones::new(d, r0, lj.n1, lj.n2),
+        NoForce,
+    );
+    sim.compute_rates();
+    let f = &sim.fluid;
+    let (k, a) = (0..f.len())
+        .map(|i| (i, f.rate[i][0].hypot(f.rate[i][1])))
+        .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
+    let unit = c2 / cfg.dx;
+    Ok(InitialBalance { max_accel: a / unit, at: [f.x[k] / cfg.length, f.y[k] / cfg.length], lj_scale: d / r0 / unit })
+}
+
 /// Samples the SPH velocity (non-dimensional) at the points of a line.
 fn sample_line<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     cfg: &SceneConfig,

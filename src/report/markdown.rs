@@ -108,7 +108,14 @@ fn profile_figure(dir: &Path, scene: Scene, runs: &[&RunResult], variant: &str) 
 
 /// Writes convergence.md and its SVGs into `dir`. `notes` is appended per scene (the
 /// measured limits of the scheme), `command` is the command that regenerates the report.
-pub fn write(dir: &Path, runs: &[RunResult], fd_vs_ghia: Option<(f64, f64)>, command: &str, env: &str) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    runs: &[RunResult],
+    balances: &[(Scene, crate::run::InitialBalance)],
+    fd_vs_ghia: Option<(f64, f64)>,
+    command: &str,
+    env: &str,
+) -> Result<()> {
     let mut out = String::new();
     out.push_str("# Convergence of the SPH variants\n\n");
     out.push_str("Each row is one run to a steady state (or its time cap, or a failure). Errors are relative RMS \
@@ -123,7 +130,7 @@ log(e₁/e₂)/log(nx₂/nx₁) between successive resolutions of the same varia
         }
         let _ = writeln!(out, "## {}\n", scene.name());
         if let Some(r) = rs.first() {
-            let _ = writeln!(out, "Reference: {}. Re = {}.\n", if r.reference.is_empty() { "—" } else { &r.reference }, r.reynolds);
+            let _ = writeln!(out, "Reference: {}. Re = {}.\n", if r.reference.is_empty() { r.reference_label() } else { r.reference.clone() }, r.reynolds);
         }
         scene_table(&mut out, &rs);
         let failed: Vec<&&RunResult> = rs.iter().filter(|r| !r.termination.reason().is_empty()).collect();
@@ -132,6 +139,17 @@ log(e₁/e₂)/log(nx₂/nx₁) between successive resolutions of the same varia
             for r in failed {
                 let _ = writeln!(out, "- {} nx = {}: {}", r.variant, r.nx, r.termination.reason());
             }
+        }
+        if let Some(b) = balances.iter().find(|b| b.0 == scene) {
+            let _ = writeln!(
+                out,
+                "\nWall-force balance of the paper variant at t = 0, nx = 40, fluid and lid at rest (`run::initial_balance`): \
+the largest fluid acceleration is {:.3} c²/Δx, at (x, y) = ({:.4}, {:.4}); the Lennard-Jones scale D/r₀ is {:.2e} c²/Δx. \
+At rest every force but the pressure term vanishes, so this is the pressure-gradient error of one wall row under the \
+background pressure P = c²ρ: the LJ force, {:.0} times weaker, cannot hold it, and the first rows are accelerated to \
+a good fraction of c within a few steps.",
+                b.1.max_accel, b.1.at[0], b.1.at[1], b.1.lj_scale, b.1.max_accel / b.1.lj_scale
+            );
         }
         if scene == Scene::CavityRe100 {
             let best = rs.iter().filter(|r| r.errors.u_rms.is_some()).max_by_key(|r| r.nx);
