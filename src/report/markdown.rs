@@ -176,7 +176,9 @@ a good fraction of c within a few steps.",
             }
         }
         if scene == Scene::StokesMms {
-            if let Some(r) = rs.iter().filter(|r| !r.field.is_empty()).max_by_key(|r| r.nx) {
+            // The paper variant's field if it ran, else the first variant's.
+            let first = rs.iter().find(|r| r.variant == "paper").unwrap_or(&rs[0]).variant.clone();
+            if let Some(r) = rs.iter().filter(|r| !r.field.is_empty() && r.variant == first).max_by_key(|r| r.nx) {
                 let name = format!("velocity_field_stokes-mms_{}.svg", r.variant);
                 svg::quiver(&dir.join(&name), &format!("stokes-mms velocity vectors, {} nx = {}", r.variant, r.nx), &r.field, 1.2 / r.nx as f64)?;
                 let _ = writeln!(out, "![velocity field]({name})\n");
