@@ -5,7 +5,9 @@ use sphbench::reference::fd_cavity::{solve, FdOptions};
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("fd_cavity");
     g.sample_size(10);
-    g.bench_function("re100_n128", |b| b.iter(|| solve(128, 100.0, FdOptions::default()).map(|s| s.psi[0])));
+    g.bench_function("re100_n128", |b| {
+        b.iter(|| solve(128, 100.0, FdOptions::default()).map(|s| s.psi[0]))
+    });
     g.finish();
 }
 

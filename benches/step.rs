@@ -30,7 +30,11 @@ fn paper_sim(nx: usize) -> PaperSim {
         density_bound: 0.1,
     };
     let lj = LennardJones::new(cfg.u_scale.powi(2), 0.5 * cfg.dx, 12, 6);
-    let force = MmsForce { nu: cfg.nu, amplitude: cfg.mms_amplitude, length: cfg.length };
+    let force = MmsForce {
+        nu: cfg.nu,
+        amplitude: cfg.mms_amplitude,
+        length: cfg.length,
+    };
     let walls = cfg.walls(c2 * cfg.rho0, WallContinuity::Kinematic);
     let mut sim = PaperSim::new(params, cfg.fluid(), walls, lj, force);
     // Leave the perfect lattice first.
@@ -48,8 +52,12 @@ fn bench(c: &mut Criterion) {
         let pairs = sim.count_pairs();
         eprintln!("nx = {nx}: {n} fluid particles, {pairs} pairs per rate evaluation ({:.1} per particle)", pairs as f64 / n as f64);
         g.throughput(Throughput::Elements(n));
-        g.bench_with_input(BenchmarkId::new("neighbour_search", nx), &nx, |b, _| b.iter(|| sim.sort()));
-        g.bench_with_input(BenchmarkId::new("full_step", nx), &nx, |b, _| b.iter(|| sim.advance().expect("stable")));
+        g.bench_with_input(BenchmarkId::new("neighbour_search", nx), &nx, |b, _| {
+            b.iter(|| sim.sort())
+        });
+        g.bench_with_input(BenchmarkId::new("full_step", nx), &nx, |b, _| {
+            b.iter(|| sim.advance().expect("stable"))
+        });
     }
     g.finish();
 }

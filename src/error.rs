@@ -6,27 +6,62 @@ use std::path::PathBuf;
 #[derive(Clone, Debug, PartialEq, thiserror::Error, serde::Serialize)]
 pub enum Instability {
     #[error("non-finite {quantity} at step {step} (t = {time:.4e} s), particle {particle}")]
-    NonFinite { step: u64, time: f64, particle: u32, quantity: &'static str },
-    #[error("particle {particle} left the box at step {step} (t = {time:.4e} s): ({x:.4e}, {y:.4e})")]
-    LeftDomain { step: u64, time: f64, particle: u32, x: f64, y: f64 },
+    NonFinite {
+        step: u64,
+        time: f64,
+        particle: u32,
+        quantity: &'static str,
+    },
+    #[error(
+        "particle {particle} left the box at step {step} (t = {time:.4e} s): ({x:.4e}, {y:.4e})"
+    )]
+    LeftDomain {
+        step: u64,
+        time: f64,
+        particle: u32,
+        x: f64,
+        y: f64,
+    },
     #[error(
         "density deviation |rho/rho0 - 1| = {deviation:.3} > {bound} at step {step} (t = {time:.4e} s), particle {particle}"
     )]
-    Density { step: u64, time: f64, particle: u32, deviation: f64, bound: f64 },
+    Density {
+        step: u64,
+        time: f64,
+        particle: u32,
+        deviation: f64,
+        bound: f64,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error("unknown {family} '{name}'; allowed: {allowed}{}", suggestion.as_ref().map(|s| format!(" (did you mean '{s}'?)")).unwrap_or_default())]
-    UnknownComponent { family: &'static str, name: String, allowed: String, suggestion: Option<String> },
+    UnknownComponent {
+        family: &'static str,
+        name: String,
+        allowed: String,
+        suggestion: Option<String>,
+    },
     #[error("invalid value for {key}: {value} ({reason})")]
-    InvalidValue { key: String, value: String, reason: String },
+    InvalidValue {
+        key: String,
+        value: String,
+        reason: String,
+    },
     #[error("cannot read variant file {path}: {source}")]
-    VariantIo { path: PathBuf, source: std::io::Error },
+    VariantIo {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("malformed variant file {path}: {message}")]
     VariantParse { path: PathBuf, message: String },
     #[error("unknown variant '{name}'; known: {known}{}", suggestion.as_ref().map(|s| format!(" (did you mean '{s}'?)")).unwrap_or_default())]
-    UnknownVariant { name: String, known: String, suggestion: Option<String> },
+    UnknownVariant {
+        name: String,
+        known: String,
+        suggestion: Option<String>,
+    },
     #[error("reference data {path}: {message}")]
     Reference { path: PathBuf, message: String },
     #[error("finite-difference solver: {0}")]

@@ -12,7 +12,11 @@ use sphbench::scene::Scene;
 use sphbench::variant;
 
 #[derive(Parser)]
-#[command(name = "sphbench", version, about = "Verification and benchmarking harness for weakly-compressible SPH")]
+#[command(
+    name = "sphbench",
+    version,
+    about = "Verification and benchmarking harness for weakly-compressible SPH"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -73,9 +77,11 @@ enum Command {
 fn progress_bar(label: String) -> ProgressBar {
     let pb = ProgressBar::new(1000);
     pb.set_style(
-        ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}% of t_max  {msg}  ({elapsed})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {percent:>3}% of t_max  {msg}  ({elapsed})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     pb.set_prefix(label);
     pb
@@ -84,21 +90,42 @@ fn progress_bar(label: String) -> ProgressBar {
 fn observer(pb: &ProgressBar) -> impl FnMut(Progress) + '_ {
     move |p: Progress| {
         pb.set_position((1000.0 * p.time / p.t_max).min(1000.0) as u64);
-        let r = p.residual.map(|r| format!("steady residual {r:.2e}")).unwrap_or_default();
+        let r = p
+            .residual
+            .map(|r| format!("steady residual {r:.2e}"))
+            .unwrap_or_default();
         pb.set_message(format!("step {} {r}", p.step));
     }
 }
 
-fn cmd_run(scene: Scene, variant_arg: &str, nx: usize, re: Option<f64>, out: Option<PathBuf>) -> Result<()> {
-    let variant = variant::load(variant_arg).with_context(|| format!("loading variant '{variant_arg}'"))?;
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", scene.name(), variant.name)));
-    let req = RunRequest { scene, variant, nx, reynolds: re };
+fn cmd_run(
+    scene: Scene,
+    variant_arg: &str,
+    nx: usize,
+    re: Option<f64>,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let variant =
+        variant::load(variant_arg).with_context(|| format!("loading variant '{variant_arg}'"))?;
+    let out = out
+        .unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", scene.name(), variant.name)));
+    let req = RunRequest {
+        scene,
+        variant,
+        nx,
+        reynolds: re,
+    };
     let pb = progress_bar(format!("{} nx={nx}", scene.name()));
-    let res = run(&req, &mut observer(&pb)).with_context(|| format!("running {} with variant '{variant_arg}'", scene.name()))?;
+    let res = run(&req, &mut observer(&pb))
+        .with_context(|| format!("running {} with variant '{variant_arg}'", scene.name()))?;
     pb.finish_and_clear();
-    let dir = sphbench::report::run_output::write_run(&out, &res).with_context(|| format!("writing {}", out.display()))?;
+    let dir = sphbench::report::run_output::write_run(&out, &res)
+        .with_context(|| format!("writing {}", out.display()))?;
     let e = &res.errors;
-    let f = |x: Option<f64>| x.map(|v| format!("{v:.4e}")).unwrap_or_else(|| "n/a".into());
+    let f = |x: Option<f64>| {
+        x.map(|v| format!("{v:.4e}"))
+            .unwrap_or_else(|| "n/a".into())
+    };
     println!(
         "{} {} nx={} : {} after {} steps (t = {:.4} time units, {:.1} s wall); errors: field {} u {} v {}; written to {}",
         res.scene.name(),
@@ -122,9 +149,13 @@ fn cmd_run(scene: Scene, variant_arg: &str, nx: usize, re: Option<f64>, out: Opt
 fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
     use sphbench::reference::fd_cavity;
     use std::fmt::Write as _;
-    let sol = fd_cavity::solve(n, re, Default::default()).with_context(|| format!("finite-difference solve at Re = {re}, n = {n}"))?;
+    let sol = fd_cavity::solve(n, re, Default::default())
+        .with_context(|| format!("finite-difference solve at Re = {re}, n = {n}"))?;
     // Grid study n/4, n/2, n when those grids are valid (even, >= 8).
-    let grids: Vec<usize> = [n / 4, n / 2].into_iter().filter(|&g| g >= 8 && g % 2 == 0 && g * (n / g) == n).collect();
+    let grids: Vec<usize> = [n / 4, n / 2]
+        .into_iter()
+        .filter(|&g| g >= 8 && g % 2 == 0 && g * (n / g) == n)
+        .collect();
     let mut studies = Vec::new();
     for &g in &grids {
         studies.push(fd_cavity::solve(g, re, Default::default())?);
@@ -140,8 +171,14 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
         }
         s
     };
-    std::fs::write(p.join("centerline_u.csv"), csv(sol.u_centerline(), "y", "u"))?;
-    std::fs::write(p.join("centerline_v.csv"), csv(sol.v_centerline(), "x", "v"))?;
+    std::fs::write(
+        p.join("centerline_u.csv"),
+        csv(sol.u_centerline(), "y", "u"),
+    )?;
+    std::fs::write(
+        p.join("centerline_v.csv"),
+        csv(sol.v_centerline(), "x", "v"),
+    )?;
     let mut hist = String::from("iteration,re,residual\n");
     for (k, (r, res)) in sol.residuals.iter().enumerate() {
         let _ = writeln!(hist, "{k},{r},{res:e}");
@@ -149,7 +186,13 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
     std::fs::write(p.join("newton_residuals.csv"), hist)?;
     let study = fd_cavity::cache::GridStudy {
         re,
-        grids: studies.into_iter().map(|solution| fd_cavity::cache::GridResult { solution, peak_rss_mib: None }).collect(),
+        grids: studies
+            .into_iter()
+            .map(|solution| fd_cavity::cache::GridResult {
+                solution,
+                peak_rss_mib: None,
+            })
+            .collect(),
     };
     let mut conv = String::from("n,u_rms_change,v_rms_change,order_u,order_v\n");
     let (ou, ov) = (study.observed_orders(0), study.observed_orders(1));
@@ -159,12 +202,28 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
                 String::new()
             } else {
                 let (a, b) = (study.line_on_coarse(k - 1, w), study.line_on_coarse(k, w));
-                let d = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
+                let d = (a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
+                    / a.len() as f64)
+                    .sqrt();
                 format!("{d:e}")
             }
         };
-        let ord = |o: &Vec<f64>| if k >= 2 { format!("{}", o[k - 2]) } else { String::new() };
-        let _ = writeln!(conv, "{},{},{},{},{}", g.solution.n, ch(0), ch(1), ord(&ou), ord(&ov));
+        let ord = |o: &Vec<f64>| {
+            if k >= 2 {
+                format!("{}", o[k - 2])
+            } else {
+                String::new()
+            }
+        };
+        let _ = writeln!(
+            conv,
+            "{},{},{},{},{}",
+            g.solution.n,
+            ch(0),
+            ch(1),
+            ord(&ou),
+            ord(&ov)
+        );
     }
     std::fs::write(p.join("grid_convergence.csv"), conv)?;
     let (x, y, psi) = sol.primary_vortex();
@@ -178,7 +237,10 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
         "re": re, "n": n, "seconds": sol.seconds, "newton_iterations": sol.residuals.len() - 1,
         "vortex": {"x": x, "y": y, "psi": psi}, "deviation_from_ghia": ghia,
     });
-    std::fs::write(p.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")?;
+    std::fs::write(
+        p.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
     let dir = stage.commit()?;
     println!("FD cavity Re = {re}, n = {n}: {:.2} s, {} Newton iterations, vortex ({x:.4}, {y:.4}) psi = {psi:.6}; deviation from Ghia: {ghia}; written to {}", sol.seconds, sol.residuals.len() - 1, dir.display());
     Ok(())
@@ -190,12 +252,21 @@ fn cmd_reference_report() -> Result<()> {
     let pb = ProgressBar::new(5);
     for re in [0.0, 1.0, 100.0, 400.0, 1000.0] {
         pb.set_message(format!("Re = {re}"));
-        cases.push(sphbench::study::reference::run_case(re, &grids).with_context(|| format!("grid study at Re = {re}"))?);
+        cases.push(
+            sphbench::study::reference::run_case(re, &grids)
+                .with_context(|| format!("grid study at Re = {re}"))?,
+        );
         pb.inc(1);
     }
     pb.finish_and_clear();
     let rev = sphbench::output::git_revision();
-    sphbench::report::reference_md::write(std::path::Path::new("reports"), &cases, "cargo run --release -- reference --report", &rev, &sphbench::output::environment())?;
+    sphbench::report::reference_md::write(
+        std::path::Path::new("reports"),
+        &cases,
+        "cargo run --release -- reference --report",
+        &rev,
+        &sphbench::output::environment(),
+    )?;
     println!("wrote reports/reference.md and the caches reference_data/fd_cavity_re1.csv, fd_cavity_re100.csv");
     Ok(())
 }
@@ -204,18 +275,34 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
     use sphbench::study::convergence::{run_study, table, write_csv, StudySpec};
     let names: Vec<String> = match names {
         Some(n) => n,
-        None => variant::all_paths().iter().map(|p| p.to_string_lossy().into_owned()).collect(),
+        None => variant::all_paths()
+            .iter()
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect(),
     };
-    anyhow::ensure!(!names.is_empty(), "no variants given and none found in variants/");
+    anyhow::ensure!(
+        !names.is_empty(),
+        "no variants given and none found in variants/"
+    );
     let variants = names
         .iter()
         .map(|n| variant::load(n).with_context(|| format!("loading variant '{n}'")))
         .collect::<Result<Vec<_>>>()?;
     // Fetch (or build) the FD references first, so a missing cache fails before any SPH run.
-    let fd100 = sphbench::reference::fd_cavity::cached_reference(100.0).context("finite-difference reference at Re = 100")?;
-    sphbench::reference::fd_cavity::cached_reference(1.0).context("finite-difference reference at Re = 1")?;
-    let resolutions = if quick { StudySpec::quick_resolutions() } else { StudySpec::full_resolutions() };
-    let spec = StudySpec { scenes: Scene::ALL.to_vec(), variants, resolutions };
+    let fd100 = sphbench::reference::fd_cavity::cached_reference(100.0)
+        .context("finite-difference reference at Re = 100")?;
+    sphbench::reference::fd_cavity::cached_reference(1.0)
+        .context("finite-difference reference at Re = 1")?;
+    let resolutions = if quick {
+        StudySpec::quick_resolutions()
+    } else {
+        StudySpec::full_resolutions()
+    };
+    let spec = StudySpec {
+        scenes: Scene::ALL.to_vec(),
+        variants,
+        resolutions,
+    };
     let bar = progress_bar("run".into());
     bar.set_length(spec.len() as u64 * 1000);
     let t0 = std::time::Instant::now();
@@ -237,23 +324,56 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
     write_csv(&mut df, &out.join("convergence.csv")).context("writing convergence.csv")?;
     let fd_vs_ghia = fd100.map(|fd| {
         let rms = |pts: Vec<sphbench::reference::ghia::RefPoint>, f: &dyn Fn(f64) -> f64| {
-            let d: Vec<f64> = pts.iter().filter(|p| p.in_norm).map(|p| f(p.s) - p.value).collect();
+            let d: Vec<f64> = pts
+                .iter()
+                .filter(|p| p.in_norm)
+                .map(|p| f(p.s) - p.value)
+                .collect();
             (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
         };
         (
-            rms(sphbench::reference::ghia::u_vertical(100).unwrap_or_default(), &|y| fd.u_at(y)),
-            rms(sphbench::reference::ghia::v_horizontal(100).unwrap_or_default(), &|x| fd.v_at(x)),
+            rms(
+                sphbench::reference::ghia::u_vertical(100).unwrap_or_default(),
+                &|y| fd.u_at(y),
+            ),
+            rms(
+                sphbench::reference::ghia::v_horizontal(100).unwrap_or_default(),
+                &|x| fd.v_at(x),
+            ),
         )
     });
-    let command = format!("cargo run --release -- convergence{}", if quick { " --quick" } else { "" });
-    let paper = spec.variants.iter().find(|v| v.name == "paper").unwrap_or(&spec.variants[0]);
+    let command = format!(
+        "cargo run --release -- convergence{}",
+        if quick { " --quick" } else { "" }
+    );
+    let paper = spec
+        .variants
+        .iter()
+        .find(|v| v.name == "paper")
+        .unwrap_or(&spec.variants[0]);
     let balances = [Scene::CavityRe1, Scene::CavityRe100]
         .into_iter()
         .map(|s| Ok((s, sphbench::run::initial_balance(s, paper, 40)?)))
         .collect::<Result<Vec<_>>>()?;
-    sphbench::report::markdown::write(out, &runs, &balances, fd_vs_ghia, &command, &sphbench::output::environment()).context("writing convergence.md")?;
-    let failed = runs.iter().filter(|r| r.termination.label() == "failed").count();
-    println!("{} runs ({failed} failed) in {:.0} s; wrote {}/convergence.md and convergence.csv", runs.len(), t0.elapsed().as_secs_f64(), out.display());
+    sphbench::report::markdown::write(
+        out,
+        &runs,
+        &balances,
+        fd_vs_ghia,
+        &command,
+        &sphbench::output::environment(),
+    )
+    .context("writing convergence.md")?;
+    let failed = runs
+        .iter()
+        .filter(|r| r.termination.label() == "failed")
+        .count();
+    println!(
+        "{} runs ({failed} failed) in {:.0} s; wrote {}/convergence.md and convergence.csv",
+        runs.len(),
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
     Ok(())
 }
 
@@ -281,9 +401,19 @@ fn cmd_list() -> Result<()> {
 fn main() {
     let cli = Cli::parse();
     let r = match cli.command {
-        Command::Run { scene, variant, nx, re, out } => cmd_run(scene, &variant, nx, re, out),
+        Command::Run {
+            scene,
+            variant,
+            nx,
+            re,
+            out,
+        } => cmd_run(scene, &variant, nx, re, out),
         Command::List => cmd_list(),
-        Command::Convergence { quick, variants, out } => cmd_convergence(quick, variants, &out),
+        Command::Convergence {
+            quick,
+            variants,
+            out,
+        } => cmd_convergence(quick, variants, &out),
         Command::Reference { re, n, out, report } => {
             if report {
                 cmd_reference_report()

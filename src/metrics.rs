@@ -14,7 +14,11 @@ pub struct ProfileRow {
 
 /// Root mean square of (value − reference) over the rows that count; None without reference.
 pub fn profile_rms(rows: &[ProfileRow]) -> Option<f64> {
-    let d: Vec<f64> = rows.iter().filter(|r| r.in_norm).map(|r| Some(r.value - r.reference?)).collect::<Option<_>>()?;
+    let d: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.in_norm)
+        .map(|r| Some(r.value - r.reference?))
+        .collect::<Option<_>>()?;
     (!d.is_empty()).then(|| (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt())
 }
 
@@ -39,9 +43,24 @@ mod tests {
     #[test]
     fn norms_skip_walls_and_orders_are_exact_for_power_laws() {
         let rows = [
-            ProfileRow { s: 0.0, value: 5.0, reference: Some(0.0), in_norm: false },
-            ProfileRow { s: 0.5, value: 1.0, reference: Some(0.0), in_norm: true },
-            ProfileRow { s: 0.7, value: -1.0, reference: Some(0.0), in_norm: true },
+            ProfileRow {
+                s: 0.0,
+                value: 5.0,
+                reference: Some(0.0),
+                in_norm: false,
+            },
+            ProfileRow {
+                s: 0.5,
+                value: 1.0,
+                reference: Some(0.0),
+                in_norm: true,
+            },
+            ProfileRow {
+                s: 0.7,
+                value: -1.0,
+                reference: Some(0.0),
+                in_norm: true,
+            },
         ];
         assert_eq!(profile_rms(&rows), Some(1.0));
         assert_eq!(profile_max(&rows), Some(1.0));

@@ -44,7 +44,10 @@ impl CellGrid {
         let cx = ((x - self.x0) * self.inv_cell).floor();
         let cy = ((y - self.y0) * self.inv_cell).floor();
         // `as usize` saturates negatives and NaN to 0.
-        ((cx as usize).min(self.nx - 1), (cy as usize).min(self.ny - 1))
+        (
+            (cx as usize).min(self.nx - 1),
+            (cy as usize).min(self.ny - 1),
+        )
     }
 
     /// Sorts the points into cells (counting sort; stable, so equal cells keep input order).

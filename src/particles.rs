@@ -31,7 +31,14 @@ impl Fluid {
     /// Re-sorts every array by the grid's cell order (the grid must be built on x, y).
     pub fn sort_by(&mut self, grid: &CellGrid, f64_scratch: &mut Vec<f64>) {
         let o = grid.order();
-        for a in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.rho, &mut self.p] {
+        for a in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.u,
+            &mut self.v,
+            &mut self.rho,
+            &mut self.p,
+        ] {
             permute(a, o, f64_scratch);
         }
         let mut s3 = Vec::with_capacity(o.len());
@@ -69,7 +76,16 @@ impl Walls {
     pub fn sort_by(&mut self, grid: &CellGrid) {
         let o = grid.order();
         let mut s = Vec::new();
-        for a in [&mut self.x, &mut self.y, &mut self.u, &mut self.v, &mut self.uc, &mut self.vc, &mut self.rho, &mut self.p] {
+        for a in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.u,
+            &mut self.v,
+            &mut self.uc,
+            &mut self.vc,
+            &mut self.rho,
+            &mut self.p,
+        ] {
             permute(a, o, &mut s);
         }
     }

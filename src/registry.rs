@@ -14,8 +14,14 @@ pub enum Family {
 }
 
 impl Family {
-    pub const ALL: [Family; 6] =
-        [Family::Kernel, Family::Density, Family::Viscosity, Family::Wall, Family::Eos, Family::Integrator];
+    pub const ALL: [Family; 6] = [
+        Family::Kernel,
+        Family::Density,
+        Family::Viscosity,
+        Family::Wall,
+        Family::Eos,
+        Family::Integrator,
+    ];
 
     pub fn key(self) -> &'static str {
         match self {
@@ -38,26 +44,105 @@ pub struct Component {
 }
 
 pub static COMPONENTS: &[Component] = &[
-    Component { family: Family::Kernel, name: "cubic", summary: "cubic B-spline M4, support 2h, sigma = 10/(7 pi)", citation: "Monaghan & Lattanzio 1985" },
-    Component { family: Family::Kernel, name: "quintic", summary: "quintic B-spline M6, support 3h, sigma = 7/(478 pi)", citation: "Morris, Fox & Zhu 1997" },
-    Component { family: Family::Kernel, name: "wendland-c2", summary: "Wendland C2, support 2h, sigma = 7/(4 pi)", citation: "Wendland 1995; Dehnen & Aly 2012" },
-    Component { family: Family::Kernel, name: "wendland-c4", summary: "Wendland C4, support 2h, sigma = 9/(4 pi)", citation: "Wendland 1995; Dehnen & Aly 2012" },
-    Component { family: Family::Kernel, name: "gaussian", summary: "Gaussian truncated at 3h, renormalised", citation: "Gingold & Monaghan 1977" },
-    Component { family: Family::Density, name: "continuity", summary: "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)", citation: "Monaghan 1992; Morris et al. 1997" },
-    Component { family: Family::Density, name: "summation", summary: "rho = sum m_b W_ab, wall particles included", citation: "Monaghan 1992" },
-    Component { family: Family::Viscosity, name: "morris", summary: "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu", citation: "Morris, Fox & Zhu 1997" },
-    Component { family: Family::Viscosity, name: "monaghan", summary: "laminar projected operator, 2(d+2) nu (v.r)/(r^2+eta^2) grad W", citation: "Monaghan 2005; Sun et al. 2017" },
-    Component { family: Family::Wall, name: "lennard-jones", summary: "one row of wall particles at dx/2 in every sum, LJ repulsion for r < r0", citation: "Monaghan 1994; Liu & Liu 2003" },
-    Component { family: Family::Eos, name: "morris", summary: "P = c^2 rho (paper eq. 3)", citation: "Morris, Fox & Zhu 1997" },
-    Component { family: Family::Eos, name: "linear", summary: "P = c^2 (rho - rho0) + background c^2 rho0", citation: "Adami, Hu & Adams 2013" },
-    Component { family: Family::Eos, name: "tait", summary: "P = rho0 c^2/7 ((rho/rho0)^7 - 1) + background c^2 rho0", citation: "Cole 1948; Monaghan 1994" },
-    Component { family: Family::Integrator, name: "kdk", summary: "kick-drift-kick (velocity Verlet), one rate evaluation per step", citation: "Verlet 1967; PySPH TransportVelocityStep" },
-    Component { family: Family::Integrator, name: "symplectic-euler", summary: "semi-implicit Euler, first order", citation: "Hairer, Lubich & Wanner 2006" },
+    Component {
+        family: Family::Kernel,
+        name: "cubic",
+        summary: "cubic B-spline M4, support 2h, sigma = 10/(7 pi)",
+        citation: "Monaghan & Lattanzio 1985",
+    },
+    Component {
+        family: Family::Kernel,
+        name: "quintic",
+        summary: "quintic B-spline M6, support 3h, sigma = 7/(478 pi)",
+        citation: "Morris, Fox & Zhu 1997",
+    },
+    Component {
+        family: Family::Kernel,
+        name: "wendland-c2",
+        summary: "Wendland C2, support 2h, sigma = 7/(4 pi)",
+        citation: "Wendland 1995; Dehnen & Aly 2012",
+    },
+    Component {
+        family: Family::Kernel,
+        name: "wendland-c4",
+        summary: "Wendland C4, support 2h, sigma = 9/(4 pi)",
+        citation: "Wendland 1995; Dehnen & Aly 2012",
+    },
+    Component {
+        family: Family::Kernel,
+        name: "gaussian",
+        summary: "Gaussian truncated at 3h, renormalised",
+        citation: "Gingold & Monaghan 1977",
+    },
+    Component {
+        family: Family::Density,
+        name: "continuity",
+        summary: "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)",
+        citation: "Monaghan 1992; Morris et al. 1997",
+    },
+    Component {
+        family: Family::Density,
+        name: "summation",
+        summary: "rho = sum m_b W_ab, wall particles included",
+        citation: "Monaghan 1992",
+    },
+    Component {
+        family: Family::Viscosity,
+        name: "morris",
+        summary: "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu",
+        citation: "Morris, Fox & Zhu 1997",
+    },
+    Component {
+        family: Family::Viscosity,
+        name: "monaghan",
+        summary: "laminar projected operator, 2(d+2) nu (v.r)/(r^2+eta^2) grad W",
+        citation: "Monaghan 2005; Sun et al. 2017",
+    },
+    Component {
+        family: Family::Wall,
+        name: "lennard-jones",
+        summary: "one row of wall particles at dx/2 in every sum, LJ repulsion for r < r0",
+        citation: "Monaghan 1994; Liu & Liu 2003",
+    },
+    Component {
+        family: Family::Eos,
+        name: "morris",
+        summary: "P = c^2 rho (paper eq. 3)",
+        citation: "Morris, Fox & Zhu 1997",
+    },
+    Component {
+        family: Family::Eos,
+        name: "linear",
+        summary: "P = c^2 (rho - rho0) + background c^2 rho0",
+        citation: "Adami, Hu & Adams 2013",
+    },
+    Component {
+        family: Family::Eos,
+        name: "tait",
+        summary: "P = rho0 c^2/7 ((rho/rho0)^7 - 1) + background c^2 rho0",
+        citation: "Cole 1948; Monaghan 1994",
+    },
+    Component {
+        family: Family::Integrator,
+        name: "kdk",
+        summary: "kick-drift-kick (velocity Verlet), one rate evaluation per step",
+        citation: "Verlet 1967; PySPH TransportVelocityStep",
+    },
+    Component {
+        family: Family::Integrator,
+        name: "symplectic-euler",
+        summary: "semi-implicit Euler, first order",
+        citation: "Hairer, Lubich & Wanner 2006",
+    },
 ];
 
 /// Names of a family, in registry order.
 pub fn names(family: Family) -> Vec<&'static str> {
-    COMPONENTS.iter().filter(|c| c.family == family).map(|c| c.name).collect()
+    COMPONENTS
+        .iter()
+        .filter(|c| c.family == family)
+        .map(|c| c.name)
+        .collect()
 }
 
 /// Checks `name` against the family; an unknown name is answered with the allowed ones and
@@ -93,7 +178,9 @@ fn levenshtein(a: &str, b: &str) -> usize {
     for (i, ca) in a.chars().enumerate() {
         let mut cur = vec![i + 1; b.len() + 1];
         for (j, &cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+            cur[j + 1] = (prev[j] + usize::from(ca != cb))
+                .min(prev[j + 1] + 1)
+                .min(cur[j] + 1);
         }
         prev = cur;
     }
@@ -106,10 +193,18 @@ mod tests {
 
     #[test]
     fn misspelt_name_gets_nearest_match() {
-        let e = lookup(Family::Kernel, "wendland-c3").unwrap_err().to_string();
-        assert!(e.contains("did you mean 'wendland-c2'") || e.contains("did you mean 'wendland-c4'"), "{e}");
+        let e = lookup(Family::Kernel, "wendland-c3")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("did you mean 'wendland-c2'") || e.contains("did you mean 'wendland-c4'"),
+            "{e}"
+        );
         let e = lookup(Family::Viscosity, "moris").unwrap_err().to_string();
-        assert!(e.contains("did you mean 'morris'") && e.contains("allowed: morris, monaghan"), "{e}");
+        assert!(
+            e.contains("did you mean 'morris'") && e.contains("allowed: morris, monaghan"),
+            "{e}"
+        );
         assert!(lookup(Family::Kernel, "cubic").is_ok());
     }
 }

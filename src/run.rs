@@ -123,7 +123,12 @@ pub fn run(req: &RunRequest, observer: &mut dyn FnMut(Progress)) -> Result<RunRe
 }
 
 /// The one match over the variant's families.
-fn dispatch(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+fn dispatch(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     match v.kernel {
         KernelKind::Cubic => with_kernel::<CubicSpline>(cfg, v, hdx, obs),
         KernelKind::Quintic => with_kernel::<QuinticSpline>(cfg, v, hdx, obs),
@@ -133,14 +138,24 @@ fn dispatch(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progre
     }
 }
 
-fn with_kernel<K: Kernel>(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+fn with_kernel<K: Kernel>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     match v.density {
         DensityKind::Continuity => with_density::<K, Continuity>(cfg, v, hdx, obs),
         DensityKind::Summation => with_density::<K, Summation>(cfg, v, hdx, obs),
     }
 }
 
-fn with_density<K: Kernel, D: DensityForm>(cfg: &SceneConfig, v: &Variant, hdx: f64, obs: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+fn with_density<K: Kernel, D: DensityForm>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     match v.viscosity {
         ViscosityKind::Morris => with_viscosity::<K, D, Morris>(cfg, v, hdx, obs),
         ViscosityKind::Monaghan => with_viscosity::<K, D, MonaghanLaminar>(cfg, v, hdx, obs),
@@ -154,7 +169,11 @@ fn with_viscosity<K: Kernel, D: DensityForm, V: Viscosity>(
     obs: &mut dyn FnMut(Progress),
 ) -> Result<RunResult> {
     if cfg.scene == Scene::StokesMms {
-        let force = MmsForce { nu: cfg.nu, amplitude: cfg.mms_amplitude, length: cfg.length };
+        let force = MmsForce {
+            nu: cfg.nu,
+            amplitude: cfg.mms_amplitude,
+            length: cfg.length,
+        };
         simulate::<K, D, V, MmsForce>(cfg, v, hdx, force, obs)
     } else {
         simulate::<K, D, V, NoForce>(cfg, v, hdx, NoForce, obs)
@@ -162,7 +181,10 @@ fn with_viscosity<K: Kernel, D: DensityForm, V: Viscosity>(
 }
 
 fn norm(a: &[[f64; 2]]) -> f64 {
-    a.iter().map(|p| p[0] * p[0] + p[1] * p[1]).sum::<f64>().sqrt()
+    a.iter()
+        .map(|p| p[0] * p[0] + p[1] * p[1])
+        .sum::<f64>()
+        .sqrt()
 }
 
 fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
@@ -177,7 +199,12 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     let c2 = cfg.sound_speed2(v.delta);
     let dt = cfg.time_step(h, c2);
     let WallKind::LennardJones(lj) = &v.wall;
-    let wall = LennardJones::new(lj.d_over_umax2 * cfg.u_scale * cfg.u_scale, lj.r0_over_dx * cfg.dx, lj.n1, lj.n2);
+    let wall = LennardJones::new(
+        lj.d_over_umax2 * cfg.u_scale * cfg.u_scale,
+        lj.r0_over_dx * cfg.dx,
+        lj.n1,
+        lj.n2,
+    );
     let params = Params {
         h,
         rho0: cfg.rho0,
@@ -190,7 +217,13 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
         density_bound: v.density_bound,
     };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
-    let mut sim = Sim::<K, D, V, LennardJones, F>::new(params, cfg.fluid(), cfg.walls(p0, v.wall_continuity), wall, body);
+    let mut sim = Sim::<K, D, V, LennardJones, F>::new(
+        params,
+        cfg.fluid(),
+        cfg.walls(p0, v.wall_continuity),
+        wall,
+        body,
+    );
     let rule = cfg.steady;
     let steps_per_window = (rule.window / dt).ceil().max(1.0) as u64;
     let probes = cfg.probes();
@@ -204,11 +237,20 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
         }
         let now = sim.sample_velocity(&probes);
         if let Some(prev) = &previous {
-            let diff: Vec<[f64; 2]> = now.iter().zip(prev).map(|(a, b)| [a[0] - b[0], a[1] - b[1]]).collect();
+            let diff: Vec<[f64; 2]> = now
+                .iter()
+                .zip(prev)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+                .collect();
             residual = Some(norm(&diff) / norm(&now).max(f64::MIN_POSITIVE));
         }
         previous = Some(now);
-        obs(Progress { step: sim.step, time: sim.time, t_max: rule.t_max, residual });
+        obs(Progress {
+            step: sim.step,
+            time: sim.time,
+            t_max: rule.t_max,
+            residual,
+        });
         if residual.is_some_and(|r| r < rule.tol) {
             break Termination::Steady;
         }
@@ -218,11 +260,21 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     };
     let wall_seconds = t0.elapsed().as_secs_f64();
     let failed = matches!(termination, Termination::Failed { .. });
-    let (reference, errors, u_line, v_line) = if failed { (String::new(), Errors::default(), vec![], vec![]) } else { evaluate(cfg, &sim)? };
+    let (reference, errors, u_line, v_line) = if failed {
+        (String::new(), Errors::default(), vec![], vec![])
+    } else {
+        evaluate(cfg, &sim)?
+    };
     let (l, u0) = (cfg.length, cfg.u_scale);
     let f = &sim.fluid;
-    let field = (0..f.len()).map(|i| [f.x[i] / l, f.y[i] / l, f.u[i] / u0, f.v[i] / u0]).collect();
-    let time_unit = if cfg.scene == Scene::StokesMms { l * l / cfg.nu } else { l / u0 };
+    let field = (0..f.len())
+        .map(|i| [f.x[i] / l, f.y[i] / l, f.u[i] / u0, f.v[i] / u0])
+        .collect();
+    let time_unit = if cfg.scene == Scene::StokesMms {
+        l * l / cfg.nu
+    } else {
+        l / u0
+    };
     Ok(RunResult {
         scene: cfg.scene,
         variant: v.name.clone(),
@@ -269,8 +321,21 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBa
     let h = hdx * cfg.dx;
     let c2 = cfg.sound_speed2(v.delta);
     let WallKind::LennardJones(lj) = &v.wall;
-    let (d, r0) = (lj.d_over_umax2 * cfg.u_scale * cfg.u_scale, lj.r0_over_dx * cfg.dx);
-    let params = Params { h, rho0: cfg.rho0, c2, nu: cfg.nu, dt: 1.0, eos: v.eos, integrator: v.integrator, length: cfg.length, density_bound: 1.0 };
+    let (d, r0) = (
+        lj.d_over_umax2 * cfg.u_scale * cfg.u_scale,
+        lj.r0_over_dx * cfg.dx,
+    );
+    let params = Params {
+        h,
+        rho0: cfg.rho0,
+        c2,
+        nu: cfg.nu,
+        dt: 1.0,
+        eos: v.eos,
+        integrator: v.integrator,
+        length: cfg.length,
+        density_bound: 1.0,
+    };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
     // Cubic/continuity/Morris: at rest the kernel is what matters for this diagnostic.
     let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(
@@ -286,7 +351,11 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBa
         .map(|i| (i, f.rate[i][0].hypot(f.rate[i][1])))
         .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
     let unit = c2 / cfg.dx;
-    Ok(InitialBalance { max_accel: a / unit, at: [f.x[k] / cfg.length, f.y[k] / cfg.length], lj_scale: d / r0 / unit })
+    Ok(InitialBalance {
+        max_accel: a / unit,
+        at: [f.x[k] / cfg.length, f.y[k] / cfg.length],
+        lj_scale: d / r0 / unit,
+    })
 }
 
 /// Samples the SPH velocity (non-dimensional) at the points of a line.
@@ -297,7 +366,16 @@ fn sample_line<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     vertical: bool,
 ) -> Vec<ProfileRow> {
     let l = cfg.length;
-    let xy: Vec<[f64; 2]> = points.iter().map(|p| if vertical { [0.5 * l, p.s * l] } else { [p.s * l, 0.5 * l] }).collect();
+    let xy: Vec<[f64; 2]> = points
+        .iter()
+        .map(|p| {
+            if vertical {
+                [0.5 * l, p.s * l]
+            } else {
+                [p.s * l, 0.5 * l]
+            }
+        })
+        .collect();
     let vel = sim.sample_velocity(&xy);
     points
         .iter()
@@ -326,8 +404,16 @@ fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
                 (0..=n)
                     .map(|k| {
                         let s = k as f64 / n as f64;
-                        let value = if vertical { analytic::mms_velocity(0.5, s)[0] } else { analytic::mms_velocity(s, 0.5)[1] } / a;
-                        RefPoint { s, value, in_norm: k != 0 && k != n }
+                        let value = if vertical {
+                            analytic::mms_velocity(0.5, s)[0]
+                        } else {
+                            analytic::mms_velocity(s, 0.5)[1]
+                        } / a;
+                        RefPoint {
+                            s,
+                            value,
+                            in_norm: k != 0 && k != n,
+                        }
                     })
                     .collect()
             };
@@ -341,7 +427,11 @@ fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
                 })
                 .sum();
             errors.field_rms = Some((sq / f.len() as f64).sqrt() / cfg.u_scale);
-            (pts(true), pts(false), "exact manufactured solution".to_string())
+            (
+                pts(true),
+                pts(false),
+                "exact manufactured solution".to_string(),
+            )
         }
         scene => match cavity_reference(scene)? {
             Some(r) => (r.u, r.v, r.source),
@@ -355,7 +445,12 @@ fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     if cfg.scene == Scene::CavityRe100 {
         if let Some(fd) = fd_cavity::cached_reference(100.0)? {
             let swap = |rows: &[ProfileRow], f: &dyn Fn(f64) -> f64| -> Vec<ProfileRow> {
-                rows.iter().map(|r| ProfileRow { reference: Some(f(r.s)), ..*r }).collect()
+                rows.iter()
+                    .map(|r| ProfileRow {
+                        reference: Some(f(r.s)),
+                        ..*r
+                    })
+                    .collect()
             };
             errors.u_rms_fd = profile_rms(&swap(&u_line, &|y| fd.u_at(y)));
             errors.v_rms_fd = profile_rms(&swap(&v_line, &|x| fd.v_at(x)));

@@ -131,24 +131,28 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         let (fgrid, wgrid) = (&self.fgrid, &self.wgrid);
         let mut rho = std::mem::take(&mut self.scratch);
         rho.resize(f.len(), 0.0);
-        rho.par_iter_mut().enumerate().with_min_len(64).for_each(|(a, out)| {
-            let (xa, ya) = (f.x[a], f.y[a]);
-            let mut s = f.mass * k.w(0.0);
-            for (grid, xs, ys, m, skip) in
-                [(fgrid, &f.x, &f.y, f.mass, a), (wgrid, &w.x, &w.y, w.mass, usize::MAX)]
-            {
-                for b in grid.block_ranges(xa, ya).into_iter().flatten() {
-                    if b == skip {
-                        continue;
-                    }
-                    let r2 = (xa - xs[b]).powi(2) + (ya - ys[b]).powi(2);
-                    if r2 < k.support2 {
-                        s += m * k.w(r2.sqrt());
+        rho.par_iter_mut()
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(a, out)| {
+                let (xa, ya) = (f.x[a], f.y[a]);
+                let mut s = f.mass * k.w(0.0);
+                for (grid, xs, ys, m, skip) in [
+                    (fgrid, &f.x, &f.y, f.mass, a),
+                    (wgrid, &w.x, &w.y, w.mass, usize::MAX),
+                ] {
+                    for b in grid.block_ranges(xa, ya).into_iter().flatten() {
+                        if b == skip {
+                            continue;
+                        }
+                        let r2 = (xa - xs[b]).powi(2) + (ya - ys[b]).powi(2);
+                        if r2 < k.support2 {
+                            s += m * k.w(r2.sqrt());
+                        }
                     }
                 }
-            }
-            *out = s;
-        });
+                *out = s;
+            });
         self.scratch = std::mem::replace(&mut self.fluid.rho, rho);
     }
 
@@ -169,54 +173,81 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         let (f, w) = (&self.fluid, &self.walls);
         let (fgrid, wgrid) = (&self.fgrid, &self.wgrid);
         let (wf, body) = (self.wall_force, self.body);
-        rate.par_iter_mut().enumerate().with_min_len(64).for_each(|(a, out)| {
-            let (xa, ya, ua, va, ra) = (f.x[a], f.y[a], f.u[a], f.v[a], f.rho[a]);
-            let pa = f.p[a] / (ra * ra);
-            let mut acc = [0.0f64; 2];
-            let mut drho = 0.0f64;
-            // One closure body for fluid and wall neighbours: the loop is the same, only the
-            // arrays differ (and the wall force, added below for walls only).
-            // (b_uc, b_vc): the velocity b contributes to the continuity sum.
-            let mut gather = |grid: &CellGrid, b_x: &[f64], b_y: &[f64], b_u: &[f64], b_v: &[f64],
-                              b_uc: &[f64], b_vc: &[f64], b_r: &[f64], b_p: &[f64], mb: f64, skip: usize,
-                              wall: bool| {
-                for b in grid.block_ranges(xa, ya).into_iter().flatten() {
-                    let rab = [xa - b_x[b], ya - b_y[b]];
-                    let r2 = rab[0] * rab[0] + rab[1] * rab[1];
-                    if r2 >= k.support2 || b == skip {
-                        continue;
+        rate.par_iter_mut()
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(a, out)| {
+                let (xa, ya, ua, va, ra) = (f.x[a], f.y[a], f.u[a], f.v[a], f.rho[a]);
+                let pa = f.p[a] / (ra * ra);
+                let mut acc = [0.0f64; 2];
+                let mut drho = 0.0f64;
+                // One closure body for fluid and wall neighbours: the loop is the same, only the
+                // arrays differ (and the wall force, added below for walls only).
+                // (b_uc, b_vc): the velocity b contributes to the continuity sum.
+                let mut gather = |grid: &CellGrid,
+                                  b_x: &[f64],
+                                  b_y: &[f64],
+                                  b_u: &[f64],
+                                  b_v: &[f64],
+                                  b_uc: &[f64],
+                                  b_vc: &[f64],
+                                  b_r: &[f64],
+                                  b_p: &[f64],
+                                  mb: f64,
+                                  skip: usize,
+                                  wall: bool| {
+                    for b in grid.block_ranges(xa, ya).into_iter().flatten() {
+                        let rab = [xa - b_x[b], ya - b_y[b]];
+                        let r2 = rab[0] * rab[0] + rab[1] * rab[1];
+                        if r2 >= k.support2 || b == skip {
+                            continue;
+                        }
+                        if wall {
+                            let fw = wf.accel(rab, r2);
+                            acc[0] += fw[0];
+                            acc[1] += fw[1];
+                        }
+                        if r2 == 0.0 {
+                            continue;
+                        }
+                        let fab = k.f(r2.sqrt());
+                        let rb = b_r[b];
+                        let vab = [ua - b_u[b], va - b_v[b]];
+                        // −m_b (P_a/ρ_a² + P_b/ρ_b²) ∇_a W_ab, with ∇_a W_ab = F_ab r_ab.
+                        let pk = -mb * (pa + b_p[b] / (rb * rb)) * fab;
+                        let vis = V::pair(mb, nu, ra, rb, vab, rab, fab, r2, eta2);
+                        acc[0] += pk * rab[0] + vis[0];
+                        acc[1] += pk * rab[1] + vis[1];
+                        if !D::SUMMATION {
+                            let vc = [ua - b_uc[b], va - b_vc[b]];
+                            drho += mb * fab * (vc[0] * rab[0] + vc[1] * rab[1]);
+                        }
                     }
-                    if wall {
-                        let fw = wf.accel(rab, r2);
-                        acc[0] += fw[0];
-                        acc[1] += fw[1];
-                    }
-                    if r2 == 0.0 {
-                        continue;
-                    }
-                    let fab = k.f(r2.sqrt());
-                    let rb = b_r[b];
-                    let vab = [ua - b_u[b], va - b_v[b]];
-                    // −m_b (P_a/ρ_a² + P_b/ρ_b²) ∇_a W_ab, with ∇_a W_ab = F_ab r_ab.
-                    let pk = -mb * (pa + b_p[b] / (rb * rb)) * fab;
-                    let vis = V::pair(mb, nu, ra, rb, vab, rab, fab, r2, eta2);
-                    acc[0] += pk * rab[0] + vis[0];
-                    acc[1] += pk * rab[1] + vis[1];
-                    if !D::SUMMATION {
-                        let vc = [ua - b_uc[b], va - b_vc[b]];
-                        drho += mb * fab * (vc[0] * rab[0] + vc[1] * rab[1]);
-                    }
+                };
+                gather(
+                    fgrid, &f.x, &f.y, &f.u, &f.v, &f.u, &f.v, &f.rho, &f.p, f.mass, a, false,
+                );
+                gather(
+                    wgrid,
+                    &w.x,
+                    &w.y,
+                    &w.u,
+                    &w.v,
+                    &w.uc,
+                    &w.vc,
+                    &w.rho,
+                    &w.p,
+                    w.mass,
+                    usize::MAX,
+                    true,
+                );
+                if F::ACTIVE {
+                    let g = body.at(xa, ya);
+                    acc[0] += g[0];
+                    acc[1] += g[1];
                 }
-            };
-            gather(fgrid, &f.x, &f.y, &f.u, &f.v, &f.u, &f.v, &f.rho, &f.p, f.mass, a, false);
-            gather(wgrid, &w.x, &w.y, &w.u, &w.v, &w.uc, &w.vc, &w.rho, &w.p, w.mass, usize::MAX, true);
-            if F::ACTIVE {
-                let g = body.at(xa, ya);
-                acc[0] += g[0];
-                acc[1] += g[1];
-            }
-            *out = [acc[0], acc[1], drho];
-        });
+                *out = [acc[0], acc[1], drho];
+            });
         self.fluid.rate = rate;
         self.rates_fresh = true;
     }
@@ -269,22 +300,49 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
     /// Non-finite values, particles outside the box, density beyond the bound.
     pub fn check(&self) -> Result<(), Instability> {
         let f = &self.fluid;
-        let (l, rho0, bound) = (self.params.length, self.params.rho0, self.params.density_bound);
+        let (l, rho0, bound) = (
+            self.params.length,
+            self.params.rho0,
+            self.params.density_bound,
+        );
         let (step, time) = (self.step, self.time);
         for i in 0..f.len() {
             let particle = f.id[i];
-            for (q, val) in [("x", f.x[i]), ("y", f.y[i]), ("u", f.u[i]), ("v", f.v[i]), ("rho", f.rho[i])] {
+            for (q, val) in [
+                ("x", f.x[i]),
+                ("y", f.y[i]),
+                ("u", f.u[i]),
+                ("v", f.v[i]),
+                ("rho", f.rho[i]),
+            ] {
                 if !val.is_finite() {
-                    return Err(Instability::NonFinite { step, time, particle, quantity: q });
+                    return Err(Instability::NonFinite {
+                        step,
+                        time,
+                        particle,
+                        quantity: q,
+                    });
                 }
             }
             let (x, y) = (f.x[i], f.y[i]);
             if !(0.0..=l).contains(&x) || !(0.0..=l).contains(&y) {
-                return Err(Instability::LeftDomain { step, time, particle, x, y });
+                return Err(Instability::LeftDomain {
+                    step,
+                    time,
+                    particle,
+                    x,
+                    y,
+                });
             }
             let deviation = (f.rho[i] / rho0 - 1.0).abs();
             if deviation > bound {
-                return Err(Instability::Density { step, time, particle, deviation, bound });
+                return Err(Instability::Density {
+                    step,
+                    time,
+                    particle,
+                    deviation,
+                    bound,
+                });
             }
         }
         Ok(())
@@ -326,7 +384,10 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
     /// Total fluid momentum (for conservation tests).
     pub fn momentum(&self) -> [f64; 2] {
         let f = &self.fluid;
-        [f.u.iter().sum::<f64>() * f.mass, f.v.iter().sum::<f64>() * f.mass]
+        [
+            f.u.iter().sum::<f64>() * f.mass,
+            f.v.iter().sum::<f64>() * f.mass,
+        ]
     }
 }
 
@@ -344,10 +405,15 @@ mod tests {
         let (n, dx) = (12usize, 0.1);
         let mut s = 7u64;
         let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
-        let mut f = Fluid { mass: 1000.0 * dx * dx, ..Default::default() };
+        let mut f = Fluid {
+            mass: 1000.0 * dx * dx,
+            ..Default::default()
+        };
         for j in 0..n {
             for i in 0..n {
                 f.x.push(0.3 + (i as f64 + 0.3 * r()) * dx);
@@ -361,8 +427,8 @@ mod tests {
         f
     }
 
-    fn conserves<V: Viscosity>() {
-        let params = Params {
+    fn params() -> Params {
+        Params {
             h: 0.13,
             rho0: 1000.0,
             c2: 1.0,
@@ -372,9 +438,19 @@ mod tests {
             integrator: Integrator::KickDriftKick,
             length: 2.0,
             density_bound: 0.5,
-        };
+        }
+    }
+
+    fn conserves<V: Viscosity>() {
+        let params = params();
         let lj = LennardJones::new(1.0, 0.05, 12, 6);
-        let mut sim = Sim::<CubicSpline, Continuity, V, LennardJones, NoForce>::new(params, blob(), Walls::default(), lj, NoForce);
+        let mut sim = Sim::<CubicSpline, Continuity, V, LennardJones, NoForce>::new(
+            params,
+            blob(),
+            Walls::default(),
+            lj,
+            NoForce,
+        );
         let p0 = sim.momentum();
         for _ in 0..50 {
             sim.advance().unwrap();
@@ -382,7 +458,12 @@ mod tests {
         let p1 = sim.momentum();
         let scale = sim.fluid.mass * 0.01 * sim.fluid.len() as f64;
         for c in 0..2 {
-            assert!((p1[c] - p0[c]).abs() < 1e-12 * scale, "momentum {c}: {} -> {}", p0[c], p1[c]);
+            assert!(
+                (p1[c] - p0[c]).abs() < 1e-12 * scale,
+                "momentum {c}: {} -> {}",
+                p0[c],
+                p1[c]
+            );
         }
     }
 
@@ -395,10 +476,19 @@ mod tests {
     #[test]
     fn results_do_not_depend_on_thread_count() {
         let go = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             pool.install(|| {
-                let params = Params { h: 0.13, rho0: 1000.0, c2: 1.0, nu: 1e-3, dt: 1e-3, eos: Eos::Morris, integrator: Integrator::KickDriftKick, length: 2.0, density_bound: 0.5 };
-                let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(params, blob(), Walls::default(), LennardJones::new(1.0, 0.05, 12, 6), NoForce);
+                let params = params();
+                let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(
+                    params,
+                    blob(),
+                    Walls::default(),
+                    LennardJones::new(1.0, 0.05, 12, 6),
+                    NoForce,
+                );
                 for _ in 0..20 {
                     sim.advance().unwrap();
                 }

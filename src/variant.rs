@@ -63,7 +63,12 @@ pub struct LennardJonesSpec {
 
 impl Default for LennardJonesSpec {
     fn default() -> Self {
-        Self { n1: 12, n2: 6, r0_over_dx: 0.5, d_over_umax2: 1.0 }
+        Self {
+            n1: 12,
+            n2: 6,
+            r0_over_dx: 0.5,
+            d_over_umax2: 1.0,
+        }
     }
 }
 
@@ -124,7 +129,11 @@ fn positive(key: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(Error::InvalidValue { key: key.into(), value: v.to_string(), reason: "must be a finite number > 0".into() })
+        Err(Error::InvalidValue {
+            key: key.into(),
+            value: v.to_string(),
+            reason: "must be a finite number > 0".into(),
+        })
     }
 }
 
@@ -159,7 +168,11 @@ impl VariantSpec {
         let wall = WallKind::LennardJones(lj.clone());
         let background = self.background;
         if !background.is_finite() || background < 0.0 {
-            return Err(Error::InvalidValue { key: "background".into(), value: background.to_string(), reason: "must be >= 0".into() });
+            return Err(Error::InvalidValue {
+                key: "background".into(),
+                value: background.to_string(),
+                reason: "must be >= 0".into(),
+            });
         }
         let eos = match registry::lookup(Family::Eos, &self.eos)?.name {
             "morris" => Eos::Morris,
@@ -204,7 +217,10 @@ pub fn check_h_over_dx(v: &Variant, h_over_dx: f64) -> Result<()> {
         return Err(Error::InvalidValue {
             key: "lennard_jones.r0_over_dx".into(),
             value: lj.r0_over_dx.to_string(),
-            reason: format!("must be below the kernel support {} dx", v.kernel.support() * h_over_dx),
+            reason: format!(
+                "must be below the kernel support {} dx",
+                v.kernel.support() * h_over_dx
+            ),
         });
     }
     Ok(())
@@ -239,7 +255,10 @@ pub fn known_names() -> Vec<String> {
 
 /// Paths of every variant file, sorted by name.
 pub fn all_paths() -> Vec<PathBuf> {
-    known_names().iter().filter_map(|n| resolve(n).ok()).collect()
+    known_names()
+        .iter()
+        .filter_map(|n| resolve(n).ok())
+        .collect()
 }
 
 /// A path (anything with a `/` or ending in `.toml`) or a name in the search folders.
@@ -266,14 +285,20 @@ pub fn resolve(name_or_path: &str) -> Result<PathBuf> {
 /// Reads, parses and checks a variant by name or path.
 pub fn load(name_or_path: &str) -> Result<Variant> {
     let path = resolve(name_or_path)?;
-    let text = std::fs::read_to_string(&path).map_err(|source| Error::VariantIo { path: path.clone(), source })?;
-    let spec: VariantSpec = toml::from_str(&text)
-        .map_err(|e| Error::VariantParse { path: path.clone(), message: e.message().to_string() })?;
+    let text = std::fs::read_to_string(&path).map_err(|source| Error::VariantIo {
+        path: path.clone(),
+        source,
+    })?;
+    let spec: VariantSpec = toml::from_str(&text).map_err(|e| Error::VariantParse {
+        path: path.clone(),
+        message: e.message().to_string(),
+    })?;
     spec.check().map_err(|e| match e {
         // Name the file in every error about its content.
-        Error::UnknownComponent { .. } | Error::InvalidValue { .. } => {
-            Error::VariantParse { path: path.clone(), message: e.to_string() }
-        }
+        Error::UnknownComponent { .. } | Error::InvalidValue { .. } => Error::VariantParse {
+            path: path.clone(),
+            message: e.to_string(),
+        },
         other => other,
     })
 }

@@ -11,11 +11,16 @@ fn bin() -> PathBuf {
 }
 
 fn sphbench(args: &[&str], cwd: &Path) -> std::process::Output {
-    Command::new(bin()).args(args).current_dir(cwd).output().expect("spawn sphbench")
+    Command::new(bin())
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("spawn sphbench")
 }
 
 fn paper() -> sphbench::variant::Variant {
-    sphbench::variant::load(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).expect("paper variant")
+    sphbench::variant::load(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
+        .expect("paper variant")
 }
 
 /// Bad input: one-line error naming the bad value (and the allowed ones), non-zero exit, no
@@ -24,34 +29,136 @@ fn paper() -> sphbench::variant::Variant {
 fn bad_input_gives_one_line_errors_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    std::fs::write(d.join("typo.toml"), std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap().replace("kernel = \"cubic\"", "kernel = \"cubik\"")).unwrap();
-    std::fs::write(d.join("extra.toml"), std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap() + "\nbogus = 1\n").unwrap();
-    std::fs::write(d.join("hdx.toml"), std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap().replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3")).unwrap();
+    std::fs::write(
+        d.join("typo.toml"),
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
+            .unwrap()
+            .replace("kernel = \"cubic\"", "kernel = \"cubik\""),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("extra.toml"),
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
+            .unwrap()
+            + "\nbogus = 1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("hdx.toml"),
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
+            .unwrap()
+            .replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3"),
+    )
+    .unwrap();
     std::fs::write(d.join("broken.toml"), "name = \"x\"\nkernel = [").unwrap();
     let cases: &[(&[&str], &str)] = &[
-        (&["run", "--scene", "cavity-re1000", "--out", "o"], "cavity-re1"),
-        (&["run", "--scene", "stokes-mms", "--variant", "papr", "--out", "o"], "did you mean 'paper'"),
-        (&["run", "--scene", "stokes-mms", "--variant", "typo.toml", "--out", "o"], "did you mean 'cubic'"),
-        (&["run", "--scene", "stokes-mms", "--variant", "extra.toml", "--out", "o"], "bogus"),
-        (&["run", "--scene", "stokes-mms", "--variant", "hdx.toml", "--out", "o"], "h_over_dx"),
-        (&["run", "--scene", "stokes-mms", "--variant", "broken.toml", "--out", "o"], "broken.toml"),
-        (&["run", "--scene", "stokes-mms", "--nx", "3", "--out", "o"], "nx"),
-        (&["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"], "invalid value for re: -5"),
+        (
+            &["run", "--scene", "cavity-re1000", "--out", "o"],
+            "cavity-re1",
+        ),
+        (
+            &[
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                "papr",
+                "--out",
+                "o",
+            ],
+            "did you mean 'paper'",
+        ),
+        (
+            &[
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                "typo.toml",
+                "--out",
+                "o",
+            ],
+            "did you mean 'cubic'",
+        ),
+        (
+            &[
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                "extra.toml",
+                "--out",
+                "o",
+            ],
+            "bogus",
+        ),
+        (
+            &[
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                "hdx.toml",
+                "--out",
+                "o",
+            ],
+            "h_over_dx",
+        ),
+        (
+            &[
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                "broken.toml",
+                "--out",
+                "o",
+            ],
+            "broken.toml",
+        ),
+        (
+            &["run", "--scene", "stokes-mms", "--nx", "3", "--out", "o"],
+            "nx",
+        ),
+        (
+            &["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"],
+            "invalid value for re: -5",
+        ),
         (&["reference", "--re", "-1", "--out", "o"], "re = -1"),
-        (&["reference", "--re", "100", "--n", "5", "--out", "o"], "n = 5"),
+        (
+            &["reference", "--re", "100", "--n", "5", "--out", "o"],
+            "n = 5",
+        ),
     ];
     for (args, needle) in cases {
         let o = sphbench(args, d);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} should fail");
         assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-        assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected '{needle}' in: {err}"
+        );
         assert!(!d.join("o").exists(), "{args:?} left an output folder");
     }
     // Component errors list the allowed names.
-    let o = sphbench(&["run", "--scene", "stokes-mms", "--variant", "typo.toml", "--out", "o"], d);
+    let o = sphbench(
+        &[
+            "run",
+            "--scene",
+            "stokes-mms",
+            "--variant",
+            "typo.toml",
+            "--out",
+            "o",
+        ],
+        d,
+    );
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian"), "{err}");
+    assert!(
+        err.contains("allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian"),
+        "{err}"
+    );
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
 }
 
@@ -63,15 +170,28 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
     // Run from the crate folder so that the variant name resolves; write into tmp.
     let out = tmp.path().join("r");
     let o = Command::new(bin())
-        .args(["run", "--scene", "stokes-mms", "--variant", "paper", "--nx", "20", "--out"])
+        .args([
+            "run",
+            "--scene",
+            "stokes-mms",
+            "--variant",
+            "paper",
+            "--nx",
+            "20",
+            "--out",
+        ])
         .arg(&out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "steady");
-    for (file, key, header) in [("centerline_u.csv", "u_rms", "y,u,u_ref"), ("centerline_v.csv", "v_rms", "x,v,v_ref")] {
+    for (file, key, header) in [
+        ("centerline_u.csv", "u_rms", "y,u,u_ref"),
+        ("centerline_v.csv", "v_rms", "x,v,v_ref"),
+    ] {
         let text = std::fs::read_to_string(out.join(file)).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some(header));
@@ -85,7 +205,10 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
         }
         let recomputed = (sq / n as f64).sqrt();
         let reported = summary["errors"][key].as_f64().unwrap();
-        assert!((recomputed - reported).abs() <= 1e-12 * reported, "{key}: {recomputed} vs {reported}");
+        assert!(
+            (recomputed - reported).abs() <= 1e-12 * reported,
+            "{key}: {recomputed} vs {reported}"
+        );
     }
     for f in ["centerlines.svg", "velocity_field.svg", "field.csv"] {
         assert!(out.join(f).is_file(), "{f} missing");
@@ -97,10 +220,22 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
 fn stokes_error_falls_with_resolution() {
     let mut prev = f64::INFINITY;
     for nx in [12, 24] {
-        let r = run(&RunRequest { scene: Scene::StokesMms, variant: paper(), nx, reynolds: None }, &mut |_| {}).unwrap();
+        let r = run(
+            &RunRequest {
+                scene: Scene::StokesMms,
+                variant: paper(),
+                nx,
+                reynolds: None,
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         assert_eq!(r.termination, Termination::Steady);
         let e = r.errors.u_rms.unwrap();
-        assert!(e < 0.8 * prev, "nx = {nx}: centreline error {e} did not fall from {prev}");
+        assert!(
+            e < 0.8 * prev,
+            "nx = {nx}: centreline error {e} did not fall from {prev}"
+        );
         prev = e;
     }
 }
@@ -111,9 +246,20 @@ fn stokes_error_falls_with_resolution() {
 fn unstable_run_is_a_typed_failure_not_a_crash() {
     let mut v = paper();
     v.density_bound = 1e-9;
-    let r = run(&RunRequest { scene: Scene::CavityRe100, variant: v, nx: 16, reynolds: None }, &mut |_| {}).unwrap();
+    let r = run(
+        &RunRequest {
+            scene: Scene::CavityRe100,
+            variant: v,
+            nx: 16,
+            reynolds: None,
+        },
+        &mut |_| {},
+    )
+    .unwrap();
     match &r.termination {
-        Termination::Failed { reason: sphbench::error::Instability::Density { step, particle, .. } } => {
+        Termination::Failed {
+            reason: sphbench::error::Instability::Density { step, particle, .. },
+        } => {
             assert_eq!(*step, 1);
             assert!((*particle as usize) < 256);
             assert!(r.errors.u_rms.is_none());

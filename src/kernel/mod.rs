@@ -92,7 +92,13 @@ mod tests {
         let mut s = 0.0;
         for i in 0..=n {
             let r = i as f64 * dr;
-            let wgt = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let wgt = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             s += wgt * k.w(r) * r;
         }
         2.0 * std::f64::consts::PI * s * dr / 3.0
@@ -105,8 +111,16 @@ mod tests {
             let r = i as f64 * k.support() / 200.0;
             let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
             let an = k.dw_dr(r);
-            assert!((fd - an).abs() < 1e-6 * (1.0 + an.abs()), "{} r={r}: fd {fd} vs {an}", K::NAME);
-            assert!(an <= 1e-15, "{}: dW/dr must be ≤ 0, got {an} at r={r}", K::NAME);
+            assert!(
+                (fd - an).abs() < 1e-6 * (1.0 + an.abs()),
+                "{} r={r}: fd {fd} vs {an}",
+                K::NAME
+            );
+            assert!(
+                an <= 1e-15,
+                "{}: dW/dr must be ≤ 0, got {an} at r={r}",
+                K::NAME
+            );
         }
     }
 

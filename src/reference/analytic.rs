@@ -64,7 +64,12 @@ mod tests {
             };
             let an = mms_laplacian(x, y);
             for c in 0..2 {
-                assert!((lap(c) - an[c]).abs() < 1e-5, "c={c} at ({x},{y}): {} vs {}", lap(c), an[c]);
+                assert!(
+                    (lap(c) - an[c]).abs() < 1e-5,
+                    "c={c} at ({x},{y}): {} vs {}",
+                    lap(c),
+                    an[c]
+                );
             }
         }
     }
@@ -89,15 +94,14 @@ mod tests {
     fn corrected_expansion_matches_and_printed_forcing_does_not() {
         // −∇²u with ν = 1, expanded in x as PHYSICS.md §12 gives it.
         let f1c = |x: f64, y: f64| {
-            (-24.0 * y + 12.0) * x.powi(4) + (48.0 * y - 24.0) * x.powi(3)
+            (-24.0 * y + 12.0) * x.powi(4)
+                + (48.0 * y - 24.0) * x.powi(3)
                 + (-48.0 * y.powi(3) + 72.0 * y * y - 48.0 * y + 12.0) * x * x
                 + (48.0 * y.powi(3) - 72.0 * y * y + 24.0 * y) * x
                 + (-8.0 * y.powi(3) + 12.0 * y * y - 4.0 * y)
         };
         // The paper's printed F1 (eq. 15).
-        let f1p = |x: f64, y: f64| {
-            f1c(x, y) + 12.0 * x * x - 2.0 * x + 1.0
-        };
+        let f1p = |x: f64, y: f64| f1c(x, y) + 12.0 * x * x - 2.0 * x + 1.0;
         for &(x, y) in &[(0.3, 0.7), (0.5, 0.25)] {
             let exact = -mms_laplacian(x, y)[0];
             assert!((f1c(x, y) - exact).abs() < 1e-12);

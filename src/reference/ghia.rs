@@ -20,7 +20,10 @@ pub struct RefPoint {
 pub const RE: [u32; 7] = [100, 400, 1000, 3200, 5000, 7500, 10000];
 
 fn parse(table: &str, name: &str, re: u32, issue_tag: &str) -> Result<Vec<RefPoint>> {
-    let err = |m: String| Error::Reference { path: name.into(), message: m };
+    let err = |m: String| Error::Reference {
+        path: name.into(),
+        message: m,
+    };
     let mut lines = table.lines();
     let header = lines.next().ok_or_else(|| err("empty table".into()))?;
     let col = header
@@ -32,32 +35,53 @@ fn parse(table: &str, name: &str, re: u32, issue_tag: &str) -> Result<Vec<RefPoi
         .skip(1)
         .filter_map(|l| {
             let f: Vec<&str> = l.splitn(4, ',').collect();
-            let hit = f.first() == Some(&issue_tag) && f.get(1).and_then(|r| r.parse::<u32>().ok()) == Some(re);
+            let hit = f.first() == Some(&issue_tag)
+                && f.get(1).and_then(|r| r.parse::<u32>().ok()) == Some(re);
             // Only misprints, not one transcription's slip against the printed value.
             let misprint = l.contains("Exclude");
-            hit.then(|| f.get(2)?.split('=').nth(1)?.parse().ok()).flatten().filter(|_| misprint)
+            hit.then(|| f.get(2)?.split('=').nth(1)?.parse().ok())
+                .flatten()
+                .filter(|_| misprint)
         })
         .collect();
     lines
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            let num = |i: usize| f.get(i).and_then(|v| v.trim().parse::<f64>().ok()).ok_or_else(|| err(format!("bad row '{l}'")));
+            let num = |i: usize| {
+                f.get(i)
+                    .and_then(|v| v.trim().parse::<f64>().ok())
+                    .ok_or_else(|| err(format!("bad row '{l}'")))
+            };
             let s = num(0)?;
             let wall = s == 0.0 || s == 1.0;
-            Ok(RefPoint { s, value: num(col)?, in_norm: !wall && !bad.iter().any(|b| (b - s).abs() < 1e-6) })
+            Ok(RefPoint {
+                s,
+                value: num(col)?,
+                in_norm: !wall && !bad.iter().any(|b| (b - s).abs() < 1e-6),
+            })
         })
         .collect()
 }
 
 /// u on the vertical centreline x = 0.5, by y ascending.
 pub fn u_vertical(re: u32) -> Result<Vec<RefPoint>> {
-    parse(U_TABLE, "ghia1982_u_vertical_centerline.csv", re, "TableI_u")
+    parse(
+        U_TABLE,
+        "ghia1982_u_vertical_centerline.csv",
+        re,
+        "TableI_u",
+    )
 }
 
 /// v on the horizontal centreline y = 0.5, by x ascending.
 pub fn v_horizontal(re: u32) -> Result<Vec<RefPoint>> {
-    parse(V_TABLE, "ghia1982_v_horizontal_centerline.csv", re, "TableII_v")
+    parse(
+        V_TABLE,
+        "ghia1982_v_horizontal_centerline.csv",
+        re,
+        "TableII_v",
+    )
 }
 
 const VORTEX: &str = include_str!("../../reference_data/ghia1982_vortex_centres.csv");
@@ -67,7 +91,9 @@ const VORTEX: &str = include_str!("../../reference_data/ghia1982_vortex_centres.
 pub fn primary_vortex(re: u32) -> Option<(f64, f64, f64)> {
     VORTEX.lines().skip(1).find_map(|l| {
         let f: Vec<&str> = l.splitn(6, ',').collect();
-        let ok = f.get(1) == Some(&"primary") && f.get(5).is_some_and(|v| v.contains("agree digit-for-digit"));
+        let ok = f.get(1) == Some(&"primary")
+            && f.get(5)
+                .is_some_and(|v| v.contains("agree digit-for-digit"));
         (ok && f[0].parse::<u32>().ok() == Some(re))
             .then(|| Some((f[2].parse().ok()?, f[3].parse().ok()?, f[4].parse().ok()?)))
             .flatten()

@@ -22,7 +22,11 @@ pub fn primary_error(r: &RunResult) -> Option<f64> {
     }
 }
 
-fn order_cell(prev: Option<&RunResult>, r: &RunResult, e: &dyn Fn(&RunResult) -> Option<f64>) -> String {
+fn order_cell(
+    prev: Option<&RunResult>,
+    r: &RunResult,
+    e: &dyn Fn(&RunResult) -> Option<f64>,
+) -> String {
     match prev.and_then(|p| observed_order(p.nx, e(p)?, r.nx, e(r)?)) {
         Some(p) => format!("{p:.2}"),
         None => "—".into(),
@@ -64,44 +68,98 @@ fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<
     let mut all = Vec::new();
     for v in &variants {
         let rs: Vec<&&RunResult> = runs.iter().filter(|r| r.variant == *v).collect();
-        let pts = |e: &dyn Fn(&RunResult) -> Option<f64>| rs.iter().filter_map(|r| Some((r.nx as f64, e(r)?))).collect::<Vec<_>>();
+        let pts = |e: &dyn Fn(&RunResult) -> Option<f64>| {
+            rs.iter()
+                .filter_map(|r| Some((r.nx as f64, e(r)?)))
+                .collect::<Vec<_>>()
+        };
         if scene == Scene::StokesMms {
             let p = pts(&|r| r.errors.field_rms);
             all.extend(p.clone());
             series.push(Series::new(format!("{v}: field RMS"), p, Style::LinePoints));
         }
-        for (name, e) in [("u RMS", &(|r: &RunResult| r.errors.u_rms) as &dyn Fn(&RunResult) -> Option<f64>), ("v RMS", &|r: &RunResult| r.errors.v_rms)] {
+        for (name, e) in [
+            (
+                "u RMS",
+                &(|r: &RunResult| r.errors.u_rms) as &dyn Fn(&RunResult) -> Option<f64>,
+            ),
+            ("v RMS", &|r: &RunResult| r.errors.v_rms),
+        ] {
             let p = pts(e);
             all.extend(p.clone());
             series.push(Series::new(format!("{v}: {name}"), p, Style::LinePoints));
         }
     }
-    let Some(&(x0, y0)) = all.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else { return Ok(None) };
+    let Some(&(x0, y0)) = all.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
+        return Ok(None);
+    };
     let x1 = all.iter().map(|p| p.0).fold(x0, f64::max);
     for (slope, name) in [(1.0, "slope -1"), (2.0, "slope -2")] {
-        series.push(Series::new(name, vec![(x0, y0), (x1, y0 * (x0 / x1).powf(slope))], Style::Dashed));
+        series.push(Series::new(
+            name,
+            vec![(x0, y0), (x1, y0 * (x0 / x1).powf(slope))],
+            Style::Dashed,
+        ));
     }
     let name = format!("convergence_{}.svg", scene.name());
-    let axes = Axes { title: format!("{}: error against resolution", scene.name()), x_label: "nx (fluid particles per side)".into(), y_label: "relative RMS error".into(), log_x: true, log_y: true };
+    let axes = Axes {
+        title: format!("{}: error against resolution", scene.name()),
+        x_label: "nx (fluid particles per side)".into(),
+        y_label: "relative RMS error".into(),
+        log_x: true,
+        log_y: true,
+    };
     svg::line_chart(&dir.join(&name), &axes, &series)?;
     Ok(Some(name))
 }
 
-fn profile_figure(dir: &Path, scene: Scene, runs: &[&RunResult], variant: &str) -> Result<Option<String>> {
-    let rs: Vec<&&RunResult> = runs.iter().filter(|r| r.variant == variant && !r.u_line.is_empty()).collect();
-    let Some(first) = rs.first() else { return Ok(None) };
+fn profile_figure(
+    dir: &Path,
+    scene: Scene,
+    runs: &[&RunResult],
+    variant: &str,
+) -> Result<Option<String>> {
+    let rs: Vec<&&RunResult> = runs
+        .iter()
+        .filter(|r| r.variant == variant && !r.u_line.is_empty())
+        .collect();
+    let Some(first) = rs.first() else {
+        return Ok(None);
+    };
     let mut left = vec![profile_series(&first.u_line, "", &first.reference_label()).remove(0)];
     let mut right = vec![profile_series(&first.v_line, "", &first.reference_label()).remove(0)];
     for r in &rs {
-        left.push(Series::new(format!("SPH nx = {}", r.nx), r.u_line.iter().map(|p| (p.s, p.value)).collect(), Style::Line));
-        right.push(Series::new(format!("SPH nx = {}", r.nx), r.v_line.iter().map(|p| (p.s, p.value)).collect(), Style::Line));
+        left.push(Series::new(
+            format!("SPH nx = {}", r.nx),
+            r.u_line.iter().map(|p| (p.s, p.value)).collect(),
+            Style::Line,
+        ));
+        right.push(Series::new(
+            format!("SPH nx = {}", r.nx),
+            r.v_line.iter().map(|p| (p.s, p.value)).collect(),
+            Style::Line,
+        ));
     }
     let name = format!("profiles_{}_{variant}.svg", scene.name());
-    let ax = |t: String, x: &str, y: &str| Axes { title: t, x_label: x.into(), y_label: y.into(), log_x: false, log_y: false };
+    let ax = Axes::linear;
     svg::line_chart_pair(
         &dir.join(&name),
-        (&ax(format!("{}: u on x = 0.5 ({variant})", scene.name()), "y/L", "u/U"), &left),
-        (&ax(format!("{}: v on y = 0.5 ({variant})", scene.name()), "x/L", "v/U"), &right),
+        (
+            &ax(
+                format!("{}: u on x = 0.5 ({variant})", scene.name()),
+                "y/L",
+                "u/U",
+            ),
+            &left,
+        ),
+        (
+            &ax(
+                format!("{}: v on y = 0.5 ({variant})", scene.name()),
+                "x/L",
+                "v/U",
+            ),
+            &right,
+        ),
     )?;
     Ok(Some(name))
 }
@@ -130,14 +188,32 @@ log(e₁/e₂)/log(nx₂/nx₁) between successive resolutions of the same varia
         }
         let _ = writeln!(out, "## {}\n", scene.name());
         if let Some(r) = rs.first() {
-            let _ = writeln!(out, "Reference: {}. Re = {}.\n", if r.reference.is_empty() { r.reference_label() } else { r.reference.clone() }, r.reynolds);
+            let _ = writeln!(
+                out,
+                "Reference: {}. Re = {}.\n",
+                if r.reference.is_empty() {
+                    r.reference_label()
+                } else {
+                    r.reference.clone()
+                },
+                r.reynolds
+            );
         }
         scene_table(&mut out, &rs);
-        let failed: Vec<&&RunResult> = rs.iter().filter(|r| !r.termination.reason().is_empty()).collect();
+        let failed: Vec<&&RunResult> = rs
+            .iter()
+            .filter(|r| !r.termination.reason().is_empty())
+            .collect();
         if !failed.is_empty() {
             out.push_str("\nFailed runs:\n\n");
             for r in failed {
-                let _ = writeln!(out, "- {} nx = {}: {}", r.variant, r.nx, r.termination.reason());
+                let _ = writeln!(
+                    out,
+                    "- {} nx = {}: {}",
+                    r.variant,
+                    r.nx,
+                    r.termination.reason()
+                );
             }
         }
         if let Some(b) = balances.iter().find(|b| b.0 == scene) {
@@ -152,8 +228,13 @@ a good fraction of c within a few steps.",
             );
         }
         if scene == Scene::CavityRe100 {
-            let best = rs.iter().filter(|r| r.errors.u_rms.is_some()).max_by_key(|r| r.nx);
-            let fdg = fd_vs_ghia.map(|(u, v)| format!("{u:.2e} / {v:.2e}")).unwrap_or_else(|| "—".into());
+            let best = rs
+                .iter()
+                .filter(|r| r.errors.u_rms.is_some())
+                .max_by_key(|r| r.nx);
+            let fdg = fd_vs_ghia
+                .map(|(u, v)| format!("{u:.2e} / {v:.2e}"))
+                .unwrap_or_else(|| "—".into());
             out.push_str("\nSide by side at the largest resolution that finished (u RMS / v RMS at Ghia's interior points):\n\n| comparison | u / v |\n|---|---|\n");
             match best {
                 Some(r) => {
@@ -162,7 +243,10 @@ a good fraction of c within a few steps.",
                 }
                 None => out.push_str("| SPH against Ghia | no run finished |\n| SPH against the FD reference | no run finished |\n"),
             }
-            let _ = writeln!(out, "| FD reference (Richardson, n = 128/256) against Ghia | {fdg} |");
+            let _ = writeln!(
+                out,
+                "| FD reference (Richardson, n = 128/256) against Ghia | {fdg} |"
+            );
         }
         out.push('\n');
         if let Some(f) = error_figure(dir, scene, &rs)? {
@@ -177,15 +261,32 @@ a good fraction of c within a few steps.",
         }
         if scene == Scene::StokesMms {
             // The paper variant's field if it ran, else the first variant's.
-            let first = rs.iter().find(|r| r.variant == "paper").unwrap_or(&rs[0]).variant.clone();
-            if let Some(r) = rs.iter().filter(|r| !r.field.is_empty() && r.variant == first).max_by_key(|r| r.nx) {
+            let first = rs
+                .iter()
+                .find(|r| r.variant == "paper")
+                .unwrap_or(&rs[0])
+                .variant
+                .clone();
+            if let Some(r) = rs
+                .iter()
+                .filter(|r| !r.field.is_empty() && r.variant == first)
+                .max_by_key(|r| r.nx)
+            {
                 let name = format!("velocity_field_stokes-mms_{}.svg", r.variant);
-                svg::quiver(&dir.join(&name), &format!("stokes-mms velocity vectors, {} nx = {}", r.variant, r.nx), &r.field, 1.2 / r.nx as f64)?;
+                svg::quiver(
+                    &dir.join(&name),
+                    &format!("stokes-mms velocity vectors, {} nx = {}", r.variant, r.nx),
+                    &r.field,
+                    1.2 / r.nx as f64,
+                )?;
                 let _ = writeln!(out, "![velocity field]({name})\n");
             }
         }
     }
-    let _ = write!(out, "---\nRegenerate with `{command}`.  \nGenerated by {env}.\n");
+    let _ = write!(
+        out,
+        "---\nRegenerate with `{command}`.  \nGenerated by {env}.\n"
+    );
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())
 }

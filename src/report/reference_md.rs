@@ -16,12 +16,34 @@ fn ghia_figure(dir: &Path, case: &ReferenceCase) -> Result<String> {
     let mut right = Vec::new();
     for g in &case.study.grids {
         let s = &g.solution;
-        left.push(Series::new(format!("FD n = {}", s.n), s.u_centerline(), Style::Line));
-        right.push(Series::new(format!("FD n = {}", s.n), s.v_centerline(), Style::Line));
+        left.push(Series::new(
+            format!("FD n = {}", s.n),
+            s.u_centerline(),
+            Style::Line,
+        ));
+        right.push(Series::new(
+            format!("FD n = {}", s.n),
+            s.v_centerline(),
+            Style::Line,
+        ));
     }
-    left.push(Series::new("Ghia 1982", ghia::u_vertical(re)?.iter().map(|p| (p.s, p.value)).collect(), Style::Points));
-    right.push(Series::new("Ghia 1982", ghia::v_horizontal(re)?.iter().map(|p| (p.s, p.value)).collect(), Style::Points));
-    let ax = |t: String, x: &str, y: &str| Axes { title: t, x_label: x.into(), y_label: y.into(), log_x: false, log_y: false };
+    left.push(Series::new(
+        "Ghia 1982",
+        ghia::u_vertical(re)?
+            .iter()
+            .map(|p| (p.s, p.value))
+            .collect(),
+        Style::Points,
+    ));
+    right.push(Series::new(
+        "Ghia 1982",
+        ghia::v_horizontal(re)?
+            .iter()
+            .map(|p| (p.s, p.value))
+            .collect(),
+        Style::Points,
+    ));
+    let ax = Axes::linear;
     svg::line_chart_pair(
         &dir.join(&name),
         (&ax(format!("u on x = 0.5, Re = {re}"), "y", "u/U"), &left),
@@ -45,7 +67,9 @@ fn grid_table(out: &mut String, cases: &[ReferenceCase]) {
                 2 * (s.n - 1) * (s.n - 1) + 4 * (s.n - 1),
                 iters,
                 s.seconds,
-                g.peak_rss_mib.map(|m| format!("{m:.0}")).unwrap_or_else(|| "n/a".into()),
+                g.peak_rss_mib
+                    .map(|m| format!("{m:.0}"))
+                    .unwrap_or_else(|| "n/a".into()),
                 x,
                 y,
                 psi
@@ -55,7 +79,13 @@ fn grid_table(out: &mut String, cases: &[ReferenceCase]) {
 }
 
 /// Runs nothing itself: renders the cases and writes the report and the caches of Re = 1, 100.
-pub fn write(dir: &Path, cases: &[ReferenceCase], command: &str, revision: &str, env: &str) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    cases: &[ReferenceCase],
+    command: &str,
+    revision: &str,
+    env: &str,
+) -> Result<()> {
     let mut out = String::new();
     out.push_str("# Finite-difference reference for the lid-driven cavity\n\n");
     out.push_str(
@@ -74,7 +104,11 @@ The estimated error of the finest grid is max |q₂₅₆ − q_R|, q_R the Rich
     for c in cases {
         let (ou, ov) = (c.study.observed_orders(0), c.study.observed_orders(1));
         let ((_, eu), (_, ev)) = (c.study.richardson(0), c.study.richardson(1));
-        let _ = writeln!(out, "| {} | {:.3} | {:.3} | {:.2e} | {:.2e} |", c.re, ou[0], ov[0], eu, ev);
+        let _ = writeln!(
+            out,
+            "| {} | {:.3} | {:.3} | {:.2e} | {:.2e} |",
+            c.re, ou[0], ov[0], eu, ev
+        );
     }
     out.push_str("\n## Against Ghia, Ghia & Shin (1982)\n\n");
     out.push_str("Deviation at Ghia's interior points (walls and known misprints excluded), FD profiles interpolated by four-point cubics.\n\n");
@@ -82,8 +116,14 @@ The estimated error of the finest grid is max |q₂₅₆ − q_R|, q_R the Rich
     for c in cases.iter().filter(|c| c.ghia.is_some()) {
         for g in &c.study.grids {
             let cmp = compare_with_ghia(&g.solution, c.re as u32)?;
-            let gv = ghia::primary_vortex(c.re as u32).map(|(x, y, p)| format!("({x}, {y}, {p})")).unwrap_or_default();
-            let _ = writeln!(out, "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} |", c.re, g.solution.n, cmp.u_max, cmp.u_rms, cmp.v_max, cmp.v_rms, gv);
+            let gv = ghia::primary_vortex(c.re as u32)
+                .map(|(x, y, p)| format!("({x}, {y}, {p})"))
+                .unwrap_or_default();
+            let _ = writeln!(
+                out,
+                "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                c.re, g.solution.n, cmp.u_max, cmp.u_rms, cmp.v_max, cmp.v_rms, gv
+            );
         }
     }
     for c in cases.iter().filter(|c| c.ghia.is_some()) {
@@ -96,25 +136,44 @@ The estimated error of the finest grid is max |q₂₅₆ − q_R|, q_R the Rich
         out.push_str("| line | s | Ghia | FD n = 256 | FD Richardson | FD256 − Ghia | FD256 − Richardson |\n|---|---|---|---|---|---|---|\n");
         let finest = &c.study.grids[c.study.grids.len() - 1].solution;
         let cmp = compare_with_ghia(finest, 1000)?;
-        let mid = crate::reference::fd_cavity::cache::GridStudy { re: c.re, grids: c.study.grids[1..].to_vec() };
+        let mid = crate::reference::fd_cavity::cache::GridStudy {
+            re: c.re,
+            grids: c.study.grids[1..].to_vec(),
+        };
         let (ru, _) = mid.richardson(0);
         let (rv, _) = mid.richardson(1);
         for (tag, s, g, fd) in &cmp.rows {
-            let r = crate::reference::fd_cavity::interp_cubic(if *tag == "u" { &ru } else { &rv }, *s);
-            let _ = writeln!(out, "| {tag} | {s:.4} | {g:.5} | {fd:.5} | {r:.5} | {:+.5} | {:+.5} |", fd - g, fd - r);
+            let r =
+                crate::reference::fd_cavity::interp_cubic(if *tag == "u" { &ru } else { &rv }, *s);
+            let _ = writeln!(
+                out,
+                "| {tag} | {s:.4} | {g:.5} | {fd:.5} | {r:.5} | {:+.5} | {:+.5} |",
+                fd - g,
+                fd - r
+            );
         }
         out.push_str("\nWhere the size of FD256 − Ghia is much larger than that of FD256 − Richardson (the grid study's own error estimate), the grid study says the difference is Ghia's discretisation error on 129 points, not ours.\n");
     }
     if let Some(c) = cases.iter().find(|c| c.re == 0.0) {
-        let (x, y, psi) = c.study.grids[c.study.grids.len() - 1].solution.primary_vortex();
+        let (x, y, psi) = c.study.grids[c.study.grids.len() - 1]
+            .solution
+            .primary_vortex();
         let _ = write!(out, "\n## Stokes limit (Re = 0)\n\nOn n = 256 the primary vortex centre is at (x, y) = ({x:.4}, {y:.4}) with ψ_min = {psi:.6}.\n");
     }
     out.push_str("\n## Caches\n\n");
     for c in cases.iter().filter(|c| c.re == 1.0 || c.re == 100.0) {
         let cache = write_cache_from(&c.study, revision)?;
-        let _ = writeln!(out, "- `reference_data/fd_cavity_re{}.csv`: {}", c.re, cache.describe());
+        let _ = writeln!(
+            out,
+            "- `reference_data/fd_cavity_re{}.csv`: {}",
+            c.re,
+            cache.describe()
+        );
     }
-    let _ = write!(out, "\n---\nRegenerate with `{command}`.  \nGenerated by {env}.\n");
+    let _ = write!(
+        out,
+        "\n---\nRegenerate with `{command}`.  \nGenerated by {env}.\n"
+    );
     crate::output::write_atomic(&dir.join("reference.md"), out.as_bytes())?;
     Ok(())
 }

@@ -25,8 +25,18 @@ pub fn profile_csv(rows: &[ProfileRow], s: &str, val: &str) -> String {
 /// Series of a profile against its reference.
 pub fn profile_series(rows: &[ProfileRow], label: &str, ref_label: &str) -> Vec<Series> {
     vec![
-        Series::new(ref_label, rows.iter().filter_map(|r| Some((r.s, r.reference?))).collect(), Style::Points),
-        Series::new(label, rows.iter().map(|r| (r.s, r.value)).collect(), Style::LinePoints),
+        Series::new(
+            ref_label,
+            rows.iter()
+                .filter_map(|r| Some((r.s, r.reference?)))
+                .collect(),
+            Style::Points,
+        ),
+        Series::new(
+            label,
+            rows.iter().map(|r| (r.s, r.value)).collect(),
+            Style::LinePoints,
+        ),
     ]
 }
 
@@ -34,22 +44,40 @@ pub fn profile_series(rows: &[ProfileRow], label: &str, ref_label: &str) -> Vec<
 pub fn write_run(dir: &Path, res: &RunResult) -> Result<PathBuf> {
     let stage = StagedDir::new(dir)?;
     let p = stage.path();
-    let summary = serde_json::to_string_pretty(res).map_err(|e| std::io::Error::other(e.to_string()))?;
+    let summary =
+        serde_json::to_string_pretty(res).map_err(|e| std::io::Error::other(e.to_string()))?;
     std::fs::write(p.join("summary.json"), summary + "\n")?;
     std::fs::write(p.join("field.csv"), field_csv(&res.field))?;
     if !res.u_line.is_empty() {
-        std::fs::write(p.join("centerline_u.csv"), profile_csv(&res.u_line, "y", "u"))?;
-        std::fs::write(p.join("centerline_v.csv"), profile_csv(&res.v_line, "x", "v"))?;
+        std::fs::write(
+            p.join("centerline_u.csv"),
+            profile_csv(&res.u_line, "y", "u"),
+        )?;
+        std::fs::write(
+            p.join("centerline_v.csv"),
+            profile_csv(&res.v_line, "x", "v"),
+        )?;
         let title = format!("{} / {} / nx = {}", res.scene.name(), res.variant, res.nx);
-        let ax = |t: &str, x: &str, y: &str| Axes { title: t.into(), x_label: x.into(), y_label: y.into(), log_x: false, log_y: false };
+        let ax = Axes::linear;
         svg::line_chart_pair(
             &p.join("centerlines.svg"),
-            (&ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"), &profile_series(&res.u_line, "SPH", &res.reference_label())),
-            (&ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"), &profile_series(&res.v_line, "SPH", &res.reference_label())),
+            (
+                &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
+                &profile_series(&res.u_line, "SPH", &res.reference_label()),
+            ),
+            (
+                &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
+                &profile_series(&res.v_line, "SPH", &res.reference_label()),
+            ),
         )?;
     }
     if res.scene == Scene::StokesMms || !res.field.is_empty() {
-        svg::quiver(&p.join("velocity_field.svg"), &format!("velocity vectors, {} nx = {}", res.scene.name(), res.nx), &res.field, 0.6 / res.nx as f64 * 2.0)?;
+        svg::quiver(
+            &p.join("velocity_field.svg"),
+            &format!("velocity vectors, {} nx = {}", res.scene.name(), res.nx),
+            &res.field,
+            0.6 / res.nx as f64 * 2.0,
+        )?;
     }
     Ok(stage.commit()?)
 }

@@ -26,7 +26,11 @@ pub struct Series {
 
 impl Series {
     pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
-        Self { name: name.into(), points, style }
+        Self {
+            name: name.into(),
+            points,
+            style,
+        }
     }
 }
 
@@ -38,6 +42,19 @@ pub struct Axes {
     pub y_label: String,
     pub log_x: bool,
     pub log_y: bool,
+}
+
+impl Axes {
+    /// Linear axes with a title and labels.
+    pub fn linear(title: impl Into<String>, x_label: &str, y_label: &str) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            log_x: false,
+            log_y: false,
+        }
+    }
 }
 
 const PALETTE: [RGBColor; 8] = [
@@ -52,7 +69,10 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Plot { path: path.to_path_buf(), message: e.to_string() }
+    Error::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
 }
 
 fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
@@ -82,8 +102,15 @@ where
 {
     for (k, s) in series.iter().enumerate() {
         let c = PALETTE[k % PALETTE.len()];
-        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
-        let legend = |c: RGBColor| move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2));
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let legend = |c: RGBColor| {
+            move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
+        };
         match s.style {
             Style::Line | Style::LinePoints => {
                 chart
@@ -92,7 +119,9 @@ where
                     .label(s.name.clone())
                     .legend(legend(c));
                 if matches!(s.style, Style::LinePoints) {
-                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(|e| e.to_string())?;
+                    chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                        .map_err(|e| e.to_string())?;
                 }
             }
             Style::Dashed => {
@@ -120,11 +149,24 @@ where
         .map_err(|e| e.to_string())
 }
 
-fn chart_on(root: &DrawingArea<SVGBackend, Shift>, axes: &Axes, series: &[Series]) -> std::result::Result<(), String> {
-    let xr = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), axes.log_x);
-    let yr = range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), axes.log_y);
+fn chart_on(
+    root: &DrawingArea<SVGBackend, Shift>,
+    axes: &Axes,
+    series: &[Series],
+) -> std::result::Result<(), String> {
+    let xr = range(
+        series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+        axes.log_x,
+    );
+    let yr = range(
+        series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
+        axes.log_y,
+    );
     let mut b = ChartBuilder::on(root);
-    b.caption(&axes.title, ("sans-serif", 18)).margin(12).x_label_area_size(40).y_label_area_size(64);
+    b.caption(&axes.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64);
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart.map_err(|e| e.to_string())?;
@@ -140,14 +182,20 @@ fn chart_on(root: &DrawingArea<SVGBackend, Shift>, axes: &Axes, series: &[Series
     }
     match (axes.log_x, axes.log_y) {
         (false, false) => finish!(b.build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)),
-        (true, true) => finish!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())),
+        (true, true) => {
+            finish!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()))
+        }
         (true, false) => finish!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)),
         (false, true) => finish!(b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())),
     }
 }
 
 /// Writes an SVG string through a temporary file (atomic, like every other output).
-fn render(path: &Path, size: (u32, u32), draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> std::result::Result<(), String>) -> Result<()> {
+fn render(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> std::result::Result<(), String>,
+) -> Result<()> {
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
@@ -164,7 +212,11 @@ pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
 }
 
 /// Two charts side by side (for a pair of centreline profiles).
-pub fn line_chart_pair(path: &Path, left: (&Axes, &[Series]), right: (&Axes, &[Series])) -> Result<()> {
+pub fn line_chart_pair(
+    path: &Path,
+    left: (&Axes, &[Series]),
+    right: (&Axes, &[Series]),
+) -> Result<()> {
     render(path, (1200, 480), |root| {
         let (a, b) = root.split_horizontally(600);
         chart_on(&a, left.0, left.1)?;
@@ -174,7 +226,11 @@ pub fn line_chart_pair(path: &Path, left: (&Axes, &[Series]), right: (&Axes, &[S
 
 /// Velocity vectors (x, y, u, v) on the unit square, arrows scaled so the longest is `len`.
 pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result<()> {
-    let vmax = arrows.iter().map(|a| a[2].hypot(a[3])).fold(0.0f64, f64::max).max(f64::MIN_POSITIVE);
+    let vmax = arrows
+        .iter()
+        .map(|a| a[2].hypot(a[3]))
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
     render(path, (640, 640), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 18))
@@ -183,7 +239,13 @@ pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result
             .y_label_area_size(48)
             .build_cartesian_2d(-0.02..1.02, -0.02..1.02)
             .map_err(|e| e.to_string())?;
-        chart.configure_mesh().x_desc("x/L").y_desc("y/L").light_line_style(WHITE.mix(0.0)).draw().map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("x/L")
+            .y_desc("y/L")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| e.to_string())?;
         let c = RGBColor(31, 119, 180);
         chart
             .draw_series(arrows.iter().map(|a| {
@@ -192,9 +254,13 @@ pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result
                 // Arrow head: two short strokes at ±25° from the shaft.
                 let (dx, dy) = (x1 - a[0], y1 - a[1]);
                 let hl = 0.3;
-                let rot = |c: f64, s: f64| (x1 - hl * (c * dx - s * dy), y1 - hl * (s * dx + c * dy));
+                let rot =
+                    |c: f64, s: f64| (x1 - hl * (c * dx - s * dy), y1 - hl * (s * dx + c * dy));
                 let (ca, sa) = (0.906, 0.423);
-                PathElement::new(vec![(a[0], a[1]), (x1, y1), rot(ca, sa), (x1, y1), rot(ca, -sa)], c.stroke_width(1))
+                PathElement::new(
+                    vec![(a[0], a[1]), (x1, y1), rot(ca, sa), (x1, y1), rot(ca, -sa)],
+                    c.stroke_width(1),
+                )
             }))
             .map_err(|e| e.to_string())?;
         Ok(())

@@ -12,11 +12,19 @@ pub fn config(scene: Scene, nx: usize, re: f64) -> SceneConfig {
     let steady = if re <= 10.0 {
         // Stokes-like: transients decay on L²/ν.
         let td = length * length / nu;
-        SteadyRule { window: 0.02 * td, tol: 1e-3, t_max: 2.0 * td }
+        SteadyRule {
+            window: 0.02 * td,
+            tol: 1e-3,
+            t_max: 2.0 * td,
+        }
     } else {
         // Convective: the primary vortex settles over tens of L/U.
         let tc = length / lid;
-        SteadyRule { window: 2.0 * tc, tol: 2e-3, t_max: 60.0 * tc }
+        SteadyRule {
+            window: 2.0 * tc,
+            tol: 2e-3,
+            t_max: 60.0 * tc,
+        }
     };
     SceneConfig {
         scene,

@@ -112,7 +112,11 @@ impl SceneConfig {
     /// Replaces ν so that U₀L/ν = `re` (used by `run --re`).
     pub fn with_reynolds(mut self, re: f64) -> Result<Self> {
         if !(re.is_finite() && re > 0.0) {
-            return Err(Error::InvalidValue { key: "re".into(), value: re.to_string(), reason: "must be a finite number > 0 (the viscosity must be positive)".into() });
+            return Err(Error::InvalidValue {
+                key: "re".into(),
+                value: re.to_string(),
+                reason: "must be a finite number > 0 (the viscosity must be positive)".into(),
+            });
         }
         self.nu = self.u_scale * self.length / re;
         if self.scene == Scene::StokesMms {
@@ -124,7 +128,10 @@ impl SceneConfig {
     /// Fluid on the lattice ((i + ½)Δx, (j + ½)Δx) at rest with ρ = ρ₀.
     pub fn fluid(&self) -> Fluid {
         let n = self.nx * self.nx;
-        let mut f = Fluid { mass: self.rho0 * self.dx * self.dx, ..Default::default() };
+        let mut f = Fluid {
+            mass: self.rho0 * self.dx * self.dx,
+            ..Default::default()
+        };
         for j in 0..self.nx {
             for i in 0..self.nx {
                 f.x.push((i as f64 + 0.5) * self.dx);
@@ -146,7 +153,10 @@ impl SceneConfig {
         let per_side = 2 * self.nx;
         let s = 0.5 * self.dx;
         let l = self.length;
-        let mut w = Walls { mass: self.rho0 * self.dx * self.dx, ..Default::default() };
+        let mut w = Walls {
+            mass: self.rho0 * self.dx * self.dx,
+            ..Default::default()
+        };
         for k in 0..per_side {
             let t = k as f64 * s;
             for (x, y) in [(t, 0.0), (l, t), (l - t, l), (0.0, l - t)] {
@@ -171,7 +181,9 @@ impl SceneConfig {
     /// erratum 6): c² = max(U₀²/δ, νU₀/(Lδ), FL/δ).
     pub fn sound_speed2(&self, delta: f64) -> f64 {
         let u = self.u_scale;
-        (u * u / delta).max(self.nu * u / (self.length * delta)).max(self.force_max * self.length / delta)
+        (u * u / delta)
+            .max(self.nu * u / (self.length * delta))
+            .max(self.force_max * self.length / delta)
     }
 
     /// Morris' time step (paper eq. 10 with the square root restored, erratum 7):

@@ -30,6 +30,10 @@ pub fn config(nx: usize) -> SceneConfig {
         default_h_over_dx: 1.3,
         // Transients decay on L²/ν; a window of 0.02 L²/ν and tol 1e-3 stop once the
         // remaining drift is far below the discretisation error.
-        steady: SteadyRule { window: 0.02 * length * length / nu, tol: 1e-3, t_max: 2.0 * length * length / nu },
+        steady: SteadyRule {
+            window: 0.02 * length * length / nu,
+            tol: 1e-3,
+            t_max: 2.0 * length * length / nu,
+        },
     }
 }

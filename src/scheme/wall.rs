@@ -22,7 +22,13 @@ pub struct LennardJones {
 
 impl LennardJones {
     pub fn new(d: f64, r0: f64, n1: i32, n2: i32) -> Self {
-        Self { d, r0, n1, n2, r0_2: r0 * r0 }
+        Self {
+            d,
+            r0,
+            n1,
+            n2,
+            r0_2: r0 * r0,
+        }
     }
 }
 

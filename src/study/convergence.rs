@@ -46,9 +46,18 @@ pub fn run_study(
     for &scene in &spec.scenes {
         for v in &spec.variants {
             for &nx in &spec.resolutions {
-                on_run(k, spec.len(), &format!("{} {} nx={nx}", scene.name(), v.name));
+                on_run(
+                    k,
+                    spec.len(),
+                    &format!("{} {} nx={nx}", scene.name(), v.name),
+                );
                 k += 1;
-                let req = RunRequest { scene, variant: v.clone(), nx, reynolds: None };
+                let req = RunRequest {
+                    scene,
+                    variant: v.clone(),
+                    nx,
+                    reynolds: None,
+                };
                 out.push(run(&req, on_progress)?);
             }
         }
@@ -60,7 +69,8 @@ pub fn run_study(
 pub fn table(runs: &[RunResult]) -> Result<DataFrame> {
     let s = |f: &dyn Fn(&RunResult) -> String| runs.iter().map(f).collect::<Vec<String>>();
     let fl = |f: &dyn Fn(&RunResult) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
-    let of = |f: &dyn Fn(&RunResult) -> Option<f64>| runs.iter().map(f).collect::<Vec<Option<f64>>>();
+    let of =
+        |f: &dyn Fn(&RunResult) -> Option<f64>| runs.iter().map(f).collect::<Vec<Option<f64>>>();
     let u = |f: &dyn Fn(&RunResult) -> u64| runs.iter().map(f).collect::<Vec<u64>>();
     let cols = vec![
         Column::new("scene".into(), s(&|r| r.scene.name().to_string())),

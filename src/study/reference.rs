@@ -19,7 +19,13 @@ pub fn compare_with_ghia(sol: &fd_cavity::FdSolution, re: u32) -> crate::Result<
     let v: Vec<f64> = sol.v_centerline().iter().map(|p| p.1).collect();
     let mut rows = Vec::new();
     let mut stats = [(0.0f64, 0.0f64, 0usize); 2];
-    for (k, (tag, pts, line)) in [("u", ghia::u_vertical(re)?, &u), ("v", ghia::v_horizontal(re)?, &v)].into_iter().enumerate() {
+    for (k, (tag, pts, line)) in [
+        ("u", ghia::u_vertical(re)?, &u),
+        ("v", ghia::v_horizontal(re)?, &v),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         for p in pts.iter().filter(|p| p.in_norm) {
             let fd = interp_cubic(line, p.s);
             let d = (fd - p.value).abs();
@@ -30,7 +36,13 @@ pub fn compare_with_ghia(sol: &fd_cavity::FdSolution, re: u32) -> crate::Result<
         }
     }
     let rms = |s: (f64, f64, usize)| (s.1 / s.2.max(1) as f64).sqrt();
-    Ok(GhiaComparison { u_max: stats[0].0, u_rms: rms(stats[0]), v_max: stats[1].0, v_rms: rms(stats[1]), rows })
+    Ok(GhiaComparison {
+        u_max: stats[0].0,
+        u_rms: rms(stats[0]),
+        v_max: stats[1].0,
+        v_rms: rms(stats[1]),
+        rows,
+    })
 }
 
 /// One Reynolds number of the study.
@@ -43,7 +55,10 @@ pub struct ReferenceCase {
 pub fn run_case(re: f64, grids: &[usize]) -> crate::Result<ReferenceCase> {
     let study = fd_cavity::grid_study(re, grids)?;
     let ghia = if ghia::RE.contains(&(re as u32)) && re.fract() == 0.0 {
-        Some(compare_with_ghia(&study.grids[study.grids.len() - 1].solution, re as u32)?)
+        Some(compare_with_ghia(
+            &study.grids[study.grids.len() - 1].solution,
+            re as u32,
+        )?)
     } else {
         None
     };

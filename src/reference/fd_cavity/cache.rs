@@ -40,12 +40,21 @@ pub fn peak_rss_mib() -> Option<f64> {
 pub fn grid_study(re: f64, grids: &[usize]) -> std::result::Result<GridStudy, FdError> {
     for w in grids.windows(2) {
         if w[1] != 2 * w[0] {
-            return Err(FdError::InvalidArgument { name: "grids", value: format!("{grids:?}"), reason: "each grid must double the previous one" });
+            return Err(FdError::InvalidArgument {
+                name: "grids",
+                value: format!("{grids:?}"),
+                reason: "each grid must double the previous one",
+            });
         }
     }
     let grids = grids
         .iter()
-        .map(|&n| Ok(GridResult { solution: solve(n, re, FdOptions::default())?, peak_rss_mib: peak_rss_mib() }))
+        .map(|&n| {
+            Ok(GridResult {
+                solution: solve(n, re, FdOptions::default())?,
+                peak_rss_mib: peak_rss_mib(),
+            })
+        })
         .collect::<std::result::Result<Vec<_>, FdError>>()?;
     Ok(GridStudy { re, grids })
 }
@@ -57,7 +66,11 @@ impl GridStudy {
         let n0 = self.grids[0].solution.n;
         let s = &self.grids[g].solution;
         let stride = s.n / n0;
-        let line = if which == 0 { s.u_centerline() } else { s.v_centerline() };
+        let line = if which == 0 {
+            s.u_centerline()
+        } else {
+            s.v_centerline()
+        };
         (0..=n0).map(|k| line[k * stride].1).collect()
     }
 
@@ -65,7 +78,11 @@ impl GridStudy {
     pub fn observed_orders(&self, which: usize) -> Vec<f64> {
         (0..self.grids.len().saturating_sub(2))
             .map(|g| {
-                let (a, b, c) = (self.line_on_coarse(g, which), self.line_on_coarse(g + 1, which), self.line_on_coarse(g + 2, which));
+                let (a, b, c) = (
+                    self.line_on_coarse(g, which),
+                    self.line_on_coarse(g + 1, which),
+                    self.line_on_coarse(g + 2, which),
+                );
                 (rms_diff(&a, &b) / rms_diff(&b, &c)).log2()
             })
             .collect()
@@ -77,8 +94,15 @@ impl GridStudy {
         let g = self.grids.len() - 1;
         let fine = self.line_on_coarse(g, which);
         let coarse = self.line_on_coarse(g.saturating_sub(1), which);
-        let ext: Vec<f64> = fine.iter().zip(&coarse).map(|(f, c)| f + (f - c) / 3.0).collect();
-        let err = fine.iter().zip(&ext).fold(0.0f64, |m, (f, e)| m.max((f - e).abs()));
+        let ext: Vec<f64> = fine
+            .iter()
+            .zip(&coarse)
+            .map(|(f, c)| f + (f - c) / 3.0)
+            .collect();
+        let err = fine
+            .iter()
+            .zip(&ext)
+            .fold(0.0f64, |m, (f, e)| m.max((f - e).abs()));
         (ext, err)
     }
 }
@@ -107,7 +131,11 @@ impl CachedReference {
         let n = vals.len() - 1;
         vals.iter()
             .enumerate()
-            .map(|(k, &value)| RefPoint { s: k as f64 / n as f64, value, in_norm: k != 0 && k != n })
+            .map(|(k, &value)| RefPoint {
+                s: k as f64 / n as f64,
+                value,
+                in_norm: k != 0 && k != n,
+            })
             .collect()
     }
 
@@ -152,8 +180,13 @@ pub fn cache_path(re: f64) -> PathBuf {
 /// Reads the cache for `re`; None when missing or written by another solver version or grid set.
 pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
     let path = cache_path(re);
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(None) };
-    let bad = |m: &str| Error::Reference { path: path.clone(), message: m.to_string() };
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let bad = |m: &str| Error::Reference {
+        path: path.clone(),
+        message: m.to_string(),
+    };
     let meta = |key: &str| {
         text.lines()
             .filter_map(|l| l.strip_prefix("# "))
@@ -166,11 +199,18 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
     {
         return Ok(None);
     }
-    let num = |k: &str| meta(k).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(&format!("missing {k}")));
+    let num = |k: &str| {
+        meta(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .ok_or_else(|| bad(&format!("missing {k}")))
+    };
     let (mut u, mut v) = (Vec::new(), Vec::new());
     for l in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
         let f: Vec<&str> = l.split(',').collect();
-        let val = f.get(2).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| bad(&format!("bad row '{l}'")))?;
+        let val = f
+            .get(2)
+            .and_then(|x| x.parse::<f64>().ok())
+            .ok_or_else(|| bad(&format!("bad row '{l}'")))?;
         match f[0] {
             "u" => u.push(val),
             "v" => v.push(val),
@@ -178,7 +218,9 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
         }
     }
     if u.len() < 5 || u.len() != v.len() {
-        return Err(bad("u and v profiles must have the same number (>= 5) of points"));
+        return Err(bad(
+            "u and v profiles must have the same number (>= 5) of points",
+        ));
     }
     Ok(Some(CachedReference {
         re,
@@ -201,17 +243,35 @@ pub fn write_cache_from(study: &GridStudy, revision: &str) -> Result<CachedRefer
     let re = study.re;
     let ns: Vec<usize> = study.grids.iter().map(|g| g.solution.n).collect();
     if ns != CACHE_GRIDS {
-        return Err(Error::Reference { path: cache_path(re), message: format!("cache needs grids {CACHE_GRIDS:?}, got {ns:?}") });
+        return Err(Error::Reference {
+            path: cache_path(re),
+            message: format!("cache needs grids {CACHE_GRIDS:?}, got {ns:?}"),
+        });
     }
     // The cache holds the two finest grids' extrapolation at the middle grid's nodes.
-    let mid = GridStudy { re, grids: study.grids[1..].to_vec() };
+    let mid = GridStudy {
+        re,
+        grids: study.grids[1..].to_vec(),
+    };
     let (u, est_error_u) = mid.richardson(0);
     let (v, est_error_v) = mid.richardson(1);
-    let c = CachedReference { re, grids: CACHE_GRIDS.to_vec(), u, v, est_error_u, est_error_v, revision: revision.into() };
+    let c = CachedReference {
+        re,
+        grids: CACHE_GRIDS.to_vec(),
+        u,
+        v,
+        est_error_u,
+        est_error_v,
+        revision: revision.into(),
+    };
     let n = c.u.len() - 1;
     let mut s = String::new();
-    s.push_str("# sphbench finite-difference lid-driven cavity reference (src/reference/fd_cavity)\n");
-    s.push_str(&format!("# solver = {SOLVER_VERSION}\n# re = {re}\n# grids = {CACHE_GRIDS:?}\n"));
+    s.push_str(
+        "# sphbench finite-difference lid-driven cavity reference (src/reference/fd_cavity)\n",
+    );
+    s.push_str(&format!(
+        "# solver = {SOLVER_VERSION}\n# re = {re}\n# grids = {CACHE_GRIDS:?}\n"
+    ));
     s.push_str("# profile = Richardson extrapolation (p = 2) of the two finest grids, at the middle grid's nodes\n");
     s.push_str(&format!("# est_error_u = {est_error_u:e}\n# est_error_v = {est_error_v:e}\n# revision = {revision}\n"));
     s.push_str("line,s,value\n");

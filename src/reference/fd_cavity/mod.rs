@@ -20,9 +20,18 @@ use faer::Mat;
 #[derive(Debug, thiserror::Error)]
 pub enum FdError {
     #[error("invalid argument {name} = {value}: {reason}")]
-    InvalidArgument { name: &'static str, value: String, reason: &'static str },
+    InvalidArgument {
+        name: &'static str,
+        value: String,
+        reason: &'static str,
+    },
     #[error("Newton did not converge at Re = {re} on n = {n}: {iterations} iterations, residual {residual:.3e}")]
-    NotConverged { re: f64, n: usize, iterations: usize, residual: f64 },
+    NotConverged {
+        re: f64,
+        n: usize,
+        iterations: usize,
+        residual: f64,
+    },
     #[error("singular Jacobian at Re = {re} on n = {n}, Newton iteration {iteration}")]
     Singular { re: f64, n: usize, iteration: usize },
     #[error("sparse matrix assembly: {0}")]
@@ -39,7 +48,10 @@ pub struct FdOptions {
 
 impl Default for FdOptions {
     fn default() -> Self {
-        Self { max_newton: 25, tol: 1e-11 }
+        Self {
+            max_newton: 25,
+            tol: 1e-11,
+        }
     }
 }
 
@@ -90,7 +102,12 @@ impl Layout {
                 }
             }
         }
-        Self { n, psi_id, om_id, unknowns: k }
+        Self {
+            n,
+            psi_id,
+            om_id,
+            unknowns: k,
+        }
     }
 
     fn node(&self, i: usize, j: usize) -> usize {
@@ -113,7 +130,11 @@ fn assemble(
     trip.clear();
     let psi = |i: usize, j: usize| {
         let id = lay.psi_id[lay.node(i, j)];
-        if id == NONE { 0.0 } else { z[id] }
+        if id == NONE {
+            0.0
+        } else {
+            z[id]
+        }
     };
     let om = |i: usize, j: usize| z[lay.om_id[lay.node(i, j)]];
     for j in 1..n {
@@ -121,7 +142,12 @@ fn assemble(
             let p = lay.node(i, j);
             let (rp, ro) = (lay.psi_id[p], lay.om_id[p]);
             // h²(−∇²ψ − ω) = 4ψ_P − Σψ_nb − h² ω_P
-            res[rp] = 4.0 * psi(i, j) - psi(i + 1, j) - psi(i - 1, j) - psi(i, j + 1) - psi(i, j - 1) - h * h * om(i, j);
+            res[rp] = 4.0 * psi(i, j)
+                - psi(i + 1, j)
+                - psi(i - 1, j)
+                - psi(i, j + 1)
+                - psi(i, j - 1)
+                - h * h * om(i, j);
             trip.push(Triplet::new(rp, rp, 4.0));
             trip.push(Triplet::new(rp, ro, -h * h));
             for (a, b) in [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)] {
@@ -148,7 +174,12 @@ fn assemble(
             ] {
                 trip.push(Triplet::new(ro, lay.om_id[lay.node(a, b)], coef));
             }
-            for (a, b, coef) in [(i, j + 1, c * ox), (i, j - 1, -c * ox), (i + 1, j, -c * oy), (i - 1, j, c * oy)] {
+            for (a, b, coef) in [
+                (i, j + 1, c * ox),
+                (i, j - 1, -c * ox),
+                (i + 1, j, -c * oy),
+                (i - 1, j, c * oy),
+            ] {
                 let id = lay.psi_id[lay.node(a, b)];
                 if id != NONE {
                     trip.push(Triplet::new(ro, id, coef));
@@ -172,7 +203,8 @@ fn assemble(
             } else {
                 ((n - 1, j), (n - 2, j), 0.0)
             };
-            res[id] = 2.0 * h * h * om(i, j) + 8.0 * psi(p1.0, p1.1) - psi(p2.0, p2.1) + 6.0 * h * uw;
+            res[id] =
+                2.0 * h * h * om(i, j) + 8.0 * psi(p1.0, p1.1) - psi(p2.0, p2.1) + 6.0 * h * uw;
             trip.push(Triplet::new(id, id, 2.0 * h * h));
             for (q, coef) in [(p1, 8.0), (p2, -1.0)] {
                 let pid = lay.psi_id[lay.node(q.0, q.1)];
@@ -211,16 +243,29 @@ fn newton(
             return Ok(());
         }
         if it == opts.max_newton || !r.is_finite() {
-            return Err(FdError::NotConverged { re, n: lay.n, iterations: it, residual: r });
+            return Err(FdError::NotConverged {
+                re,
+                n: lay.n,
+                iterations: it,
+                residual: r,
+            });
         }
         let jac = SparseColMat::<usize, f64>::try_new_from_triplets(nu, nu, &trip)
             .map_err(|e| FdError::Assembly(format!("{e:?}")))?;
         if symbolic.is_none() {
-            *symbolic = Some(SymbolicLu::try_new(jac.symbolic()).map_err(|e| FdError::Assembly(format!("{e:?}")))?);
+            *symbolic = Some(
+                SymbolicLu::try_new(jac.symbolic())
+                    .map_err(|e| FdError::Assembly(format!("{e:?}")))?,
+            );
         }
-        let sym = symbolic.clone().ok_or_else(|| FdError::Assembly("no symbolic LU".into()))?;
-        let lu = Lu::try_new_with_symbolic(sym, jac.as_ref())
-            .map_err(|_| FdError::Singular { re, n: lay.n, iteration: it })?;
+        let sym = symbolic
+            .clone()
+            .ok_or_else(|| FdError::Assembly("no symbolic LU".into()))?;
+        let lu = Lu::try_new_with_symbolic(sym, jac.as_ref()).map_err(|_| FdError::Singular {
+            re,
+            n: lay.n,
+            iteration: it,
+        })?;
         let rhs = Mat::from_fn(nu, 1, |i, _| -res[i]);
         let dz = lu.solve(&rhs);
         let mut finite = true;
@@ -230,7 +275,11 @@ fn newton(
             *zk += d;
         }
         if !finite {
-            return Err(FdError::Singular { re, n: lay.n, iteration: it });
+            return Err(FdError::Singular {
+                re,
+                n: lay.n,
+                iteration: it,
+            });
         }
     }
     unreachable!("the loop returns on its last iteration")
@@ -238,7 +287,10 @@ fn newton(
 
 /// Continuation path 0 → … → re: Ghia's Reynolds numbers, then the target.
 fn path(re: f64) -> Vec<f64> {
-    let mut p: Vec<f64> = [0.0, 100.0, 400.0, 1000.0, 2000.0, 3200.0].into_iter().filter(|&r| r < re).collect();
+    let mut p: Vec<f64> = [0.0, 100.0, 400.0, 1000.0, 2000.0, 3200.0]
+        .into_iter()
+        .filter(|&r| r < re)
+        .collect();
     p.push(re);
     p
 }
@@ -249,15 +301,33 @@ pub fn solve(n: usize, re: f64, opts: FdOptions) -> Result<FdSolution, FdError> 
 }
 
 /// As `solve`, with a lid speed and an optional vorticity source (manufactured solutions).
-pub fn solve_general(n: usize, re: f64, lid: f64, source: Option<Source>, opts: FdOptions) -> Result<FdSolution, FdError> {
+pub fn solve_general(
+    n: usize,
+    re: f64,
+    lid: f64,
+    source: Option<Source>,
+    opts: FdOptions,
+) -> Result<FdSolution, FdError> {
     if n < 8 || n % 2 != 0 {
-        return Err(FdError::InvalidArgument { name: "n", value: n.to_string(), reason: "need an even number of cells >= 8 (x = 0.5 must be a grid line)" });
+        return Err(FdError::InvalidArgument {
+            name: "n",
+            value: n.to_string(),
+            reason: "need an even number of cells >= 8 (x = 0.5 must be a grid line)",
+        });
     }
     if n > 2048 {
-        return Err(FdError::InvalidArgument { name: "n", value: n.to_string(), reason: "at most 2048 cells per side" });
+        return Err(FdError::InvalidArgument {
+            name: "n",
+            value: n.to_string(),
+            reason: "at most 2048 cells per side",
+        });
     }
     if !(re.is_finite() && re >= 0.0) {
-        return Err(FdError::InvalidArgument { name: "re", value: re.to_string(), reason: "need a finite Re >= 0" });
+        return Err(FdError::InvalidArgument {
+            name: "re",
+            value: re.to_string(),
+            reason: "need a finite Re >= 0",
+        });
     }
     let t0 = std::time::Instant::now();
     let lay = Layout::new(n);
@@ -265,7 +335,16 @@ pub fn solve_general(n: usize, re: f64, lid: f64, source: Option<Source>, opts: 
     let mut symbolic = None;
     let mut residuals = Vec::new();
     for r in path(re) {
-        newton(&lay, &mut z, r, lid, source, &mut symbolic, opts, &mut residuals)?;
+        newton(
+            &lay,
+            &mut z,
+            r,
+            lid,
+            source,
+            &mut symbolic,
+            opts,
+            &mut residuals,
+        )?;
     }
     let m = n + 1;
     let (mut psi, mut omega) = (vec![0.0; m * m], vec![0.0; m * m]);
@@ -277,7 +356,14 @@ pub fn solve_general(n: usize, re: f64, lid: f64, source: Option<Source>, opts: 
             omega[k] = z[lay.om_id[k]];
         }
     }
-    Ok(FdSolution { n, re, psi, omega, residuals, seconds: t0.elapsed().as_secs_f64() })
+    Ok(FdSolution {
+        n,
+        re,
+        psi,
+        omega,
+        residuals,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
 }
 
 impl FdSolution {
@@ -312,12 +398,16 @@ impl FdSolution {
 
     /// u on x = 0.5 at the nodes y_j = j/n.
     pub fn u_centerline(&self) -> Vec<(f64, f64)> {
-        (0..=self.n).map(|j| (j as f64 * self.h(), self.u_node(self.n / 2, j))).collect()
+        (0..=self.n)
+            .map(|j| (j as f64 * self.h(), self.u_node(self.n / 2, j)))
+            .collect()
     }
 
     /// v on y = 0.5 at the nodes x_i = i/n.
     pub fn v_centerline(&self) -> Vec<(f64, f64)> {
-        (0..=self.n).map(|i| (i as f64 * self.h(), self.v_node(i, self.n / 2))).collect()
+        (0..=self.n)
+            .map(|i| (i as f64 * self.h(), self.v_node(i, self.n / 2)))
+            .collect()
     }
 
     /// Primary vortex: the minimum of ψ, refined by one Newton step on the local quadratic
@@ -333,8 +423,13 @@ impl FdSolution {
             }
         }
         let h = self.h();
-        let p = |di: isize, dj: isize| self.psi_at((bi as isize + di) as usize, (bj as isize + dj) as usize);
-        let (gx, gy) = ((p(1, 0) - p(-1, 0)) / (2.0 * h), (p(0, 1) - p(0, -1)) / (2.0 * h));
+        let p = |di: isize, dj: isize| {
+            self.psi_at((bi as isize + di) as usize, (bj as isize + dj) as usize)
+        };
+        let (gx, gy) = (
+            (p(1, 0) - p(-1, 0)) / (2.0 * h),
+            (p(0, 1) - p(0, -1)) / (2.0 * h),
+        );
         let hxx = (p(1, 0) - 2.0 * p(0, 0) + p(-1, 0)) / (h * h);
         let hyy = (p(0, 1) - 2.0 * p(0, 0) + p(0, -1)) / (h * h);
         let hxy = (p(1, 1) - p(1, -1) - p(-1, 1) + p(-1, -1)) / (4.0 * h * h);
@@ -346,7 +441,10 @@ impl FdSolution {
         let dx = -(hyy * gx - hxy * gy) / det;
         let dy = -(hxx * gy - hxy * gx) / det;
         let (dx, dy) = (dx.clamp(-h, h), dy.clamp(-h, h));
-        let psi = p(0, 0) + gx * dx + gy * dy + 0.5 * (hxx * dx * dx + 2.0 * hxy * dx * dy + hyy * dy * dy);
+        let psi = p(0, 0)
+            + gx * dx
+            + gy * dy
+            + 0.5 * (hxx * dx * dx + 2.0 * hxy * dx * dy + hyy * dy * dy);
         (x0 + dx, y0 + dy, psi)
     }
 }

@@ -40,7 +40,10 @@ fn mms_error(n: usize) -> f64 {
 fn manufactured_solution_converges_at_second_order() {
     let (e1, e2) = (mms_error(16), mms_error(32));
     let p = (e1 / e2).log2();
-    assert!((p - 2.0).abs() < 0.2, "observed order {p} (errors {e1:.3e}, {e2:.3e})");
+    assert!(
+        (p - 2.0).abs() < 0.2,
+        "observed order {p} (errors {e1:.3e}, {e2:.3e})"
+    );
 }
 
 #[test]
@@ -49,32 +52,59 @@ fn re100_matches_ghia_on_a_modest_grid() {
     let u: Vec<f64> = s.u_centerline().iter().map(|p| p.1).collect();
     let v: Vec<f64> = s.v_centerline().iter().map(|p| p.1).collect();
     let mut worst: f64 = 0.0;
-    for p in crate::reference::ghia::u_vertical(100).unwrap().iter().filter(|p| p.in_norm) {
+    for p in crate::reference::ghia::u_vertical(100)
+        .unwrap()
+        .iter()
+        .filter(|p| p.in_norm)
+    {
         worst = worst.max((interp_cubic(&u, p.s) - p.value).abs());
     }
-    for p in crate::reference::ghia::v_horizontal(100).unwrap().iter().filter(|p| p.in_norm) {
+    for p in crate::reference::ghia::v_horizontal(100)
+        .unwrap()
+        .iter()
+        .filter(|p| p.in_norm)
+    {
         worst = worst.max((interp_cubic(&v, p.s) - p.value).abs());
     }
     // n = 64 is coarse; the 0.015 bound of the issue is for n = 128 (checked by the report).
     assert!(worst < 0.02, "max deviation from Ghia {worst}");
     let (x, y, psi) = s.primary_vortex();
-    assert!((x - 0.6172).abs() < 0.02 && (y - 0.7344).abs() < 0.02 && (psi + 0.1034).abs() < 0.003, "{x} {y} {psi}");
+    assert!(
+        (x - 0.6172).abs() < 0.02 && (y - 0.7344).abs() < 0.02 && (psi + 0.1034).abs() < 0.003,
+        "{x} {y} {psi}"
+    );
 }
 
 #[test]
 fn newton_failure_is_a_typed_error() {
-    let opts = FdOptions { max_newton: 1, tol: 1e-11 };
+    let opts = FdOptions {
+        max_newton: 1,
+        tol: 1e-11,
+    };
     match solve(16, 1000.0, opts) {
-        Err(FdError::NotConverged { iterations, residual, .. }) => assert!(iterations == 1 && residual > 1e-11),
+        Err(FdError::NotConverged {
+            iterations,
+            residual,
+            ..
+        }) => assert!(iterations == 1 && residual > 1e-11),
         other => panic!("expected NotConverged, got {other:?}"),
     }
 }
 
 #[test]
 fn invalid_arguments_are_rejected() {
-    assert!(matches!(solve(4, 100.0, FdOptions::default()), Err(FdError::InvalidArgument { name: "n", .. })));
-    assert!(matches!(solve(33, 100.0, FdOptions::default()), Err(FdError::InvalidArgument { name: "n", .. })));
-    assert!(matches!(solve(16, -1.0, FdOptions::default()), Err(FdError::InvalidArgument { name: "re", .. })));
+    assert!(matches!(
+        solve(4, 100.0, FdOptions::default()),
+        Err(FdError::InvalidArgument { name: "n", .. })
+    ));
+    assert!(matches!(
+        solve(33, 100.0, FdOptions::default()),
+        Err(FdError::InvalidArgument { name: "n", .. })
+    ));
+    assert!(matches!(
+        solve(16, -1.0, FdOptions::default()),
+        Err(FdError::InvalidArgument { name: "re", .. })
+    ));
 }
 
 #[test]
