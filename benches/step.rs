@@ -28,6 +28,10 @@ fn paper_sim(nx: usize) -> PaperSim {
         integrator: Integrator::KickDriftKick,
         length: cfg.length,
         density_bound: 0.1,
+        dummy_walls: false,
+        lid_ramp: 0.0,
+        delta_sph: 0.1,
+        wall_slack: 0.0,
     };
     let lj = LennardJones::new(cfg.u_scale.powi(2), 0.5 * cfg.dx, 12, 6);
     let force = MmsForce {

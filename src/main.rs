@@ -272,6 +272,8 @@ fn cmd_reference_report() -> Result<()> {
 }
 
 fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Path) -> Result<()> {
+    // Read the revision before anything is written (a rewritten tracked file reads as dirty).
+    let env = sphbench::output::environment();
     use sphbench::study::convergence::{run_study, table, write_csv, StudySpec};
     let names: Vec<String> = match names {
         Some(n) => n,
@@ -353,17 +355,14 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
         .unwrap_or(&spec.variants[0]);
     let balances = [Scene::CavityRe1, Scene::CavityRe100]
         .into_iter()
-        .map(|s| Ok((s, sphbench::run::initial_balance(s, paper, 40)?)))
-        .collect::<Result<Vec<_>>>()?;
-    sphbench::report::markdown::write(
-        out,
-        &runs,
-        &balances,
-        fd_vs_ghia,
-        &command,
-        &sphbench::output::environment(),
-    )
-    .context("writing convergence.md")?;
+        .filter_map(|s| {
+            sphbench::run::initial_balance(s, paper, 40)
+                .transpose()
+                .map(|b| b.map(|b| (s, b)))
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    sphbench::report::markdown::write(out, &runs, &balances, fd_vs_ghia, &command, &env)
+        .context("writing convergence.md")?;
     let failed = runs
         .iter()
         .filter(|r| r.termination.label() == "failed")

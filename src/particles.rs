@@ -55,6 +55,9 @@ pub struct Walls {
     pub y: Vec<f64>,
     pub u: Vec<f64>,
     pub v: Vec<f64>,
+    /// Prescribed wall velocity (zero, or the lid speed).
+    pub up: Vec<f64>,
+    pub vp: Vec<f64>,
     /// Velocity used in the continuity sum: the prescribed one, or zero ("kinematic": wall
     /// particles do not move, so they add no divergence). See `WallContinuity`.
     pub uc: Vec<f64>,
@@ -62,9 +65,25 @@ pub struct Walls {
     pub rho: Vec<f64>,
     pub p: Vec<f64>,
     pub mass: f64,
+    /// Factor on the prescribed velocity (the lid ramp), applied by `set_factor`.
+    pub factor: f64,
+    /// Continuity uses the prescribed velocity (else zero), for walls without dummy update.
+    pub continuity_prescribed: bool,
 }
 
 impl Walls {
+    /// Scales the prescribed velocities (lid ramp) into the velocities the sums see.
+    pub fn set_factor(&mut self, f: f64) {
+        self.factor = f;
+        for i in 0..self.len() {
+            self.u[i] = f * self.up[i];
+            self.v[i] = f * self.vp[i];
+            let c = if self.continuity_prescribed { f } else { 0.0 };
+            self.uc[i] = c * self.up[i];
+            self.vc[i] = c * self.vp[i];
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }
@@ -83,6 +102,8 @@ impl Walls {
             &mut self.v,
             &mut self.uc,
             &mut self.vc,
+            &mut self.up,
+            &mut self.vp,
             &mut self.rho,
             &mut self.p,
         ] {

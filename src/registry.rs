@@ -82,6 +82,12 @@ pub static COMPONENTS: &[Component] = &[
     },
     Component {
         family: Family::Density,
+        name: "continuity-delta",
+        summary: "continuity plus delta-SPH diffusion 2 delta h c sum V_b (rho_a - rho_b) F_ab, delta = 0.1",
+        citation: "Molteni & Colagrossi 2009; Marrone et al. 2011",
+    },
+    Component {
+        family: Family::Density,
         name: "summation",
         summary: "rho = sum m_b W_ab, wall particles included",
         citation: "Monaghan 1992",
@@ -103,6 +109,12 @@ pub static COMPONENTS: &[Component] = &[
         name: "lennard-jones",
         summary: "one row of wall particles at dx/2 in every sum, LJ repulsion for r < r0",
         citation: "Monaghan 1994; Liu & Liu 2003",
+    },
+    Component {
+        family: Family::Wall,
+        name: "adami",
+        summary: "dummy-particle layers to the kernel support, extrapolated pressure, no-slip dummy velocity",
+        citation: "Adami, Hu & Adams 2012",
     },
     Component {
         family: Family::Eos,

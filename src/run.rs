@@ -11,9 +11,9 @@ use crate::metrics::{profile_rms, ProfileRow};
 use crate::reference::{analytic, fd_cavity, ghia::RefPoint};
 use crate::scene::{cavity_reference, Scene, SceneConfig};
 use crate::scheme::body_force::{BodyForce, MmsForce, NoForce};
-use crate::scheme::density::{Continuity, DensityForm, Summation};
+use crate::scheme::density::{Continuity, ContinuityDeltaSph, DensityForm, Summation};
 use crate::scheme::viscosity::{MonaghanLaminar, Morris, Viscosity};
-use crate::scheme::wall::LennardJones;
+use crate::scheme::wall::{LennardJones, NoWallForce, WallForce};
 use crate::solver::{Params, Sim};
 use crate::variant::{DensityKind, KernelKind, Variant, ViscosityKind, WallKind};
 
@@ -147,6 +147,7 @@ fn with_kernel<K: Kernel>(
     match v.density {
         DensityKind::Continuity => with_density::<K, Continuity>(cfg, v, hdx, obs),
         DensityKind::Summation => with_density::<K, Summation>(cfg, v, hdx, obs),
+        DensityKind::ContinuityDeltaSph => with_density::<K, ContinuityDeltaSph>(cfg, v, hdx, obs),
     }
 }
 
@@ -168,15 +169,33 @@ fn with_viscosity<K: Kernel, D: DensityForm, V: Viscosity>(
     hdx: f64,
     obs: &mut dyn FnMut(Progress),
 ) -> Result<RunResult> {
+    match &v.wall {
+        WallKind::LennardJones(lj) => {
+            let u2 = cfg.u_scale * cfg.u_scale;
+            let wall =
+                LennardJones::new(lj.d_over_umax2 * u2, lj.r0_over_dx * cfg.dx, lj.n1, lj.n2);
+            with_wall::<K, D, V, LennardJones>(cfg, v, hdx, wall, obs)
+        }
+        WallKind::Adami { .. } => with_wall::<K, D, V, NoWallForce>(cfg, v, hdx, NoWallForce, obs),
+    }
+}
+
+fn with_wall<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    hdx: f64,
+    wall: W,
+    obs: &mut dyn FnMut(Progress),
+) -> Result<RunResult> {
     if cfg.scene == Scene::StokesMms {
         let force = MmsForce {
             nu: cfg.nu,
             amplitude: cfg.mms_amplitude,
             length: cfg.length,
         };
-        simulate::<K, D, V, MmsForce>(cfg, v, hdx, force, obs)
+        simulate::<K, D, V, W, MmsForce>(cfg, v, hdx, wall, force, obs)
     } else {
-        simulate::<K, D, V, NoForce>(cfg, v, hdx, NoForce, obs)
+        simulate::<K, D, V, W, NoForce>(cfg, v, hdx, wall, NoForce, obs)
     }
 }
 
@@ -187,24 +206,26 @@ fn norm(a: &[[f64; 2]]) -> f64 {
         .sqrt()
 }
 
-fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
+fn simulate<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce>(
     cfg: &SceneConfig,
     v: &Variant,
     hdx: f64,
+    wall: W,
     body: F,
     obs: &mut dyn FnMut(Progress),
 ) -> Result<RunResult> {
     let t0 = Instant::now();
     let h = hdx * cfg.dx;
-    let c2 = cfg.sound_speed2(v.delta);
-    let dt = cfg.time_step(h, c2);
-    let WallKind::LennardJones(lj) = &v.wall;
-    let wall = LennardJones::new(
-        lj.d_over_umax2 * cfg.u_scale * cfg.u_scale,
-        lj.r0_over_dx * cfg.dx,
-        lj.n1,
-        lj.n2,
+    let c2 = cfg.sound_speed2_with(
+        v.delta,
+        if v.local_sound_speed {
+            hdx * cfg.dx
+        } else {
+            cfg.length
+        },
     );
+    let dt = cfg.time_step(h, c2);
+    let dummy_walls = matches!(v.wall, WallKind::Adami { .. });
     let params = Params {
         h,
         rho0: cfg.rho0,
@@ -215,27 +236,57 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
         integrator: v.integrator,
         length: cfg.length,
         density_bound: v.density_bound,
+        dummy_walls,
+        lid_ramp: cfg.steady.lid_ramp,
+        delta_sph: v.delta_sph,
+        wall_slack: if dummy_walls { 0.5 * cfg.dx } else { 0.0 },
     };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
-    let mut sim = Sim::<K, D, V, LennardJones, F>::new(
-        params,
-        cfg.fluid(),
-        cfg.walls(p0, v.wall_continuity),
-        wall,
-        body,
-    );
+    let walls = if dummy_walls {
+        cfg.dummy_walls(v.wall.layers(v.kernel, hdx), p0)
+    } else {
+        cfg.walls(p0, v.wall_continuity)
+    };
+    let mut sim = Sim::<K, D, V, W, F>::new(params, cfg.fluid(), walls, wall, body);
     let rule = cfg.steady;
     let steps_per_window = (rule.window / dt).ceil().max(1.0) as u64;
-    let probes = cfg.probes();
+    // The probes are the reference's own points on both centrelines (41 uniform points per
+    // line for the manufactured solution), so the final profiles are the probe averages.
+    let lines = reference_lines(cfg)?;
+    let l = cfg.length;
+    let probes: Vec<[f64; 2]> = match &lines {
+        Some((u, v, _)) => u
+            .iter()
+            .map(|p| [0.5 * l, p.s * l])
+            .chain(v.iter().map(|p| [p.s * l, 0.5 * l]))
+            .collect(),
+        None => cfg.probes(),
+    };
+    // Each window's probe velocity is the mean of SAMPLES snapshots spread over it, so that
+    // particle noise neither stalls the steady rule nor enters the reported profile.
+    const SAMPLES: u64 = 10;
+    let every = (steps_per_window / SAMPLES).max(1);
     let mut previous: Option<Vec<[f64; 2]>> = None;
     let mut residual = None;
     let termination = 'outer: loop {
-        for _ in 0..steps_per_window {
+        let mut acc = vec![[0.0f64; 2]; probes.len()];
+        let mut count = 0usize;
+        for s in 1..=steps_per_window {
             if let Err(reason) = sim.advance() {
                 break 'outer Termination::Failed { reason };
             }
+            if s % every == 0 {
+                for (a, w) in acc.iter_mut().zip(sim.sample_velocity(&probes)) {
+                    a[0] += w[0];
+                    a[1] += w[1];
+                }
+                count += 1;
+            }
         }
-        let now = sim.sample_velocity(&probes);
+        let now: Vec<[f64; 2]> = acc
+            .iter()
+            .map(|a| [a[0] / count as f64, a[1] / count as f64])
+            .collect();
         if let Some(prev) = &previous {
             let diff: Vec<[f64; 2]> = now
                 .iter()
@@ -251,7 +302,7 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
             t_max: rule.t_max,
             residual,
         });
-        if residual.is_some_and(|r| r < rule.tol) {
+        if residual.is_some_and(|r| r < rule.tol) && sim.time > rule.lid_ramp {
             break Termination::Steady;
         }
         if sim.time >= rule.t_max {
@@ -260,10 +311,9 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
     };
     let wall_seconds = t0.elapsed().as_secs_f64();
     let failed = matches!(termination, Termination::Failed { .. });
-    let (reference, errors, u_line, v_line) = if failed {
-        (String::new(), Errors::default(), vec![], vec![])
-    } else {
-        evaluate(cfg, &sim)?
+    let (reference, errors, u_line, v_line) = match (&lines, &previous) {
+        (Some(lines), Some(mean)) if !failed => score(cfg, &sim, lines, mean)?,
+        _ => (String::new(), Errors::default(), vec![], vec![]),
     };
     let (l, u0) = (cfg.length, cfg.u_scale);
     let f = &sim.fluid;
@@ -312,15 +362,25 @@ pub struct InitialBalance {
     pub lj_scale: f64,
 }
 
-pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBalance> {
+/// None for walls without a Lennard-Jones force.
+pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<Option<InitialBalance>> {
     let mut cfg = SceneConfig::new(scene, nx)?;
     // Lid at rest too, so that the only non-zero force is the pressure term.
     cfg.lid_speed = 0.0;
     let hdx = v.h_over_dx.unwrap_or(cfg.default_h_over_dx);
     crate::variant::check_h_over_dx(v, hdx)?;
     let h = hdx * cfg.dx;
-    let c2 = cfg.sound_speed2(v.delta);
-    let WallKind::LennardJones(lj) = &v.wall;
+    let c2 = cfg.sound_speed2_with(
+        v.delta,
+        if v.local_sound_speed {
+            hdx * cfg.dx
+        } else {
+            cfg.length
+        },
+    );
+    let WallKind::LennardJones(lj) = &v.wall else {
+        return Ok(None);
+    };
     let (d, r0) = (
         lj.d_over_umax2 * cfg.u_scale * cfg.u_scale,
         lj.r0_over_dx * cfg.dx,
@@ -335,6 +395,10 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBa
         integrator: v.integrator,
         length: cfg.length,
         density_bound: 1.0,
+        dummy_walls: false,
+        lid_ramp: 0.0,
+        delta_sph: v.delta_sph,
+        wall_slack: 0.0,
     };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
     // Cubic/continuity/Morris: at rest the kernel is what matters for this diagnostic.
@@ -351,52 +415,21 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<InitialBa
         .map(|i| (i, f.rate[i][0].hypot(f.rate[i][1])))
         .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
     let unit = c2 / cfg.dx;
-    Ok(InitialBalance {
+    Ok(Some(InitialBalance {
         max_accel: a / unit,
         at: [f.x[k] / cfg.length, f.y[k] / cfg.length],
         lj_scale: d / r0 / unit,
-    })
-}
-
-/// Samples the SPH velocity (non-dimensional) at the points of a line.
-fn sample_line<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
-    cfg: &SceneConfig,
-    sim: &Sim<K, D, V, LennardJones, F>,
-    points: &[RefPoint],
-    vertical: bool,
-) -> Vec<ProfileRow> {
-    let l = cfg.length;
-    let xy: Vec<[f64; 2]> = points
-        .iter()
-        .map(|p| {
-            if vertical {
-                [0.5 * l, p.s * l]
-            } else {
-                [p.s * l, 0.5 * l]
-            }
-        })
-        .collect();
-    let vel = sim.sample_velocity(&xy);
-    points
-        .iter()
-        .zip(vel)
-        .map(|(p, w)| ProfileRow {
-            s: p.s,
-            value: if vertical { w[0] } else { w[1] } / cfg.u_scale,
-            reference: Some(p.value),
-            in_norm: p.in_norm,
-        })
-        .collect()
+    }))
 }
 
 type Evaluated = (String, Errors, Vec<ProfileRow>, Vec<ProfileRow>);
 
-fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
-    cfg: &SceneConfig,
-    sim: &Sim<K, D, V, LennardJones, F>,
-) -> Result<Evaluated> {
-    let mut errors = Errors::default();
-    let (u_pts, v_pts, source) = match cfg.scene {
+type Lines = (Vec<RefPoint>, Vec<RefPoint>, String);
+
+/// The reference points of a scene on x = 0.5 (u) and y = 0.5 (v), and their source; None
+/// when the reference is missing (never a finer SPH run in its place).
+fn reference_lines(cfg: &SceneConfig) -> Result<Option<Lines>> {
+    Ok(match cfg.scene {
         Scene::StokesMms => {
             let n = 40;
             let a = analytic::mms_max_speed();
@@ -404,42 +437,64 @@ fn evaluate<K: Kernel, D: DensityForm, V: Viscosity, F: BodyForce>(
                 (0..=n)
                     .map(|k| {
                         let s = k as f64 / n as f64;
-                        let value = if vertical {
+                        let e = if vertical {
                             analytic::mms_velocity(0.5, s)[0]
                         } else {
                             analytic::mms_velocity(s, 0.5)[1]
-                        } / a;
+                        };
                         RefPoint {
                             s,
-                            value,
+                            value: e / a,
                             in_norm: k != 0 && k != n,
                         }
                     })
                     .collect()
             };
-            let f = &sim.fluid;
-            let l = cfg.length;
-            let sq: f64 = (0..f.len())
-                .map(|i| {
-                    let e = analytic::mms_velocity(f.x[i] / l, f.y[i] / l);
-                    let s = cfg.mms_amplitude;
-                    (f.u[i] - s * e[0]).powi(2) + (f.v[i] - s * e[1]).powi(2)
-                })
-                .sum();
-            errors.field_rms = Some((sq / f.len() as f64).sqrt() / cfg.u_scale);
-            (
+            Some((
                 pts(true),
                 pts(false),
                 "exact manufactured solution".to_string(),
-            )
+            ))
         }
-        scene => match cavity_reference(scene)? {
-            Some(r) => (r.u, r.v, r.source),
-            None => return Ok(("missing".into(), errors, vec![], vec![])),
-        },
+        scene => cavity_reference(scene)?.map(|r| (r.u, r.v, r.source)),
+    })
+}
+
+/// Profiles (from the last window's probe means) and error norms of a finished run.
+fn score<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce>(
+    cfg: &SceneConfig,
+    sim: &Sim<K, D, V, W, F>,
+    lines: &Lines,
+    mean: &[[f64; 2]],
+) -> Result<Evaluated> {
+    let mut errors = Errors::default();
+    let (u_pts, v_pts, source) = lines;
+    if cfg.scene == Scene::StokesMms {
+        let f = &sim.fluid;
+        let l = cfg.length;
+        let sq: f64 = (0..f.len())
+            .map(|i| {
+                let e = analytic::mms_velocity(f.x[i] / l, f.y[i] / l);
+                let s = cfg.mms_amplitude;
+                (f.u[i] - s * e[0]).powi(2) + (f.v[i] - s * e[1]).powi(2)
+            })
+            .sum();
+        errors.field_rms = Some((sq / f.len() as f64).sqrt() / cfg.u_scale);
+    }
+    let rows = |pts: &[RefPoint], vals: &[[f64; 2]], c: usize| -> Vec<ProfileRow> {
+        pts.iter()
+            .zip(vals)
+            .map(|(p, w)| ProfileRow {
+                s: p.s,
+                value: w[c] / cfg.u_scale,
+                reference: Some(p.value),
+                in_norm: p.in_norm,
+            })
+            .collect()
     };
-    let u_line = sample_line(cfg, sim, &u_pts, true);
-    let v_line = sample_line(cfg, sim, &v_pts, false);
+    let u_line = rows(u_pts, &mean[..u_pts.len()], 0);
+    let v_line = rows(v_pts, &mean[u_pts.len()..], 1);
+    let source = source.clone();
     errors.u_rms = profile_rms(&u_line);
     errors.v_rms = profile_rms(&v_line);
     if cfg.scene == Scene::CavityRe100 {

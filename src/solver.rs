@@ -43,6 +43,15 @@ pub struct Params {
     pub length: f64,
     /// A run stops once some |ρ/ρ₀ − 1| exceeds this.
     pub density_bound: f64,
+    /// Adami 2012 dummy walls: refresh the wall particles from the fluid every step.
+    pub dummy_walls: bool,
+    /// Duration of the sin² lid ramp (0: impulsive start).
+    pub lid_ramp: f64,
+    /// δ of the δ-SPH density diffusion (used by `ContinuityDeltaSph` only).
+    pub delta_sph: f64,
+    /// How far past the wall line a fluid particle may be before it counts as through the
+    /// wall: 0 for the paper's single row on the line, Δx/2 (the first dummy row) for Adami.
+    pub wall_slack: f64,
 }
 
 /// A simulation of one variant, monomorphised over its components.
@@ -158,6 +167,10 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
 
     /// Evaluates (a_x, a_y, dρ/dt) for every fluid particle at the current state.
     pub fn compute_rates(&mut self) {
+        let lf = crate::scene::lid_factor(self.time, self.params.lid_ramp);
+        if lf != self.walls.factor {
+            self.walls.set_factor(lf);
+        }
         self.sort();
         if D::SUMMATION {
             self.sum_density();
@@ -166,8 +179,21 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         for (p, &r) in self.fluid.p.iter_mut().zip(&self.fluid.rho) {
             *p = prm.eos.pressure(r, prm.rho0, prm.c2);
         }
+        if prm.dummy_walls {
+            crate::scheme::wall::adami2012::update(
+                &mut self.walls,
+                &self.fluid,
+                &self.fgrid,
+                &self.kernel,
+                prm.eos,
+                prm.rho0,
+                prm.c2,
+            );
+        }
+        let prm = &self.params;
         let k = self.kernel;
         let eta2 = 0.01 * prm.h * prm.h;
+        let diff = 2.0 * prm.delta_sph * prm.h * prm.c2.sqrt();
         let nu = prm.nu;
         let mut rate = std::mem::take(&mut self.fluid.rate);
         let (f, w) = (&self.fluid, &self.walls);
@@ -221,6 +247,9 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                         if !D::SUMMATION {
                             let vc = [ua - b_uc[b], va - b_vc[b]];
                             drho += mb * fab * (vc[0] * rab[0] + vc[1] * rab[1]);
+                        }
+                        if D::DIFFUSION {
+                            drho += diff * mb / rb * (ra - rb) * fab * r2 / (r2 + eta2);
                         }
                     }
                 };
@@ -325,7 +354,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                 }
             }
             let (x, y) = (f.x[i], f.y[i]);
-            if !(0.0..=l).contains(&x) || !(0.0..=l).contains(&y) {
+            let (lo, hi) = (-self.params.wall_slack, l + self.params.wall_slack);
+            if !(lo..=hi).contains(&x) || !(lo..=hi).contains(&y) {
                 return Err(Instability::LeftDomain {
                     step,
                     time,
@@ -438,6 +468,10 @@ mod tests {
             integrator: Integrator::KickDriftKick,
             length: 2.0,
             density_bound: 0.5,
+            dummy_walls: false,
+            lid_ramp: 0.0,
+            delta_sph: 0.1,
+            wall_slack: 0.0,
         }
     }
 

@@ -29,6 +29,13 @@ pub struct VariantSpec {
     /// δ = Δρ/ρ₀ of the Morris sound-speed rule c² = max(U²/δ, νU/(Lδ), FL/δ).
     #[serde(default = "default_delta")]
     pub delta: f64,
+    /// Length in the viscous term of the sound-speed rule: "morris" (the box side L, the
+    /// paper's eq. 4) or "morris-local" (the smoothing length h).
+    #[serde(default = "default_sound_speed")]
+    pub sound_speed: String,
+    /// δ of the δ-SPH density diffusion ("continuity-delta" only).
+    #[serde(default = "default_delta_sph")]
+    pub delta_sph: f64,
     /// Background pressure of the linear and Tait EOS, in units of c²ρ₀.
     #[serde(default)]
     pub background: f64,
@@ -37,6 +44,8 @@ pub struct VariantSpec {
     pub density_bound: f64,
     #[serde(default)]
     pub lennard_jones: LennardJonesSpec,
+    /// Dummy-particle layers of the "adami" wall (default: enough to cover the kernel support).
+    pub wall_layers: Option<usize>,
     /// Wall velocity in the continuity sum: "kinematic" (zero) or "prescribed" (lid speed).
     #[serde(default)]
     pub wall_continuity: WallContinuity,
@@ -44,6 +53,12 @@ pub struct VariantSpec {
 
 fn default_delta() -> f64 {
     0.01
+}
+fn default_sound_speed() -> String {
+    "morris".into()
+}
+fn default_delta_sph() -> f64 {
+    0.1
 }
 fn default_density_bound() -> f64 {
     0.1
@@ -95,6 +110,7 @@ impl KernelKind {
 pub enum DensityKind {
     Continuity,
     Summation,
+    ContinuityDeltaSph,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -106,6 +122,17 @@ pub enum ViscosityKind {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub enum WallKind {
     LennardJones(LennardJonesSpec),
+    Adami { layers: Option<usize> },
+}
+
+impl WallKind {
+    /// Dummy layers that cover the support of a kernel at h/Δx.
+    pub fn layers(&self, kernel: KernelKind, h_over_dx: f64) -> usize {
+        match self {
+            WallKind::Adami { layers: Some(n) } => *n,
+            _ => (kernel.support() * h_over_dx).ceil() as usize,
+        }
+    }
 }
 
 /// A checked variant.
@@ -121,6 +148,9 @@ pub struct Variant {
     pub integrator: Integrator,
     pub h_over_dx: Option<f64>,
     pub delta: f64,
+    /// Viscous length of the sound-speed rule is h (else L).
+    pub local_sound_speed: bool,
+    pub delta_sph: f64,
     pub density_bound: f64,
     pub wall_continuity: WallContinuity,
 }
@@ -148,13 +178,14 @@ impl VariantSpec {
         };
         let density = match registry::lookup(Family::Density, &self.density)?.name {
             "continuity" => DensityKind::Continuity,
+            "continuity-delta" => DensityKind::ContinuityDeltaSph,
             _ => DensityKind::Summation,
         };
         let viscosity = match registry::lookup(Family::Viscosity, &self.viscosity)?.name {
             "morris" => ViscosityKind::Morris,
             _ => ViscosityKind::Monaghan,
         };
-        registry::lookup(Family::Wall, &self.wall)?;
+        let wall_name = registry::lookup(Family::Wall, &self.wall)?.name;
         let lj = &self.lennard_jones;
         positive("lennard_jones.r0_over_dx", lj.r0_over_dx)?;
         positive("lennard_jones.d_over_umax2", lj.d_over_umax2)?;
@@ -165,7 +196,21 @@ impl VariantSpec {
                 reason: "need n1 > n2 >= 1 for a repulsive core".into(),
             });
         }
-        let wall = WallKind::LennardJones(lj.clone());
+        let wall = match wall_name {
+            "lennard-jones" => WallKind::LennardJones(lj.clone()),
+            _ => {
+                if self.wall_layers == Some(0) {
+                    return Err(Error::InvalidValue {
+                        key: "wall_layers".into(),
+                        value: "0".into(),
+                        reason: "need at least one layer".into(),
+                    });
+                }
+                WallKind::Adami {
+                    layers: self.wall_layers,
+                }
+            }
+        };
         let background = self.background;
         if !background.is_finite() || background < 0.0 {
             return Err(Error::InvalidValue {
@@ -200,6 +245,19 @@ impl VariantSpec {
             h_over_dx: self.h_over_dx,
             delta,
             density_bound,
+            delta_sph: positive("delta_sph", self.delta_sph)?,
+            local_sound_speed: match self.sound_speed.as_str() {
+                "morris" => false,
+                "morris-local" => true,
+                other => {
+                    return Err(Error::UnknownComponent {
+                        family: "sound_speed",
+                        name: other.into(),
+                        allowed: "morris, morris-local".into(),
+                        suggestion: registry::nearest(other, &["morris", "morris-local"]),
+                    })
+                }
+            },
             wall_continuity: self.wall_continuity,
         };
         if let Some(h) = v.h_over_dx {
@@ -212,7 +270,9 @@ impl VariantSpec {
 /// Checks the smoothing length a run will use (the variant's, or the scene's default).
 pub fn check_h_over_dx(v: &Variant, h_over_dx: f64) -> Result<()> {
     positive("h_over_dx", h_over_dx)?;
-    let WallKind::LennardJones(lj) = &v.wall;
+    let WallKind::LennardJones(lj) = &v.wall else {
+        return Ok(());
+    };
     if lj.r0_over_dx >= v.kernel.support() * h_over_dx {
         return Err(Error::InvalidValue {
             key: "lennard_jones.r0_over_dx".into(),

@@ -10,20 +10,26 @@ pub fn config(scene: Scene, nx: usize, re: f64) -> SceneConfig {
     let (length, lid) = (1e-3, 1e-2);
     let nu = lid * length / re;
     let steady = if re <= 10.0 {
-        // Stokes-like: transients decay on L²/ν.
+        // Stokes-like: transients decay on L²/ν (by 0.15 L²/ν in the FD-like limit). SPH
+        // probe means fluctuate by about 1 % between windows, hence the tolerance.
         let td = length * length / nu;
         SteadyRule {
-            window: 0.02 * td,
-            tol: 1e-3,
-            t_max: 2.0 * td,
+            window: 0.05 * td,
+            tol: 1e-2,
+            t_max: 1.0 * td,
+            // One acoustic crossing L/c at c = 10U.
+            lid_ramp: 0.1 * length / lid,
         }
     } else {
-        // Convective: the primary vortex settles over tens of L/U.
+        // Convective: the primary vortex settles over tens of L/U. SPH probe means keep
+        // fluctuating by 3-7 % between 2 L/U windows at nx = 20 (measured), so the window is
+        // 5 L/U and the tolerance 2 %; most runs end at the cap, and the CSV says so.
         let tc = length / lid;
         SteadyRule {
-            window: 2.0 * tc,
-            tol: 2e-3,
-            t_max: 60.0 * tc,
+            window: 5.0 * tc,
+            tol: 2e-2,
+            t_max: 30.0 * tc,
+            lid_ramp: 1.0 * tc,
         }
     };
     SceneConfig {

@@ -36,13 +36,29 @@ impl Scene {
     }
 }
 
-/// When a run counts as steady: the relative change r = ‖s(t) − s(t − τ)‖ / ‖s(t)‖ of the
-/// velocity sampled at the probe points falls below `tol`, checked every τ; `t_max` caps it.
+/// When a run counts as steady: the relative change r = ‖s̄ₖ − s̄ₖ₋₁‖ / ‖s̄ₖ‖ between the
+/// means s̄ₖ of the probe velocities over consecutive windows of length τ (10 snapshots each;
+/// the probes are the reference points on both centrelines) falls below `tol`; `t_max` caps
+/// it. The reported profiles are the last window's means.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct SteadyRule {
     pub window: f64,
     pub tol: f64,
     pub t_max: f64,
+    /// The lid speed rises as sin²(πt/2T) over this time T (0: impulsive start). An impulsive
+    /// start sends a pressure wave of Δρ/ρ ≈ U/c = 0.1 into the lid corners, which alone
+    /// crosses the density bound; the steady state does not depend on the ramp. The steady
+    /// rule is only checked once the ramp is over.
+    pub lid_ramp: f64,
+}
+
+/// Lid-speed factor at time t for a sin² ramp of duration `ramp`.
+pub fn lid_factor(t: f64, ramp: f64) -> f64 {
+    if t >= ramp {
+        1.0
+    } else {
+        (0.5 * std::f64::consts::PI * t / ramp).sin().powi(2)
+    }
 }
 
 /// Physical set-up of a scene at one resolution.
@@ -163,15 +179,47 @@ impl SceneConfig {
                 w.x.push(x);
                 w.y.push(y);
                 let lid = y == l && x > 0.0 && x < l;
-                w.u.push(if lid { self.lid_speed } else { 0.0 });
-                w.v.push(0.0);
+                w.up.push(if lid { self.lid_speed } else { 0.0 });
+                w.vp.push(0.0);
             }
         }
         let n = w.x.len();
-        (w.uc, w.vc) = match continuity {
-            WallContinuity::Prescribed => (w.u.clone(), w.v.clone()),
-            WallContinuity::Kinematic => (vec![0.0; n], vec![0.0; n]),
+        w.continuity_prescribed = continuity == WallContinuity::Prescribed;
+        (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        w.set_factor(1.0);
+        w.rho = vec![self.rho0; n];
+        w.p = vec![pressure_of_rho0; n];
+        w
+    }
+
+    /// `layers` rows of dummy particles on the fluid lattice outside each wall, corners
+    /// filled (Adami, Hu & Adams 2012). The particles above the lid (y > L, 0 < x < L) carry
+    /// the lid speed; the corner blocks stay at rest (PySPH's cavity moves them too; at rest
+    /// they reached the steady state sooner in a measured nx = 20 run, 8 against 14 L/U).
+    pub fn dummy_walls(&self, layers: usize, pressure_of_rho0: f64) -> Walls {
+        let (nx, dx, l) = (self.nx as i64, self.dx, self.length);
+        let nl = layers as i64;
+        let mut w = Walls {
+            mass: self.rho0 * dx * dx,
+            ..Default::default()
         };
+        for j in -nl..nx + nl {
+            for i in -nl..nx + nl {
+                if (0..nx).contains(&i) && (0..nx).contains(&j) {
+                    continue;
+                }
+                let (x, y) = ((i as f64 + 0.5) * dx, (j as f64 + 0.5) * dx);
+                w.x.push(x);
+                w.y.push(y);
+                let lid = y > l && x > 0.0 && x < l;
+                w.up.push(if lid { self.lid_speed } else { 0.0 });
+                w.vp.push(0.0);
+            }
+        }
+        let n = w.x.len();
+        w.continuity_prescribed = true;
+        (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        w.set_factor(1.0);
         w.rho = vec![self.rho0; n];
         w.p = vec![pressure_of_rho0; n];
         w
@@ -180,9 +228,18 @@ impl SceneConfig {
     /// Sound speed² by Morris' rule (paper eq. 4 with its missing squares restored,
     /// erratum 6): c² = max(U₀²/δ, νU₀/(Lδ), FL/δ).
     pub fn sound_speed2(&self, delta: f64) -> f64 {
+        self.sound_speed2_with(delta, self.length)
+    }
+
+    /// The same rule with the viscous term's length ℓ given: c² = max(U₀²/δ, νU₀/(ℓδ), FL/δ).
+    /// With ℓ = h (`sound_speed = "morris-local"`) it also bounds the viscous stress μU/h next
+    /// to the lid corners, where the Stokes pressure is singular (p ~ μU/r): with ℓ = L at
+    /// Re = 1 and δ = 0.01 the corner particle passes |ρ/ρ₀ − 1| = 0.1 within 240 steps at
+    /// nx = 20 (measured).
+    pub fn sound_speed2_with(&self, delta: f64, viscous_length: f64) -> f64 {
         let u = self.u_scale;
         (u * u / delta)
-            .max(self.nu * u / (self.length * delta))
+            .max(self.nu * u / (viscous_length * delta))
             .max(self.force_max * self.length / delta)
     }
 

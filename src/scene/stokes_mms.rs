@@ -34,6 +34,7 @@ pub fn config(nx: usize) -> SceneConfig {
             window: 0.02 * length * length / nu,
             tol: 1e-3,
             t_max: 2.0 * length * length / nu,
+            lid_ramp: 0.0,
         },
     }
 }

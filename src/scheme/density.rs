@@ -6,6 +6,8 @@ pub trait DensityForm: Copy + Send + Sync + 'static {
     /// `true`: ρ_a = Σ_b m_b W_ab (an extra gather pass before the forces);
     /// `false`: ρ integrated from dρ/dt.
     const SUMMATION: bool;
+    /// Adds the δ-SPH density diffusion term to dρ/dt.
+    const DIFFUSION: bool = false;
 }
 
 /// Summation density (Monaghan 1992), self and wall particles included.
@@ -25,4 +27,16 @@ pub struct Continuity;
 impl DensityForm for Continuity {
     const NAME: &'static str = "continuity";
     const SUMMATION: bool = false;
+}
+
+/// Continuity with δ-SPH density diffusion (Molteni & Colagrossi 2009; Marrone et al. 2011):
+/// dρ_a/dt += δ h c Σ_b V_b ψ_ab·∇_a W_ab, ψ_ab = 2(ρ_a − ρ_b) r_ab/(r² + 0.01h²), so the
+/// term is 2δhc Σ_b V_b (ρ_a − ρ_b) F_ab r²/(r² + 0.01h²) (PHYSICS.md §3). δ = 0.1 by default.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContinuityDeltaSph;
+
+impl DensityForm for ContinuityDeltaSph {
+    const NAME: &'static str = "continuity-delta";
+    const SUMMATION: bool = false;
+    const DIFFUSION: bool = true;
 }

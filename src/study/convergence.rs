@@ -17,8 +17,10 @@ pub struct StudySpec {
 }
 
 impl StudySpec {
+    /// nx = 60, not 80, at the top: a cavity-re100 run costs ~nx³ (70 s at nx = 40 to
+    /// t = 30 L/U on two cores), and `--quick` must finish in minutes.
     pub fn quick_resolutions() -> Vec<usize> {
-        vec![20, 40, 80]
+        vec![20, 40, 60]
     }
 
     pub fn full_resolutions() -> Vec<usize> {

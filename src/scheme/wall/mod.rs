@@ -1,4 +1,7 @@
-//! Wall forces acting between fluid and wall particles (PHYSICS.md §6a).
+//! Wall treatments (PHYSICS.md §6): the Lennard-Jones force of the paper with one row of
+//! wall particles, and the Adami 2012 dummy-particle wall (`adami2012`).
+
+pub mod adami2012;
 
 /// A repulsive fluid–wall acceleration, zero beyond its cut-off.
 pub trait WallForce: Copy + Send + Sync + 'static {
@@ -41,6 +44,17 @@ impl WallForce for LennardJones {
         let s = self.r0 / r2.sqrt();
         let k = self.d * (s.powi(self.n1) - s.powi(self.n2)) / r2;
         [k * rab[0], k * rab[1]]
+    }
+}
+
+/// No wall force (the dummy-particle wall acts through the pressure sum alone).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoWallForce;
+
+impl WallForce for NoWallForce {
+    #[inline(always)]
+    fn accel(&self, _rab: [f64; 2], _r2: f64) -> [f64; 2] {
+        [0.0, 0.0]
     }
 }
 
