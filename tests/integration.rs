@@ -267,3 +267,45 @@ fn unstable_run_is_a_typed_failure_not_a_crash() {
         other => panic!("expected a density failure, got {other:?}"),
     }
 }
+
+fn variant(name: &str) -> sphbench::variant::Variant {
+    sphbench::variant::load(&format!("{}/variants/{name}.toml", env!("CARGO_MANIFEST_DIR"))).expect("variant")
+}
+
+/// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points.
+/// Measured at this revision: u 0.034, v 0.033 (RMS, units of U) at nx = 20; the bound is
+/// loose enough for the run-to-run spread of the steady window, tight enough to catch a
+/// broken wall drive (the paper's P = c²ρ with dummy walls stays at 0.2-0.4).
+#[test]
+fn recommended_cavity_re100_is_within_6_percent_of_ghia_at_nx20() {
+    let r = run(&RunRequest { scene: Scene::CavityRe100, variant: variant("recommended"), nx: 20, reynolds: None }, &mut |_| {}).unwrap();
+    assert!(!matches!(r.termination, Termination::Failed { .. }), "{:?}", r.termination);
+    let (u, v) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
+    assert!(u < 0.06 && v < 0.06, "u {u} v {v}");
+    // Scored against the FD reference too, and the two agree to within Ghia's own error.
+    let (uf, vf) = (r.errors.u_rms_fd.unwrap(), r.errors.v_rms_fd.unwrap());
+    assert!((uf - u).abs() < 0.01 && (vf - v).abs() < 0.01, "fd {uf} {vf} vs ghia {u} {v}");
+}
+
+/// The shared driver: every variant file runs the coarse manufactured solution to a steady
+/// state with a finite centreline error below a loose bound, or stops with a typed
+/// instability that names the step (the report lists which). The ones this revision's report
+/// relies on must finish.
+#[test]
+fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
+    let names = sphbench::variant::known_names();
+    assert!(names.len() >= 12, "{names:?}");
+    for name in &names {
+        let r = run(&RunRequest { scene: Scene::StokesMms, variant: variant(name), nx: 12, reynolds: None }, &mut |_| {}).unwrap();
+        match &r.termination {
+            Termination::Failed { reason } => {
+                assert!(!["paper", "paper-adami", "recommended"].contains(&name.as_str()), "{name} failed: {reason}");
+                assert!(reason.to_string().contains("step"), "{name}: {reason}");
+            }
+            _ => {
+                let e = r.errors.u_rms.unwrap();
+                assert!(e.is_finite() && e < 0.5, "{name}: centreline error {e}");
+            }
+        }
+    }
+}

@@ -61,12 +61,82 @@ fn scene_table(out: &mut String, runs: &[&RunResult]) {
     }
 }
 
+/// Variants of a scene in first-seen order.
+fn variant_names<'a>(runs: &[&'a RunResult]) -> Vec<&'a str> {
+    let mut v: Vec<&str> = Vec::new();
+    for r in runs {
+        if !v.contains(&r.variant.as_str()) {
+            v.push(&r.variant);
+        }
+    }
+    v
+}
+
+/// Ranking at the largest resolution: every variant by its scene error, failures last.
+fn ranking(out: &mut String, runs: &[&RunResult]) {
+    let Some(nmax) = runs.iter().map(|r| r.nx).max() else { return };
+    let mut rs: Vec<&&RunResult> = runs.iter().filter(|r| r.nx == nmax).collect();
+    rs.sort_by(|a, b| match (primary_error(a), primary_error(b)) {
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => a.variant.cmp(&b.variant),
+    });
+    let _ = writeln!(out, "\nRanking at nx = {nmax} by {} (failed runs last):\n", if runs[0].scene == Scene::StokesMms { "the field RMS error" } else { "the mean of the u and v RMS errors" });
+    out.push_str("| rank | variant | error | wall s | status |\n|---|---|---|---|---|\n");
+    for (k, r) in rs.iter().enumerate() {
+        let _ = writeln!(out, "| {} | {} | {} | {:.1} | {} |", k + 1, r.variant, fmt(primary_error(r)), r.wall_seconds, r.termination.label());
+    }
+}
+
+/// Work-precision: wall-clock seconds against the scene error, one line per variant through
+/// its resolutions; returns the figure and, for the smallest error every finishing variant
+/// reaches, the variant that gets there fastest.
+fn work_precision(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<(String, String)>> {
+    let mut series = Vec::new();
+    let mut best: Vec<(f64, f64, &str)> = Vec::new();
+    for v in variant_names(runs) {
+        let pts: Vec<(f64, f64)> = runs
+            .iter()
+            .filter(|r| r.variant == v)
+            .filter_map(|r| Some((primary_error(r)?, r.wall_seconds.max(1e-3))))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        best.extend(pts.iter().map(|p| (p.0, p.1, v)));
+        series.push(Series::new(v, pts, Style::LinePoints));
+    }
+    if series.is_empty() {
+        return Ok(None);
+    }
+    // Target: the largest of the variants' best errors, so each line reaches it.
+    let target = series
+        .iter()
+        .map(|s| s.points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min))
+        .fold(0.0f64, f64::max);
+    let fastest = best
+        .iter()
+        .filter(|b| b.0 <= target)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|b| format!("To reach an error of {target:.3e} (the worst of the variants' best errors), `{}` needs the least time: {:.2} s (error {:.3e}).", b.2, b.1, b.0))
+        .unwrap_or_default();
+    let name = format!("work_precision_{}.svg", scene.name());
+    let axes = Axes {
+        title: format!("{}: work against precision", scene.name()),
+        x_label: "relative RMS error".into(),
+        y_label: "wall-clock seconds".into(),
+        log_x: true,
+        log_y: true,
+    };
+    svg::line_chart(&dir.join(&name), &axes, &series)?;
+    Ok(Some((name, fastest)))
+}
+
 fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<String>> {
     let mut series = Vec::new();
-    let mut variants: Vec<&str> = runs.iter().map(|r| r.variant.as_str()).collect();
-    variants.dedup();
     let mut all = Vec::new();
-    for v in &variants {
+    for v in &variant_names(runs) {
         let rs: Vec<&&RunResult> = runs.iter().filter(|r| r.variant == *v).collect();
         let pts = |e: &dyn Fn(&RunResult) -> Option<f64>| {
             rs.iter()
@@ -90,6 +160,7 @@ fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<
             series.push(Series::new(format!("{v}: {name}"), p, Style::LinePoints));
         }
     }
+    series.retain(|s: &Series| !s.points.is_empty());
     let Some(&(x0, y0)) = all.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
         return Ok(None);
     };
@@ -249,12 +320,15 @@ a good fraction of c within a few steps.",
             );
         }
         out.push('\n');
+        ranking(&mut out, &rs);
+        out.push('\n');
         if let Some(f) = error_figure(dir, scene, &rs)? {
             let _ = writeln!(out, "![error against nx]({f})\n");
         }
-        let mut variants: Vec<&str> = rs.iter().map(|r| r.variant.as_str()).collect();
-        variants.dedup();
-        for v in variants {
+        if let Some((f, fastest)) = work_precision(dir, scene, &rs)? {
+            let _ = writeln!(out, "{fastest}\n\n![work-precision]({f})\n");
+        }
+        for v in variant_names(&rs) {
             if let Some(f) = profile_figure(dir, scene, &rs, v)? {
                 let _ = writeln!(out, "![profiles {v}]({f})\n");
             }

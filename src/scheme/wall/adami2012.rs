@@ -70,3 +70,57 @@ pub fn update<K: Kernel>(
         walls.rho[w] = eos.density(s[2], rho0, c2);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::kernel::QuinticSpline;
+    use crate::scene::{Scene, SceneConfig};
+    use crate::scheme::body_force::NoForce;
+    use crate::scheme::density::Summation;
+    use crate::scheme::eos::Eos;
+    use crate::scheme::viscosity::Morris;
+    use crate::scheme::wall::NoWallForce;
+    use crate::solver::{Integrator, Params, Sim};
+
+    /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
+    /// the background exactly, so no particle accelerates (the paper's single LJ row leaves
+    /// 1.7 c²/Δx, see `run::initial_balance`), even with P = c²ρ.
+    #[test]
+    fn lattice_at_rest_feels_no_wall_force() {
+        let mut cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
+        cfg.lid_speed = 0.0;
+        let h = cfg.dx;
+        let c2 = cfg.sound_speed2(0.01);
+        let params = Params {
+            h,
+            rho0: cfg.rho0,
+            c2,
+            nu: cfg.nu,
+            dt: 1e-6,
+            eos: Eos::Morris,
+            integrator: Integrator::KickDriftKick,
+            length: cfg.length,
+            density_bound: 0.1,
+            dummy_walls: true,
+            lid_ramp: 0.0,
+            delta_sph: 0.1,
+            wall_slack: 0.5 * cfg.dx,
+        };
+        let walls = cfg.dummy_walls(3, c2 * cfg.rho0);
+        let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(params, cfg.fluid(), walls, NoWallForce, NoForce);
+        sim.compute_rates();
+        let unit = c2 / cfg.dx;
+        let worst = sim.fluid.rate.iter().map(|r| r[0].hypot(r[1])).fold(0.0f64, f64::max);
+        assert!(worst < 1e-9 * unit, "max |a| = {} c²/Δx", worst / unit);
+        // Dummy pressure equals the fluid's for the dummies next to the fluid.
+        let p = Eos::Morris.pressure(sim.fluid.rho[0], cfg.rho0, c2);
+        let w = &sim.walls;
+        let near = |s: f64| (-1.5 * cfg.dx..cfg.length + 1.5 * cfg.dx).contains(&s);
+        let mut n = 0;
+        for i in (0..w.len()).filter(|&i| near(w.x[i]) && near(w.y[i])) {
+            assert!((w.p[i] - p).abs() < 1e-9 * p, "dummy {i}: {} vs {p}", w.p[i]);
+            n += 1;
+        }
+        assert!(n > 100);
+    }
+}
