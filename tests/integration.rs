@@ -269,7 +269,11 @@ fn unstable_run_is_a_typed_failure_not_a_crash() {
 }
 
 fn variant(name: &str) -> sphbench::variant::Variant {
-    sphbench::variant::load(&format!("{}/variants/{name}.toml", env!("CARGO_MANIFEST_DIR"))).expect("variant")
+    sphbench::variant::load(&format!(
+        "{}/variants/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("variant")
 }
 
 /// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points.
@@ -278,13 +282,29 @@ fn variant(name: &str) -> sphbench::variant::Variant {
 /// broken wall drive (the paper's P = c²ρ with dummy walls stays at 0.2-0.4).
 #[test]
 fn recommended_cavity_re100_is_within_6_percent_of_ghia_at_nx20() {
-    let r = run(&RunRequest { scene: Scene::CavityRe100, variant: variant("recommended"), nx: 20, reynolds: None }, &mut |_| {}).unwrap();
-    assert!(!matches!(r.termination, Termination::Failed { .. }), "{:?}", r.termination);
+    let r = run(
+        &RunRequest {
+            scene: Scene::CavityRe100,
+            variant: variant("recommended"),
+            nx: 20,
+            reynolds: None,
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert!(
+        !matches!(r.termination, Termination::Failed { .. }),
+        "{:?}",
+        r.termination
+    );
     let (u, v) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
     assert!(u < 0.06 && v < 0.06, "u {u} v {v}");
     // Scored against the FD reference too, and the two agree to within Ghia's own error.
     let (uf, vf) = (r.errors.u_rms_fd.unwrap(), r.errors.v_rms_fd.unwrap());
-    assert!((uf - u).abs() < 0.01 && (vf - v).abs() < 0.01, "fd {uf} {vf} vs ghia {u} {v}");
+    assert!(
+        (uf - u).abs() < 0.01 && (vf - v).abs() < 0.01,
+        "fd {uf} {vf} vs ghia {u} {v}"
+    );
 }
 
 /// The shared driver: every variant file runs the coarse manufactured solution to a steady
@@ -296,10 +316,22 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
     let names = sphbench::variant::known_names();
     assert!(names.len() >= 12, "{names:?}");
     for name in &names {
-        let r = run(&RunRequest { scene: Scene::StokesMms, variant: variant(name), nx: 12, reynolds: None }, &mut |_| {}).unwrap();
+        let r = run(
+            &RunRequest {
+                scene: Scene::StokesMms,
+                variant: variant(name),
+                nx: 12,
+                reynolds: None,
+            },
+            &mut |_| {},
+        )
+        .unwrap();
         match &r.termination {
             Termination::Failed { reason } => {
-                assert!(!["paper", "paper-adami", "recommended"].contains(&name.as_str()), "{name} failed: {reason}");
+                assert!(
+                    !["paper", "paper-adami", "recommended"].contains(&name.as_str()),
+                    "{name} failed: {reason}"
+                );
                 assert!(reason.to_string().contains("step"), "{name}: {reason}");
             }
             _ => {

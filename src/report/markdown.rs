@@ -74,7 +74,9 @@ fn variant_names<'a>(runs: &[&'a RunResult]) -> Vec<&'a str> {
 
 /// Ranking at the largest resolution: every variant by its scene error, failures last.
 fn ranking(out: &mut String, runs: &[&RunResult]) {
-    let Some(nmax) = runs.iter().map(|r| r.nx).max() else { return };
+    let Some(nmax) = runs.iter().map(|r| r.nx).max() else {
+        return;
+    };
     let mut rs: Vec<&&RunResult> = runs.iter().filter(|r| r.nx == nmax).collect();
     rs.sort_by(|a, b| match (primary_error(a), primary_error(b)) {
         (Some(x), Some(y)) => x.total_cmp(&y),
@@ -82,17 +84,37 @@ fn ranking(out: &mut String, runs: &[&RunResult]) {
         (None, Some(_)) => std::cmp::Ordering::Greater,
         (None, None) => a.variant.cmp(&b.variant),
     });
-    let _ = writeln!(out, "\nRanking at nx = {nmax} by {} (failed runs last):\n", if runs[0].scene == Scene::StokesMms { "the field RMS error" } else { "the mean of the u and v RMS errors" });
+    let _ = writeln!(
+        out,
+        "\nRanking at nx = {nmax} by {} (failed runs last):\n",
+        if runs[0].scene == Scene::StokesMms {
+            "the field RMS error"
+        } else {
+            "the mean of the u and v RMS errors"
+        }
+    );
     out.push_str("| rank | variant | error | wall s | status |\n|---|---|---|---|---|\n");
     for (k, r) in rs.iter().enumerate() {
-        let _ = writeln!(out, "| {} | {} | {} | {:.1} | {} |", k + 1, r.variant, fmt(primary_error(r)), r.wall_seconds, r.termination.label());
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {:.1} | {} |",
+            k + 1,
+            r.variant,
+            fmt(primary_error(r)),
+            r.wall_seconds,
+            r.termination.label()
+        );
     }
 }
 
 /// Work-precision: wall-clock seconds against the scene error, one line per variant through
-/// its resolutions; returns the figure and, for the smallest error every finishing variant
-/// reaches, the variant that gets there fastest.
-fn work_precision(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<(String, String)>> {
+/// its resolutions; returns the figure and the variant that reaches twice the smallest error
+/// of any run in the least time.
+fn work_precision(
+    dir: &Path,
+    scene: Scene,
+    runs: &[&RunResult],
+) -> Result<Option<(String, String)>> {
     let mut series = Vec::new();
     let mut best: Vec<(f64, f64, &str)> = Vec::new();
     for v in variant_names(runs) {
@@ -110,16 +132,13 @@ fn work_precision(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Optio
     if series.is_empty() {
         return Ok(None);
     }
-    // Target: the largest of the variants' best errors, so each line reaches it.
-    let target = series
-        .iter()
-        .map(|s| s.points.iter().map(|p| p.0).fold(f64::INFINITY, f64::min))
-        .fold(0.0f64, f64::max);
+    // Target: twice the smallest error any run reached.
+    let target = 2.0 * best.iter().map(|b| b.0).fold(f64::INFINITY, f64::min);
     let fastest = best
         .iter()
         .filter(|b| b.0 <= target)
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|b| format!("To reach an error of {target:.3e} (the worst of the variants' best errors), `{}` needs the least time: {:.2} s (error {:.3e}).", b.2, b.1, b.0))
+        .map(|b| format!("To reach an error of {target:.3e} (twice the smallest error of any run), `{}` needs the least time: {:.2} s (error {:.3e}).", b.2, b.1, b.0))
         .unwrap_or_default();
     let name = format!("work_precision_{}.svg", scene.name());
     let axes = Axes {

@@ -107,10 +107,21 @@ mod tests {
             wall_slack: 0.5 * cfg.dx,
         };
         let walls = cfg.dummy_walls(3, c2 * cfg.rho0);
-        let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(params, cfg.fluid(), walls, NoWallForce, NoForce);
+        let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
+            params,
+            cfg.fluid(),
+            walls,
+            NoWallForce,
+            NoForce,
+        );
         sim.compute_rates();
         let unit = c2 / cfg.dx;
-        let worst = sim.fluid.rate.iter().map(|r| r[0].hypot(r[1])).fold(0.0f64, f64::max);
+        let worst = sim
+            .fluid
+            .rate
+            .iter()
+            .map(|r| r[0].hypot(r[1]))
+            .fold(0.0f64, f64::max);
         assert!(worst < 1e-9 * unit, "max |a| = {} c²/Δx", worst / unit);
         // Dummy pressure equals the fluid's for the dummies next to the fluid.
         let p = Eos::Morris.pressure(sim.fluid.rho[0], cfg.rho0, c2);
@@ -118,7 +129,11 @@ mod tests {
         let near = |s: f64| (-1.5 * cfg.dx..cfg.length + 1.5 * cfg.dx).contains(&s);
         let mut n = 0;
         for i in (0..w.len()).filter(|&i| near(w.x[i]) && near(w.y[i])) {
-            assert!((w.p[i] - p).abs() < 1e-9 * p, "dummy {i}: {} vs {p}", w.p[i]);
+            assert!(
+                (w.p[i] - p).abs() < 1e-9 * p,
+                "dummy {i}: {} vs {p}",
+                w.p[i]
+            );
             n += 1;
         }
         assert!(n > 100);
