@@ -243,7 +243,7 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce>
     };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
     let walls = if dummy_walls {
-        cfg.dummy_walls(v.wall.layers(v.kernel, hdx), p0)
+        cfg.dummy_walls(v.wall.layers(v.kernel, hdx), p0, v.wall_continuity)
     } else {
         cfg.walls(p0, v.wall_continuity)
     };

@@ -196,7 +196,12 @@ impl SceneConfig {
     /// filled (Adami, Hu & Adams 2012). The particles above the lid (y > L, 0 < x < L) carry
     /// the lid speed; the corner blocks stay at rest (PySPH's cavity moves them too; at rest
     /// they reached the steady state sooner in a measured nx = 20 run, 8 against 14 L/U).
-    pub fn dummy_walls(&self, layers: usize, pressure_of_rho0: f64) -> Walls {
+    pub fn dummy_walls(
+        &self,
+        layers: usize,
+        pressure_of_rho0: f64,
+        continuity: WallContinuity,
+    ) -> Walls {
         let (nx, dx, l) = (self.nx as i64, self.dx, self.length);
         let nl = layers as i64;
         let mut w = Walls {
@@ -217,7 +222,7 @@ impl SceneConfig {
             }
         }
         let n = w.x.len();
-        w.continuity_prescribed = true;
+        w.continuity_prescribed = continuity == WallContinuity::Prescribed;
         (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         w.set_factor(1.0);
         w.rho = vec![self.rho0; n];

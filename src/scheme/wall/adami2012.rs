@@ -106,7 +106,7 @@ mod tests {
             delta_sph: 0.1,
             wall_slack: 0.5 * cfg.dx,
         };
-        let walls = cfg.dummy_walls(3, c2 * cfg.rho0);
+        let walls = cfg.dummy_walls(3, c2 * cfg.rho0, crate::scene::WallContinuity::Kinematic);
         let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
             params,
             cfg.fluid(),
@@ -137,5 +137,49 @@ mod tests {
             n += 1;
         }
         assert!(n > 100);
+    }
+
+    /// The variant's `wall_continuity` reaches the dummy update: "kinematic" keeps the
+    /// continuity velocity of every dummy at zero while the lid drives the viscous one.
+    #[test]
+    fn continuity_velocity_follows_the_variant() {
+        use crate::scene::WallContinuity;
+        let cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
+        let c2 = cfg.sound_speed2(0.01);
+        for (mode, moving) in [
+            (WallContinuity::Kinematic, false),
+            (WallContinuity::Prescribed, true),
+        ] {
+            let params = Params {
+                h: cfg.dx,
+                rho0: cfg.rho0,
+                c2,
+                nu: cfg.nu,
+                dt: 1e-6,
+                eos: Eos::Morris,
+                integrator: Integrator::KickDriftKick,
+                length: cfg.length,
+                density_bound: 0.1,
+                dummy_walls: true,
+                lid_ramp: 0.0,
+                delta_sph: 0.1,
+                wall_slack: 0.5 * cfg.dx,
+            };
+            let walls = cfg.dummy_walls(3, c2 * cfg.rho0, mode);
+            let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
+                params,
+                cfg.fluid(),
+                walls,
+                NoWallForce,
+                NoForce,
+            );
+            sim.compute_rates();
+            let w = &sim.walls;
+            assert_eq!(w.uc.iter().any(|&u| u != 0.0), moving, "{mode:?}");
+            assert!(
+                w.u.iter().any(|&u| u > cfg.lid_speed),
+                "lid dummies carry 2U - u_fluid"
+            );
+        }
     }
 }
