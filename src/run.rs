@@ -216,14 +216,7 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce>
 ) -> Result<RunResult> {
     let t0 = Instant::now();
     let h = hdx * cfg.dx;
-    let c2 = cfg.sound_speed2_with(
-        v.delta,
-        if v.local_sound_speed {
-            hdx * cfg.dx
-        } else {
-            cfg.length
-        },
-    );
+    let c2 = sound_speed2(cfg, v, hdx);
     let dt = cfg.time_step(h, c2);
     let dummy_walls = matches!(v.wall, WallKind::Adami { .. });
     let params = Params {
@@ -362,6 +355,16 @@ pub struct InitialBalance {
     pub lj_scale: f64,
 }
 
+/// c² of a variant on a scene: Morris' rule with L, or with h (`sound_speed = "morris-local"`).
+fn sound_speed2(cfg: &SceneConfig, v: &Variant, hdx: f64) -> f64 {
+    let viscous_length = if v.local_sound_speed {
+        hdx * cfg.dx
+    } else {
+        cfg.length
+    };
+    cfg.sound_speed2_with(v.delta, viscous_length)
+}
+
 /// None for walls without a Lennard-Jones force.
 pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<Option<InitialBalance>> {
     let mut cfg = SceneConfig::new(scene, nx)?;
@@ -370,14 +373,7 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<Option<In
     let hdx = v.h_over_dx.unwrap_or(cfg.default_h_over_dx);
     crate::variant::check_h_over_dx(v, hdx)?;
     let h = hdx * cfg.dx;
-    let c2 = cfg.sound_speed2_with(
-        v.delta,
-        if v.local_sound_speed {
-            hdx * cfg.dx
-        } else {
-            cfg.length
-        },
-    );
+    let c2 = sound_speed2(&cfg, v, hdx);
     let WallKind::LennardJones(lj) = &v.wall else {
         return Ok(None);
     };

@@ -183,13 +183,7 @@ impl SceneConfig {
                 w.vp.push(0.0);
             }
         }
-        let n = w.x.len();
-        w.continuity_prescribed = continuity == WallContinuity::Prescribed;
-        (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        w.set_factor(1.0);
-        w.rho = vec![self.rho0; n];
-        w.p = vec![pressure_of_rho0; n];
-        w
+        self.finish_walls(w, pressure_of_rho0, continuity)
     }
 
     /// `layers` rows of dummy particles on the fluid lattice outside each wall, corners
@@ -221,6 +215,17 @@ impl SceneConfig {
                 w.vp.push(0.0);
             }
         }
+        self.finish_walls(w, pressure_of_rho0, continuity)
+    }
+
+    /// Fills the derived wall arrays once positions and prescribed velocities are set: the
+    /// reference state ρ₀, P(ρ₀), and the velocities the sums see.
+    fn finish_walls(
+        &self,
+        mut w: Walls,
+        pressure_of_rho0: f64,
+        continuity: WallContinuity,
+    ) -> Walls {
         let n = w.x.len();
         w.continuity_prescribed = continuity == WallContinuity::Prescribed;
         (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);

@@ -82,17 +82,10 @@ mod tests {
     use crate::scheme::wall::NoWallForce;
     use crate::solver::{Integrator, Params, Sim};
 
-    /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
-    /// the background exactly, so no particle accelerates (the paper's single LJ row leaves
-    /// 1.7 c²/Δx, see `run::initial_balance`), even with P = c²ρ.
-    #[test]
-    fn lattice_at_rest_feels_no_wall_force() {
-        let mut cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
-        cfg.lid_speed = 0.0;
-        let h = cfg.dx;
-        let c2 = cfg.sound_speed2(0.01);
-        let params = Params {
-            h,
+    /// Dummy walls, h = Δx, P = c²ρ, a tiny time step.
+    fn rest_params(cfg: &SceneConfig, c2: f64) -> Params {
+        Params {
+            h: cfg.dx,
             rho0: cfg.rho0,
             c2,
             nu: cfg.nu,
@@ -105,7 +98,18 @@ mod tests {
             lid_ramp: 0.0,
             delta_sph: 0.1,
             wall_slack: 0.5 * cfg.dx,
-        };
+        }
+    }
+
+    /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
+    /// the background exactly, so no particle accelerates (the paper's single LJ row leaves
+    /// 1.7 c²/Δx, see `run::initial_balance`), even with P = c²ρ.
+    #[test]
+    fn lattice_at_rest_feels_no_wall_force() {
+        let mut cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
+        cfg.lid_speed = 0.0;
+        let c2 = cfg.sound_speed2(0.01);
+        let params = rest_params(&cfg, c2);
         let walls = cfg.dummy_walls(3, c2 * cfg.rho0, crate::scene::WallContinuity::Kinematic);
         let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
             params,
@@ -150,21 +154,7 @@ mod tests {
             (WallContinuity::Kinematic, false),
             (WallContinuity::Prescribed, true),
         ] {
-            let params = Params {
-                h: cfg.dx,
-                rho0: cfg.rho0,
-                c2,
-                nu: cfg.nu,
-                dt: 1e-6,
-                eos: Eos::Morris,
-                integrator: Integrator::KickDriftKick,
-                length: cfg.length,
-                density_bound: 0.1,
-                dummy_walls: true,
-                lid_ramp: 0.0,
-                delta_sph: 0.1,
-                wall_slack: 0.5 * cfg.dx,
-            };
+            let params = rest_params(&cfg, c2);
             let walls = cfg.dummy_walls(3, c2 * cfg.rho0, mode);
             let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
                 params,
