@@ -60,7 +60,7 @@ enum Command {
     /// Run the variants on the three scenes at several resolutions; write
     /// reports/convergence.md, reports/convergence.csv and SVG figures.
     Convergence {
-        /// Resolutions 20, 40, 80 (minutes) instead of 20, 40, 80, 160.
+        /// Resolutions 20, 40, 60 (minutes) instead of 20, 40, 60, 80.
         #[arg(long)]
         quick: bool,
         /// Comma-separated variant names or paths (default: every file in variants/).

@@ -23,8 +23,10 @@ impl StudySpec {
         vec![20, 40, 60]
     }
 
+    /// Up to nx = 80: cavity-re1 costs ~nx⁴ (viscous time step), 76 s at nx = 60, so nx = 160
+    /// would take about an hour per working variant on two cores.
     pub fn full_resolutions() -> Vec<usize> {
-        vec![20, 40, 80, 160]
+        vec![20, 40, 60, 80]
     }
 
     pub fn len(&self) -> usize {
