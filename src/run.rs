@@ -396,26 +396,56 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<Option<In
         delta_sph: v.delta_sph,
         wall_slack: 0.0,
     };
-    let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
-    // Cubic/continuity/Morris: at rest the kernel is what matters for this diagnostic.
-    let mut sim = Sim::<CubicSpline, Continuity, Morris, LennardJones, NoForce>::new(
-        params,
-        cfg.fluid(),
-        cfg.walls(p0, v.wall_continuity),
-        LennardJones::new(d, r0, lj.n1, lj.n2),
-        NoForce,
-    );
+    // At rest the viscous and continuity terms vanish, so only the kernel and the density
+    // form (summation changes ρ next to the walls) shape the balance: dispatch on those.
+    let lj = LennardJones::new(d, r0, lj.n1, lj.n2);
+    let (a, at) = match (v.kernel, v.density) {
+        (KernelKind::Cubic, DensityKind::Summation) => {
+            rest_accel::<CubicSpline, Summation>(&cfg, v, params, lj)
+        }
+        (KernelKind::Cubic, _) => rest_accel::<CubicSpline, Continuity>(&cfg, v, params, lj),
+        (KernelKind::Quintic, DensityKind::Summation) => {
+            rest_accel::<QuinticSpline, Summation>(&cfg, v, params, lj)
+        }
+        (KernelKind::Quintic, _) => rest_accel::<QuinticSpline, Continuity>(&cfg, v, params, lj),
+        (KernelKind::WendlandC2, DensityKind::Summation) => {
+            rest_accel::<WendlandC2, Summation>(&cfg, v, params, lj)
+        }
+        (KernelKind::WendlandC2, _) => rest_accel::<WendlandC2, Continuity>(&cfg, v, params, lj),
+        (KernelKind::WendlandC4, DensityKind::Summation) => {
+            rest_accel::<WendlandC4, Summation>(&cfg, v, params, lj)
+        }
+        (KernelKind::WendlandC4, _) => rest_accel::<WendlandC4, Continuity>(&cfg, v, params, lj),
+        (KernelKind::Gaussian, DensityKind::Summation) => {
+            rest_accel::<Gaussian, Summation>(&cfg, v, params, lj)
+        }
+        (KernelKind::Gaussian, _) => rest_accel::<Gaussian, Continuity>(&cfg, v, params, lj),
+    };
+    let unit = c2 / cfg.dx;
+    Ok(Some(InitialBalance {
+        max_accel: a / unit,
+        at,
+        lj_scale: d / r0 / unit,
+    }))
+}
+
+/// Largest fluid acceleration at t = 0 (fluid and walls at rest) and where it acts (x/L, y/L).
+fn rest_accel<K: Kernel, D: DensityForm>(
+    cfg: &SceneConfig,
+    v: &Variant,
+    params: Params,
+    lj: LennardJones,
+) -> (f64, [f64; 2]) {
+    let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, params.c2);
+    let walls = cfg.walls(p0, v.wall_continuity);
+    let mut sim =
+        Sim::<K, D, Morris, LennardJones, NoForce>::new(params, cfg.fluid(), walls, lj, NoForce);
     sim.compute_rates();
     let f = &sim.fluid;
     let (k, a) = (0..f.len())
         .map(|i| (i, f.rate[i][0].hypot(f.rate[i][1])))
         .fold((0, 0.0), |m, x| if x.1 > m.1 { x } else { m });
-    let unit = c2 / cfg.dx;
-    Ok(Some(InitialBalance {
-        max_accel: a / unit,
-        at: [f.x[k] / cfg.length, f.y[k] / cfg.length],
-        lj_scale: d / r0 / unit,
-    }))
+    (a, [f.x[k] / cfg.length, f.y[k] / cfg.length])
 }
 
 type Evaluated = (String, Errors, Vec<ProfileRow>, Vec<ProfileRow>);

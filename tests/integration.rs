@@ -29,27 +29,22 @@ fn paper() -> sphbench::variant::Variant {
 fn bad_input_gives_one_line_errors_and_writes_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    std::fs::write(
-        d.join("typo.toml"),
+    let paper =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-            .unwrap()
-            .replace("kernel = \"cubic\"", "kernel = \"cubik\""),
-    )
-    .unwrap();
-    std::fs::write(
-        d.join("extra.toml"),
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-            .unwrap()
-            + "\nbogus = 1\n",
-    )
-    .unwrap();
-    std::fs::write(
-        d.join("hdx.toml"),
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-            .unwrap()
-            .replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3"),
-    )
-    .unwrap();
+            .unwrap();
+    for (file, text) in [
+        (
+            "typo.toml",
+            paper.replace("kernel = \"cubic\"", "kernel = \"cubik\""),
+        ),
+        ("extra.toml", paper.clone() + "\nbogus = 1\n"),
+        (
+            "hdx.toml",
+            paper.replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3"),
+        ),
+    ] {
+        std::fs::write(d.join(file), text).unwrap();
+    }
     std::fs::write(d.join("broken.toml"), "name = \"x\"\nkernel = [").unwrap();
     let cases: &[(&[&str], &str)] = &[
         (

@@ -82,9 +82,11 @@ mod tests {
     use crate::scheme::wall::NoWallForce;
     use crate::solver::{Integrator, Params, Sim};
 
-    /// Dummy walls, h = Δx, P = c²ρ, a tiny time step.
-    fn rest_params(cfg: &SceneConfig, c2: f64) -> Params {
-        Params {
+    type RestSim = Sim<QuinticSpline, Summation, Morris, NoWallForce, NoForce>;
+
+    /// Dummy walls, h = Δx, P = c²ρ, a tiny time step; rates evaluated once.
+    fn rest_sim(cfg: &SceneConfig, c2: f64, walls: crate::particles::Walls) -> RestSim {
+        let params = Params {
             h: cfg.dx,
             rho0: cfg.rho0,
             c2,
@@ -98,7 +100,10 @@ mod tests {
             lid_ramp: 0.0,
             delta_sph: 0.1,
             wall_slack: 0.5 * cfg.dx,
-        }
+        };
+        let mut sim = RestSim::new(params, cfg.fluid(), walls, NoWallForce, NoForce);
+        sim.compute_rates();
+        sim
     }
 
     /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
@@ -109,16 +114,11 @@ mod tests {
         let mut cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
         cfg.lid_speed = 0.0;
         let c2 = cfg.sound_speed2(0.01);
-        let params = rest_params(&cfg, c2);
-        let walls = cfg.dummy_walls(3, c2 * cfg.rho0, crate::scene::WallContinuity::Kinematic);
-        let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
-            params,
-            cfg.fluid(),
-            walls,
-            NoWallForce,
-            NoForce,
+        let sim = rest_sim(
+            &cfg,
+            c2,
+            cfg.dummy_walls(3, c2 * cfg.rho0, crate::scene::WallContinuity::Kinematic),
         );
-        sim.compute_rates();
         let unit = c2 / cfg.dx;
         let worst = sim
             .fluid
@@ -154,16 +154,7 @@ mod tests {
             (WallContinuity::Kinematic, false),
             (WallContinuity::Prescribed, true),
         ] {
-            let params = rest_params(&cfg, c2);
-            let walls = cfg.dummy_walls(3, c2 * cfg.rho0, mode);
-            let mut sim = Sim::<QuinticSpline, Summation, Morris, NoWallForce, NoForce>::new(
-                params,
-                cfg.fluid(),
-                walls,
-                NoWallForce,
-                NoForce,
-            );
-            sim.compute_rates();
+            let sim = rest_sim(&cfg, c2, cfg.dummy_walls(3, c2 * cfg.rho0, mode));
             let w = &sim.walls;
             assert_eq!(w.uc.iter().any(|&u| u != 0.0), moving, "{mode:?}");
             assert!(
