@@ -32,6 +32,8 @@ fn paper_sim(nx: usize) -> PaperSim {
         lid_ramp: 0.0,
         delta_sph: 0.1,
         wall_slack: 0.0,
+        background_pressure: 0.0,
+        gravity: [0.0, 0.0],
     };
     let lj = LennardJones::new(cfg.u_scale.powi(2), 0.5 * cfg.dx, 12, 6);
     let force = MmsForce {

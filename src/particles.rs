@@ -12,8 +12,12 @@ pub struct Fluid {
     pub v: Vec<f64>,
     pub rho: Vec<f64>,
     pub p: Vec<f64>,
-    /// (a_x, a_y, dρ/dt) from the last rate evaluation.
-    pub rate: Vec<[f64; 3]>,
+    /// (a_x, a_y, dρ/dt, â_x, â_y) from the last rate evaluation; â is the background-
+    /// pressure acceleration of the transport velocity (zero without TVF).
+    pub rate: Vec<[f64; 5]>,
+    /// Transport (advection) velocity ṽ of Adami 2013; empty without TVF.
+    pub ut: Vec<f64>,
+    pub vt: Vec<f64>,
     /// Stable identity of each particle, permuted with it (for failure reports).
     pub id: Vec<u32>,
     pub mass: f64,
@@ -38,11 +42,18 @@ impl Fluid {
             &mut self.v,
             &mut self.rho,
             &mut self.p,
+            &mut self.ut,
+            &mut self.vt,
         ] {
-            permute(a, o, f64_scratch);
+            // Optional arrays (TVF's ṽ, or p and rates before the first step) may be empty.
+            if !a.is_empty() {
+                permute(a, o, f64_scratch);
+            }
         }
-        let mut s3 = Vec::with_capacity(o.len());
-        permute(&mut self.rate, o, &mut s3);
+        if !self.rate.is_empty() {
+            let mut s5 = Vec::with_capacity(o.len());
+            permute(&mut self.rate, o, &mut s5);
+        }
         let mut si = Vec::with_capacity(o.len());
         permute(&mut self.id, o, &mut si);
     }
@@ -69,6 +80,11 @@ pub struct Walls {
     pub factor: f64,
     /// Continuity uses the prescribed velocity (else zero), for walls without dummy update.
     pub continuity_prescribed: bool,
+    /// For the Morris 1997 ghost velocity: the nearest point of the fluid box and the unit
+    /// normal from the particle towards it (its distance is `depth`). Empty otherwise.
+    pub contact: Vec<[f64; 2]>,
+    pub normal: Vec<[f64; 2]>,
+    pub depth: Vec<f64>,
 }
 
 impl Walls {
@@ -92,6 +108,35 @@ impl Walls {
         self.x.is_empty()
     }
 
+    /// Fills `contact`, `normal` and `depth` against the box [0, L]²: the contact point is
+    /// the particle clamped to the box, so corner particles look along the diagonal to the
+    /// corner.
+    pub fn set_box_geometry(&mut self, length: f64) {
+        let n = self.len();
+        (self.contact, self.normal, self.depth) = (vec![], vec![], vec![]);
+        for i in 0..n {
+            let (x, y) = (self.x[i], self.y[i]);
+            let c = [x.clamp(0.0, length), y.clamp(0.0, length)];
+            let d = (c[0] - x).hypot(c[1] - y);
+            let nrm = if d > 0.0 {
+                [(c[0] - x) / d, (c[1] - y) / d]
+            } else {
+                [0.0, 0.0]
+            };
+            self.contact.push(c);
+            self.normal.push(nrm);
+            self.depth.push(d);
+        }
+    }
+
+    /// Normal distance of point (x, y) from particle i's wall line, positive on the fluid
+    /// side.
+    #[inline(always)]
+    pub fn fluid_distance(&self, i: usize, x: f64, y: f64) -> f64 {
+        let (c, n) = (self.contact[i], self.normal[i]);
+        (x - c[0]) * n[0] + (y - c[1]) * n[1]
+    }
+
     pub fn sort_by(&mut self, grid: &CellGrid) {
         let o = grid.order();
         let mut s = Vec::new();
@@ -106,8 +151,17 @@ impl Walls {
             &mut self.vp,
             &mut self.rho,
             &mut self.p,
+            &mut self.depth,
         ] {
-            permute(a, o, &mut s);
+            if !a.is_empty() {
+                permute(a, o, &mut s);
+            }
+        }
+        let mut s2 = Vec::new();
+        for a in [&mut self.contact, &mut self.normal] {
+            if !a.is_empty() {
+                permute(a, o, &mut s2);
+            }
         }
     }
 }

@@ -93,6 +93,12 @@ pub static COMPONENTS: &[Component] = &[
         citation: "Monaghan 1992",
     },
     Component {
+        family: Family::Density,
+        name: "summation-tvf",
+        summary: "summation density, particles advected with the transport velocity (background pressure c^2 rho0)",
+        citation: "Adami, Hu & Adams 2013",
+    },
+    Component {
         family: Family::Viscosity,
         name: "morris",
         summary: "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu",
@@ -115,6 +121,12 @@ pub static COMPONENTS: &[Component] = &[
         name: "adami",
         summary: "dummy-particle layers to the kernel support, extrapolated pressure, no-slip dummy velocity",
         citation: "Adami, Hu & Adams 2012",
+    },
+    Component {
+        family: Family::Wall,
+        name: "morris-fictitious",
+        summary: "lattice layers to the kernel support at rho0, viscous v_ab = beta (v_a - v_w), beta = min(1.5, 1 + d_b/d_a)",
+        citation: "Morris, Fox & Zhu 1997",
     },
     Component {
         family: Family::Eos,

@@ -11,8 +11,11 @@ use crate::metrics::{profile_rms, ProfileRow};
 use crate::reference::{analytic, fd_cavity, ghia::RefPoint};
 use crate::scene::{cavity_reference, Scene, SceneConfig};
 use crate::scheme::body_force::{BodyForce, MmsForce, NoForce};
-use crate::scheme::density::{Continuity, ContinuityDeltaSph, DensityForm, Summation};
+use crate::scheme::density::{
+    Continuity, ContinuityDeltaSph, DensityForm, Summation, SummationTvf,
+};
 use crate::scheme::viscosity::{MonaghanLaminar, Morris, Viscosity};
+use crate::scheme::wall::morris1997::MorrisFictitious;
 use crate::scheme::wall::{LennardJones, NoWallForce, WallForce};
 use crate::solver::{Params, Sim};
 use crate::variant::{DensityKind, KernelKind, Variant, ViscosityKind, WallKind};
@@ -148,6 +151,7 @@ fn with_kernel<K: Kernel>(
         DensityKind::Continuity => with_density::<K, Continuity>(cfg, v, hdx, obs),
         DensityKind::Summation => with_density::<K, Summation>(cfg, v, hdx, obs),
         DensityKind::ContinuityDeltaSph => with_density::<K, ContinuityDeltaSph>(cfg, v, hdx, obs),
+        DensityKind::SummationTvf => with_density::<K, SummationTvf>(cfg, v, hdx, obs),
     }
 }
 
@@ -177,6 +181,9 @@ fn with_viscosity<K: Kernel, D: DensityForm, V: Viscosity>(
             with_wall::<K, D, V, LennardJones>(cfg, v, hdx, wall, obs)
         }
         WallKind::Adami { .. } => with_wall::<K, D, V, NoWallForce>(cfg, v, hdx, NoWallForce, obs),
+        WallKind::MorrisFictitious { .. } => {
+            with_wall::<K, D, V, MorrisFictitious>(cfg, v, hdx, MorrisFictitious, obs)
+        }
     }
 }
 
@@ -232,11 +239,21 @@ fn simulate<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce>
         dummy_walls,
         lid_ramp: cfg.steady.lid_ramp,
         delta_sph: v.delta_sph,
-        wall_slack: if dummy_walls { 0.5 * cfg.dx } else { 0.0 },
+        wall_slack: if v.wall.is_lattice() {
+            0.5 * cfg.dx
+        } else {
+            0.0
+        },
+        background_pressure: c2 * cfg.rho0,
+        gravity: [0.0, 0.0],
     };
     let p0 = v.eos.pressure(cfg.rho0, cfg.rho0, c2);
-    let walls = if dummy_walls {
-        cfg.dummy_walls(v.wall.layers(v.kernel, hdx), p0, v.wall_continuity)
+    let walls = if v.wall.is_lattice() {
+        let mut w = cfg.dummy_walls(v.wall.layers(v.kernel, hdx), p0, v.wall_continuity);
+        if W::GHOST_VELOCITY {
+            w.set_box_geometry(cfg.length);
+        }
+        w
     } else {
         cfg.walls(p0, v.wall_continuity)
     };
@@ -395,28 +412,30 @@ pub fn initial_balance(scene: Scene, v: &Variant, nx: usize) -> Result<Option<In
         lid_ramp: 0.0,
         delta_sph: v.delta_sph,
         wall_slack: 0.0,
+        background_pressure: c2 * cfg.rho0,
+        gravity: [0.0, 0.0],
     };
     // At rest the viscous and continuity terms vanish, so only the kernel and the density
     // form (summation changes ρ next to the walls) shape the balance: dispatch on those.
     let lj = LennardJones::new(d, r0, lj.n1, lj.n2);
     let (a, at) = match (v.kernel, v.density) {
-        (KernelKind::Cubic, DensityKind::Summation) => {
+        (KernelKind::Cubic, DensityKind::Summation | DensityKind::SummationTvf) => {
             rest_accel::<CubicSpline, Summation>(&cfg, v, params, lj)
         }
         (KernelKind::Cubic, _) => rest_accel::<CubicSpline, Continuity>(&cfg, v, params, lj),
-        (KernelKind::Quintic, DensityKind::Summation) => {
+        (KernelKind::Quintic, DensityKind::Summation | DensityKind::SummationTvf) => {
             rest_accel::<QuinticSpline, Summation>(&cfg, v, params, lj)
         }
         (KernelKind::Quintic, _) => rest_accel::<QuinticSpline, Continuity>(&cfg, v, params, lj),
-        (KernelKind::WendlandC2, DensityKind::Summation) => {
+        (KernelKind::WendlandC2, DensityKind::Summation | DensityKind::SummationTvf) => {
             rest_accel::<WendlandC2, Summation>(&cfg, v, params, lj)
         }
         (KernelKind::WendlandC2, _) => rest_accel::<WendlandC2, Continuity>(&cfg, v, params, lj),
-        (KernelKind::WendlandC4, DensityKind::Summation) => {
+        (KernelKind::WendlandC4, DensityKind::Summation | DensityKind::SummationTvf) => {
             rest_accel::<WendlandC4, Summation>(&cfg, v, params, lj)
         }
         (KernelKind::WendlandC4, _) => rest_accel::<WendlandC4, Continuity>(&cfg, v, params, lj),
-        (KernelKind::Gaussian, DensityKind::Summation) => {
+        (KernelKind::Gaussian, DensityKind::Summation | DensityKind::SummationTvf) => {
             rest_accel::<Gaussian, Summation>(&cfg, v, params, lj)
         }
         (KernelKind::Gaussian, _) => rest_accel::<Gaussian, Continuity>(&cfg, v, params, lj),

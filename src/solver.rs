@@ -16,7 +16,7 @@ use crate::scheme::body_force::BodyForce;
 use crate::scheme::density::DensityForm;
 use crate::scheme::eos::Eos;
 use crate::scheme::viscosity::Viscosity;
-use crate::scheme::wall::WallForce;
+use crate::scheme::wall::{morris1997, WallForce};
 
 /// The explicit time integrator (outside the pair loop, so a plain enum).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -52,6 +52,11 @@ pub struct Params {
     /// How far past the wall line a fluid particle may be before it counts as through the
     /// wall: 0 for the paper's single row on the line, Δx/2 (the first dummy row) for Adami.
     pub wall_slack: f64,
+    /// Background pressure p_b of the transport velocity (`SummationTvf` only).
+    pub background_pressure: f64,
+    /// Uniform body acceleration g seen by the Adami wall pressure (eq. 27); zero in the
+    /// three scenes, whose only body force is the manufactured one.
+    pub gravity: [f64; 2],
 }
 
 /// A simulation of one variant, monomorphised over its components.
@@ -81,7 +86,10 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         wgrid.build(&walls.x, &walls.y);
         walls.sort_by(&wgrid);
         let n = fluid.len();
-        fluid.rate.resize(n, [0.0; 3]);
+        fluid.rate.resize(n, [0.0; 5]);
+        if D::TRANSPORT {
+            (fluid.ut, fluid.vt) = (fluid.u.clone(), fluid.v.clone());
+        }
         fluid.p.resize(n, 0.0);
         for (p, &r) in fluid.p.iter_mut().zip(&fluid.rho) {
             *p = params.eos.pressure(r, params.rho0, params.c2);
@@ -188,6 +196,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                 prm.eos,
                 prm.rho0,
                 prm.c2,
+                prm.gravity,
             );
         }
         let prm = &self.params;
@@ -195,6 +204,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         let eta2 = 0.01 * prm.h * prm.h;
         let diff = 2.0 * prm.delta_sph * prm.h * prm.c2.sqrt();
         let nu = prm.nu;
+        let pb = prm.background_pressure;
         let mut rate = std::mem::take(&mut self.fluid.rate);
         let (f, w) = (&self.fluid, &self.walls);
         let (fgrid, wgrid) = (&self.fgrid, &self.wgrid);
@@ -207,6 +217,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                 let pa = f.p[a] / (ra * ra);
                 let mut acc = [0.0f64; 2];
                 let mut drho = 0.0f64;
+                let mut acc_t = [0.0f64; 2];
+                let vol_a = f.mass / ra;
                 // One closure body for fluid and wall neighbours: the loop is the same, only the
                 // arrays differ (and the wall force, added below for walls only).
                 // (b_uc, b_vc): the velocity b contributes to the continuity sum.
@@ -238,7 +250,16 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                         }
                         let fab = k.f(r2.sqrt());
                         let rb = b_r[b];
-                        let vab = [ua - b_u[b], va - b_v[b]];
+                        let vab = if W::GHOST_VELOCITY && wall {
+                            morris1997::relative_velocity(
+                                [ua, va],
+                                [b_u[b], b_v[b]],
+                                w.fluid_distance(b, xa, ya),
+                                w.depth[b],
+                            )
+                        } else {
+                            [ua - b_u[b], va - b_v[b]]
+                        };
                         // −m_b (P_a/ρ_a² + P_b/ρ_b²) ∇_a W_ab, with ∇_a W_ab = F_ab r_ab.
                         let pk = -mb * (pa + b_p[b] / (rb * rb)) * fab;
                         let vis = V::pair(mb, nu, ra, rb, vab, rab, fab, r2, eta2);
@@ -250,6 +271,21 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                         }
                         if D::DIFFUSION {
                             drho += diff * mb / rb * (ra - rb) * fab * r2 / (r2 + eta2);
+                        }
+                        if D::TRANSPORT {
+                            let vol_b = mb / rb;
+                            let s = (vol_a * vol_a + vol_b * vol_b) / f.mass;
+                            // −(p_b/m_a)(V_a² + V_b²) ∇_a W_ab.
+                            acc_t[0] -= pb * s * fab * rab[0];
+                            acc_t[1] -= pb * s * fab * rab[1];
+                            if !wall {
+                                // ½(A_a + A_b)·∇W with A·∇W = ρ v ((ṽ − v)·∇W).
+                                let da = (f.ut[a] - ua) * rab[0] + (f.vt[a] - va) * rab[1];
+                                let db = (f.ut[b] - b_u[b]) * rab[0] + (f.vt[b] - b_v[b]) * rab[1];
+                                let k2 = 0.5 * s * fab;
+                                acc[0] += k2 * (ra * ua * da + rb * b_u[b] * db);
+                                acc[1] += k2 * (ra * va * da + rb * b_v[b] * db);
+                            }
                         }
                     }
                 };
@@ -275,7 +311,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                     acc[0] += g[0];
                     acc[1] += g[1];
                 }
-                *out = [acc[0], acc[1], drho];
+                *out = [acc[0], acc[1], drho, acc_t[0], acc_t[1]];
             });
         self.fluid.rate = rate;
         self.rates_fresh = true;
@@ -293,11 +329,29 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         }
     }
 
-    fn drift(&mut self, dt: f64) {
+    /// ṽ = v + τ â (TVF only), with τ the time since the last rate evaluation's kick.
+    fn set_transport(&mut self, tau: f64) {
+        if !D::TRANSPORT {
+            return;
+        }
         let f = &mut self.fluid;
         for i in 0..f.x.len() {
-            f.x[i] += dt * f.u[i];
-            f.y[i] += dt * f.v[i];
+            f.ut[i] = f.u[i] + tau * f.rate[i][3];
+            f.vt[i] = f.v[i] + tau * f.rate[i][4];
+        }
+    }
+
+    /// x ← x + Δt v, or Δt ṽ with TVF.
+    fn drift(&mut self, dt: f64) {
+        let f = &mut self.fluid;
+        let (u, v) = if D::TRANSPORT {
+            (&f.ut, &f.vt)
+        } else {
+            (&f.u, &f.v)
+        };
+        for i in 0..f.x.len() {
+            f.x[i] += dt * u[i];
+            f.y[i] += dt * v[i];
         }
     }
 
@@ -310,6 +364,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
                     self.compute_rates();
                 }
                 self.kick(0.5 * dt);
+                self.set_transport(0.5 * dt);
                 self.drift(dt);
                 self.compute_rates();
                 self.kick(0.5 * dt);
@@ -317,6 +372,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
             Integrator::SymplecticEuler => {
                 self.compute_rates();
                 self.kick(dt);
+                self.set_transport(dt);
                 self.drift(dt);
                 self.rates_fresh = false;
             }
@@ -426,7 +482,7 @@ mod tests {
     use super::*;
     use crate::kernel::CubicSpline;
     use crate::scheme::body_force::NoForce;
-    use crate::scheme::density::Continuity;
+    use crate::scheme::density::{Continuity, SummationTvf};
     use crate::scheme::viscosity::{MonaghanLaminar, Morris};
     use crate::scheme::wall::LennardJones;
 
@@ -472,13 +528,20 @@ mod tests {
             lid_ramp: 0.0,
             delta_sph: 0.1,
             wall_slack: 0.0,
+            background_pressure: 0.0,
+            gravity: [0.0, 0.0],
         }
     }
 
-    fn conserves<V: Viscosity>() {
-        let params = params();
+    fn conserves<D: DensityForm, V: Viscosity>() {
+        // Summation density halves at the blob's free edge, hence the loose density bound.
+        let params = Params {
+            background_pressure: 1000.0,
+            density_bound: 0.9,
+            ..params()
+        };
         let lj = LennardJones::new(1.0, 0.05, 12, 6);
-        let mut sim = Sim::<CubicSpline, Continuity, V, LennardJones, NoForce>::new(
+        let mut sim = Sim::<CubicSpline, D, V, LennardJones, NoForce>::new(
             params,
             blob(),
             Walls::default(),
@@ -503,8 +566,10 @@ mod tests {
 
     #[test]
     fn pair_forces_conserve_momentum() {
-        conserves::<Morris>();
-        conserves::<MonaghanLaminar>();
+        conserves::<Continuity, Morris>();
+        conserves::<Continuity, MonaghanLaminar>();
+        // The TVF stress term ½(A_a + A_b)·∇W is antisymmetric in the pair as well.
+        conserves::<SummationTvf, Morris>();
     }
 
     #[test]

@@ -111,6 +111,7 @@ pub enum DensityKind {
     Continuity,
     Summation,
     ContinuityDeltaSph,
+    SummationTvf,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -123,13 +124,20 @@ pub enum ViscosityKind {
 pub enum WallKind {
     LennardJones(LennardJonesSpec),
     Adami { layers: Option<usize> },
+    MorrisFictitious { layers: Option<usize> },
 }
 
 impl WallKind {
+    /// Walls made of several lattice layers (Adami, Morris), as opposed to the paper's row.
+    pub fn is_lattice(&self) -> bool {
+        !matches!(self, WallKind::LennardJones(_))
+    }
+
     /// Dummy layers that cover the support of a kernel at h/Δx.
     pub fn layers(&self, kernel: KernelKind, h_over_dx: f64) -> usize {
         match self {
-            WallKind::Adami { layers: Some(n) } => *n,
+            WallKind::Adami { layers: Some(n) }
+            | WallKind::MorrisFictitious { layers: Some(n) } => *n,
             _ => (kernel.support() * h_over_dx).ceil() as usize,
         }
     }
@@ -179,6 +187,7 @@ impl VariantSpec {
         let density = match registry::lookup(Family::Density, &self.density)?.name {
             "continuity" => DensityKind::Continuity,
             "continuity-delta" => DensityKind::ContinuityDeltaSph,
+            "summation-tvf" => DensityKind::SummationTvf,
             _ => DensityKind::Summation,
         };
         let viscosity = match registry::lookup(Family::Viscosity, &self.viscosity)?.name {
@@ -206,8 +215,11 @@ impl VariantSpec {
                         reason: "need at least one layer".into(),
                     });
                 }
-                WallKind::Adami {
-                    layers: self.wall_layers,
+                let layers = self.wall_layers;
+                if wall_name == "adami" {
+                    WallKind::Adami { layers }
+                } else {
+                    WallKind::MorrisFictitious { layers }
                 }
             }
         };

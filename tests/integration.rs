@@ -272,11 +272,12 @@ fn variant(name: &str) -> sphbench::variant::Variant {
 }
 
 /// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points.
-/// Measured at this revision: u 0.034, v 0.033 (RMS, units of U) at nx = 20; the bound is
-/// loose enough for the run-to-run spread of the steady window, tight enough to catch a
-/// broken wall drive (the paper's P = c²ρ with dummy walls stays at 0.2-0.4).
+/// Measured at this revision: u 0.011, v 0.019 (RMS, units of U) at nx = 20 (0.021 and
+/// 0.025 without the transport velocity); the bound is loose enough for the spread of the
+/// steady window, tight enough to catch a broken wall drive (the paper's P = c²ρ with dummy
+/// walls stays at 0.1-0.3).
 #[test]
-fn recommended_cavity_re100_is_within_6_percent_of_ghia_at_nx20() {
+fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
     let r = run(
         &RunRequest {
             scene: Scene::CavityRe100,
@@ -293,7 +294,7 @@ fn recommended_cavity_re100_is_within_6_percent_of_ghia_at_nx20() {
         r.termination
     );
     let (u, v) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
-    assert!(u < 0.06 && v < 0.06, "u {u} v {v}");
+    assert!(u < 0.03 && v < 0.03, "u {u} v {v}");
     // Scored against the FD reference too, and the two agree to within Ghia's own error.
     let (uf, vf) = (r.errors.u_rms_fd.unwrap(), r.errors.v_rms_fd.unwrap());
     assert!(
@@ -324,7 +325,14 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
         match &r.termination {
             Termination::Failed { reason } => {
                 assert!(
-                    !["paper", "paper-adami", "recommended"].contains(&name.as_str()),
+                    ![
+                        "paper",
+                        "paper-adami",
+                        "paper-morris-wall",
+                        "recommended",
+                        "recommended-no-tvf"
+                    ]
+                    .contains(&name.as_str()),
                     "{name} failed: {reason}"
                 );
                 assert!(reason.to_string().contains("step"), "{name}: {reason}");

@@ -8,6 +8,8 @@ pub trait DensityForm: Copy + Send + Sync + 'static {
     const SUMMATION: bool;
     /// Adds the δ-SPH density diffusion term to dρ/dt.
     const DIFFUSION: bool = false;
+    /// Moves particles with the Adami 2013 transport velocity (needs summation density).
+    const TRANSPORT: bool = false;
 }
 
 /// Summation density (Monaghan 1992), self and wall particles included.
@@ -39,4 +41,20 @@ impl DensityForm for ContinuityDeltaSph {
     const NAME: &'static str = "continuity-delta";
     const SUMMATION: bool = false;
     const DIFFUSION: bool = true;
+}
+
+/// Summation density with the transport-velocity formulation of Adami, Hu & Adams 2013
+/// (J. Comput. Phys. 241:292; PHYSICS.md §7). Particles are advected with
+/// ṽ_a = v_a + Δt·(−p_b/m_a) Σ_b (V_a² + V_b²) ∇_a W_ab, a constant background pressure
+/// p_b = c²ρ₀ that pushes them towards a uniform distribution, and the momentum equation
+/// gains (1/m_a) Σ_b (V_a² + V_b²) ½(A_a + A_b)·∇_a W_ab with A = ρ v (ṽ − v)ᵀ (fluid
+/// neighbours only, as PySPH's `MomentumEquationArtificialStress`). Pressure and viscous
+/// terms keep the forms of the other variants, so this changes advection only.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SummationTvf;
+
+impl DensityForm for SummationTvf {
+    const NAME: &'static str = "summation-tvf";
+    const SUMMATION: bool = true;
+    const TRANSPORT: bool = true;
 }

@@ -4,7 +4,7 @@
 //! the rate pass, each dummy particle w takes from the fluid around it
 //!   ṽ_w = Σ_f v_f W_wf / Σ_f W_wf                       (eq. 22),
 //!   v̂_w = 2 v_w − ṽ_w  (no-slip dummy velocity)          (eq. 23),
-//!   p_w = Σ_f p_f W_wf / Σ_f W_wf  (no body force, a_w = 0)  (eq. 27),
+//!   p_w = [Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f r_wf W_wf] / Σ_f W_wf   (eq. 27),
 //!   ρ_w = EOS⁻¹(p_w),
 //! then enters the pressure and viscous sums like a fluid particle. In the continuity sum the
 //! dummy particles carry zero velocity (they do not move; `wall_continuity = "kinematic"`) or
@@ -12,6 +12,10 @@
 //! here on cavity-re100 at nx = 20 with the paper's other components, v̂_w lets the top-left
 //! corner particle rarefy past 10 % within the lid ramp, zero does not. Dummy particles with
 //! no fluid within reach keep their prescribed velocity and the reference state.
+//!
+//! g is the uniform body acceleration of `Params::gravity` (zero in the three scenes) and
+//! a_w = 0 (walls at rest, or a lid moving steadily). The manufactured Stokes forcing is not
+//! a g: viscosity, not a pressure gradient, balances it, so it does not enter eq. 27.
 
 use rayon::prelude::*;
 
@@ -30,6 +34,7 @@ pub fn update<K: Kernel>(
     eos: Eos,
     rho0: f64,
     c2: f64,
+    g: [f64; 2],
 ) {
     let f = fluid;
     let state: Vec<[f64; 4]> = (0..walls.len())
@@ -38,6 +43,7 @@ pub fn update<K: Kernel>(
         .map(|w| {
             let (xw, yw) = (walls.x[w], walls.y[w]);
             let (mut sw, mut su, mut sv, mut sp) = (0.0, 0.0, 0.0, 0.0);
+            let mut sr = [0.0f64; 2];
             for b in fgrid.block_ranges(xw, yw).into_iter().flatten() {
                 let r2 = (xw - f.x[b]).powi(2) + (yw - f.y[b]).powi(2);
                 if r2 < k.support2 {
@@ -46,11 +52,15 @@ pub fn update<K: Kernel>(
                     su += wk * f.u[b];
                     sv += wk * f.v[b];
                     sp += wk * f.p[b];
+                    let rw = wk * f.rho[b];
+                    sr[0] += rw * (xw - f.x[b]);
+                    sr[1] += rw * (yw - f.y[b]);
                 }
             }
             let (up, vp) = (walls.factor * walls.up[w], walls.factor * walls.vp[w]);
             if sw > 1e-12 * k.w(0.0) {
-                [2.0 * up - su / sw, 2.0 * vp - sv / sw, sp / sw, 0.0]
+                let pg = g[0] * sr[0] + g[1] * sr[1];
+                [2.0 * up - su / sw, 2.0 * vp - sv / sw, (sp + pg) / sw, 0.0]
             } else {
                 [up, vp, eos.pressure(rho0, rho0, c2), 0.0]
             }
@@ -100,6 +110,8 @@ mod tests {
             lid_ramp: 0.0,
             delta_sph: 0.1,
             wall_slack: 0.5 * cfg.dx,
+            background_pressure: 0.0,
+            gravity: [0.0, 0.0],
         };
         let mut sim = RestSim::new(params, cfg.fluid(), walls, NoWallForce, NoForce);
         sim.compute_rates();
@@ -141,6 +153,58 @@ mod tests {
             n += 1;
         }
         assert!(n > 100);
+    }
+
+    /// Eq. 27 reproduces a hydrostatic field p = p₀ + ρ₀ g·x exactly at every dummy particle
+    /// closer than 2Δx to the box (the depth-2.5Δx layer sits on the quintic support edge);
+    /// without the (g − a_w) term it misses by ~ρ₀|g|Δx.
+    #[test]
+    fn dummy_pressure_reproduces_a_linear_field() {
+        let cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
+        let c2 = cfg.sound_speed2(0.01);
+        let k = crate::kernel::Scaled::<QuinticSpline>::new(cfg.dx);
+        let g = [0.3, -9.81];
+        let field = |x: f64, y: f64| 5.0 + cfg.rho0 * (g[0] * x + g[1] * y);
+        let mut fluid = cfg.fluid();
+        fluid.p = fluid
+            .x
+            .iter()
+            .zip(&fluid.y)
+            .map(|(&x, &y)| field(x, y))
+            .collect();
+        let (l, pad) = (cfg.length, k.support());
+        let mut grid = crate::neighbors::CellGrid::new(-pad, -pad, l + pad, l + pad, pad);
+        grid.build(&fluid.x, &fluid.y);
+        let mut scratch = Vec::new();
+        fluid.sort_by(&grid, &mut scratch);
+        let worst = |gravity: [f64; 2]| {
+            let mut w = cfg.dummy_walls(3, 0.0, crate::scene::WallContinuity::Kinematic);
+            super::update(
+                &mut w,
+                &fluid,
+                &grid,
+                &k,
+                Eos::Linear { background: 0.0 },
+                cfg.rho0,
+                c2,
+                gravity,
+            );
+            let reached = |i: usize| {
+                let (dx, dy) = (w.x[i] - w.x[i].clamp(0.0, l), w.y[i] - w.y[i].clamp(0.0, l));
+                dx.hypot(dy) < k.support() - cfg.dx
+            };
+            (0..w.len())
+                .filter(|&i| reached(i))
+                .map(|i| (w.p[i] - field(w.x[i], w.y[i])).abs())
+                .fold(0.0f64, f64::max)
+        };
+        let scale = cfg.rho0 * 9.81 * cfg.dx;
+        assert!(worst(g) < 1e-10 * scale, "with g: {}", worst(g) / scale);
+        assert!(
+            worst([0.0, 0.0]) > 0.5 * scale,
+            "without g: {}",
+            worst([0.0, 0.0]) / scale
+        );
     }
 
     /// The variant's `wall_continuity` reaches the dummy update: "kinematic" keeps the

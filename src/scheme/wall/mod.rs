@@ -1,10 +1,16 @@
 //! Wall treatments (PHYSICS.md §6): the Lennard-Jones force of the paper with one row of
-//! wall particles, and the Adami 2012 dummy-particle wall (`adami2012`).
+//! wall particles, the Adami 2012 dummy-particle wall (`adami2012`) and the Morris 1997
+//! fictitious particles (`morris1997`).
 
 pub mod adami2012;
+pub mod morris1997;
 
 /// A repulsive fluid–wall acceleration, zero beyond its cut-off.
 pub trait WallForce: Copy + Send + Sync + 'static {
+    /// The viscous term sees the Morris 1997 extrapolated velocity of each wall particle
+    /// (per pair, from the distances to the wall line) instead of its stored velocity.
+    const GHOST_VELOCITY: bool = false;
+
     /// Acceleration of fluid particle a due to wall particle b, given r_ab and r² = |r_ab|².
     fn accel(&self, rab: [f64; 2], r2: f64) -> [f64; 2];
 }
