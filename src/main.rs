@@ -74,6 +74,32 @@ enum Command {
     List,
 }
 
+/// Runs a study of `total` runs under one progress bar: the prefix names the current run,
+/// the bar advances by each run's simulated time over its cap.
+fn with_study_bar<T>(
+    label: &str,
+    total: usize,
+    study: impl FnOnce(
+        &mut dyn FnMut(usize, usize, &str),
+        &mut dyn FnMut(Progress),
+    ) -> sphbench::error::Result<T>,
+) -> Result<T> {
+    let bar = progress_bar(label.into());
+    bar.set_length(total as u64 * 1000);
+    let base = std::cell::Cell::new(0u64);
+    let out = study(
+        &mut |k, n, name| {
+            base.set(k as u64 * 1000);
+            bar.set_prefix(format!("[{}/{n}] {name}", k + 1));
+        },
+        &mut |p: Progress| {
+            bar.set_position(base.get() + (1000.0 * p.time / p.t_max).min(1000.0) as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    Ok(out)
+}
+
 fn progress_bar(label: String) -> ProgressBar {
     let pb = ProgressBar::new(1000);
     pb.set_style(
@@ -275,6 +301,7 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
     // Read the revision before anything is written (a rewritten tracked file reads as dirty).
     let env = sphbench::output::environment();
     use sphbench::study::convergence::{run_study, table, write_csv, StudySpec};
+    use sphbench::study::hdx_sweep::{self, SweepSpec};
     let names: Vec<String> = match names {
         Some(n) => n,
         None => variant::all_paths()
@@ -295,35 +322,31 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
         .context("finite-difference reference at Re = 100")?;
     sphbench::reference::fd_cavity::cached_reference(1.0)
         .context("finite-difference reference at Re = 1")?;
-    let resolutions = if quick {
-        StudySpec::quick_resolutions()
+    let spec = if quick {
+        StudySpec::quick(Scene::ALL.to_vec(), variants)
     } else {
-        StudySpec::full_resolutions()
+        StudySpec::full(Scene::ALL.to_vec(), variants)
     };
-    let spec = StudySpec {
-        scenes: Scene::ALL.to_vec(),
-        variants,
-        resolutions,
-    };
-    let bar = progress_bar("run".into());
-    bar.set_length(spec.len() as u64 * 1000);
+    // The sweep's base: `recommended` if it is among the variants, else the first.
+    let base = spec
+        .variants
+        .iter()
+        .find(|v| v.name == "recommended")
+        .unwrap_or(&spec.variants[0])
+        .clone();
+    let sweep_spec = SweepSpec::new(base, quick);
     let t0 = std::time::Instant::now();
-    let bar2 = bar.clone();
-    let base = std::cell::Cell::new(0u64);
-    let runs = run_study(
-        &spec,
-        &mut |k, n, label| {
-            base.set(k as u64 * 1000);
-            bar2.set_prefix(format!("[{}/{n}] {label}", k + 1));
-        },
-        &mut |p: Progress| {
-            bar.set_position(base.get() + (1000.0 * p.time / p.t_max).min(1000.0) as u64);
-        },
-    )?;
-    bar.finish_and_clear();
+    let runs = with_study_bar("run", spec.len(), |on_run, on_progress| {
+        run_study(&spec, on_run, on_progress)
+    })?;
+    let sweep = with_study_bar("sweep", sweep_spec.len(), |on_run, on_progress| {
+        hdx_sweep::run_sweep(&sweep_spec, on_run, on_progress)
+    })?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut df = table(&runs)?;
     write_csv(&mut df, &out.join("convergence.csv")).context("writing convergence.csv")?;
+    let mut sw = hdx_sweep::table(&sweep)?;
+    write_csv(&mut sw, &out.join("hdx_sweep.csv")).context("writing hdx_sweep.csv")?;
     let fd_vs_ghia = fd100.map(|fd| {
         let rms = |pts: Vec<sphbench::reference::ghia::RefPoint>, f: &dyn Fn(f64) -> f64| {
             let d: Vec<f64> = pts
@@ -361,15 +384,16 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
                 .map(|b| b.map(|b| (s, b)))
         })
         .collect::<std::result::Result<Vec<_>, _>>()?;
-    sphbench::report::markdown::write(out, &runs, &balances, fd_vs_ghia, &command, &env)
+    sphbench::report::markdown::write(out, &runs, &sweep, &balances, fd_vs_ghia, &command, &env)
         .context("writing convergence.md")?;
     let failed = runs
         .iter()
         .filter(|r| r.termination.label() == "failed")
         .count();
     println!(
-        "{} runs ({failed} failed) in {:.0} s; wrote {}/convergence.md and convergence.csv",
+        "{} runs ({failed} failed) and {} sweep runs in {:.0} s; wrote {}/convergence.md, convergence.csv and hdx_sweep.csv",
         runs.len(),
+        sweep.len(),
         t0.elapsed().as_secs_f64(),
         out.display()
     );

@@ -572,6 +572,57 @@ mod tests {
         conserves::<SummationTvf, Morris>();
     }
 
+    /// The TVF background pressure pushes a displaced particle back towards its lattice site
+    /// (a sign error would cluster the particles instead) and leaves an undisturbed interior
+    /// lattice particle alone.
+    #[test]
+    fn transport_velocity_restores_a_displaced_particle() {
+        let (n, dx) = (17usize, 0.1);
+        let mut f = Fluid {
+            mass: 1000.0 * dx * dx,
+            ..Default::default()
+        };
+        for j in 0..n {
+            for i in 0..n {
+                f.x.push(0.3 + i as f64 * dx);
+                f.y.push(0.3 + j as f64 * dx);
+            }
+        }
+        let centre = n * n / 2;
+        f.x[centre] += 0.2 * dx;
+        f.u = vec![0.0; n * n];
+        f.v = vec![0.0; n * n];
+        f.rho = vec![1000.0; n * n];
+        f.id = (0..(n * n) as u32).collect();
+        let params = Params {
+            h: dx,
+            background_pressure: 1000.0,
+            ..params()
+        };
+        let lj = LennardJones::new(1.0, 0.05, 12, 6);
+        let mut sim = Sim::<
+            crate::kernel::QuinticSpline,
+            SummationTvf,
+            Morris,
+            LennardJones,
+            NoForce,
+        >::new(params, f, Walls::default(), lj, NoForce);
+        sim.compute_rates();
+        let at = |id: u32| sim.fluid.id.iter().position(|&k| k == id).unwrap();
+        let r = sim.fluid.rate[at(centre as u32)];
+        assert!(
+            r[3] < 0.0 && r[4].abs() < 1e-9 * r[3].abs(),
+            "displaced: {r:?}"
+        );
+        // Four rows below the centre: beyond the quintic support (3h) of both the displaced
+        // particle and the free edge, so nothing acts on it.
+        let quiet = sim.fluid.rate[at((centre - 4 * n) as u32)];
+        assert!(
+            quiet[3].hypot(quiet[4]) < 1e-3 * r[3].abs(),
+            "quiet: {quiet:?}"
+        );
+    }
+
     #[test]
     fn results_do_not_depend_on_thread_count() {
         let go = |threads: usize| {

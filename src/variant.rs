@@ -97,6 +97,25 @@ pub enum KernelKind {
 }
 
 impl KernelKind {
+    pub const ALL: [KernelKind; 5] = [
+        KernelKind::Cubic,
+        KernelKind::Quintic,
+        KernelKind::WendlandC2,
+        KernelKind::WendlandC4,
+        KernelKind::Gaussian,
+    ];
+
+    /// The registry name.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelKind::Cubic => "cubic",
+            KernelKind::Quintic => "quintic",
+            KernelKind::WendlandC2 => "wendland-c2",
+            KernelKind::WendlandC4 => "wendland-c4",
+            KernelKind::Gaussian => "gaussian",
+        }
+    }
+
     /// Support radius in units of h.
     pub fn support(self) -> f64 {
         match self {

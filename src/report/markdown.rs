@@ -9,6 +9,8 @@ use crate::error::Result;
 use crate::metrics::observed_order;
 use crate::run::RunResult;
 use crate::scene::Scene;
+use crate::study::hdx_sweep::SweepRun;
+use crate::variant::KernelKind;
 
 fn fmt(x: Option<f64>) -> String {
     x.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "—".into())
@@ -72,38 +74,62 @@ fn variant_names<'a>(runs: &[&'a RunResult]) -> Vec<&'a str> {
     v
 }
 
-/// Ranking at the largest resolution: every variant by its scene error, failures last.
+/// Ranking by the scene error at every resolution, ordered at the largest resolution that
+/// every variant ran (the headline resolutions of a few variants are columns too); failed
+/// runs last.
 fn ranking(out: &mut String, runs: &[&RunResult]) {
-    let Some(nmax) = runs.iter().map(|r| r.nx).max() else {
+    let names = variant_names(runs);
+    let mut nxs: Vec<usize> = runs.iter().map(|r| r.nx).collect();
+    nxs.sort_unstable();
+    nxs.dedup();
+    let common = nxs
+        .iter()
+        .copied()
+        .filter(|&n| {
+            names
+                .iter()
+                .all(|v| runs.iter().any(|r| r.nx == n && r.variant == *v))
+        })
+        .max();
+    let Some(nrank) = common.or(nxs.last().copied()) else {
         return;
     };
-    let mut rs: Vec<&&RunResult> = runs.iter().filter(|r| r.nx == nmax).collect();
-    rs.sort_by(|a, b| match (primary_error(a), primary_error(b)) {
+    let at = |v: &str, n: usize| runs.iter().find(|r| r.variant == v && r.nx == n);
+    let key = |v: &str| at(v, nrank).and_then(|r| primary_error(r));
+    let mut order = names.clone();
+    order.sort_by(|a, b| match (key(a), key(b)) {
         (Some(x), Some(y)) => x.total_cmp(&y),
         (Some(_), None) => std::cmp::Ordering::Less,
         (None, Some(_)) => std::cmp::Ordering::Greater,
-        (None, None) => a.variant.cmp(&b.variant),
+        (None, None) => a.cmp(b),
     });
     let _ = writeln!(
         out,
-        "\nRanking at nx = {nmax} by {} (failed runs last):\n",
+        "\nRanking by {} at each resolution, ordered at nx = {nrank} (failed runs last; — : not run or failed):\n",
         if runs[0].scene == Scene::StokesMms {
             "the field RMS error"
         } else {
             "the mean of the u and v RMS errors"
         }
     );
-    out.push_str("| rank | variant | error | wall s | status |\n|---|---|---|---|---|\n");
-    for (k, r) in rs.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {:.1} | {} |",
-            k + 1,
-            r.variant,
-            fmt(primary_error(r)),
-            r.wall_seconds,
-            r.termination.label()
-        );
+    out.push_str("| rank | variant |");
+    for n in &nxs {
+        let _ = write!(out, " nx = {n} |");
+    }
+    let _ = writeln!(out, " wall s at {nrank} | status at {nrank} |");
+    out.push_str(&"|---".repeat(nxs.len() + 4));
+    out.push_str("|\n");
+    for (k, v) in order.iter().enumerate() {
+        let _ = write!(out, "| {} | {v} |", k + 1);
+        for &n in &nxs {
+            let _ = write!(out, " {} |", fmt(at(v, n).and_then(|r| primary_error(r))));
+        }
+        match at(v, nrank) {
+            Some(r) => {
+                let _ = writeln!(out, " {:.1} | {} |", r.wall_seconds, r.termination.label());
+            }
+            None => out.push_str(" — | not run |\n"),
+        }
     }
 }
 
@@ -259,6 +285,7 @@ fn profile_figure(
 pub fn write(
     dir: &Path,
     runs: &[RunResult],
+    sweep: &[SweepRun],
     balances: &[(Scene, crate::run::InitialBalance)],
     fd_vs_ghia: Option<(f64, f64)>,
     command: &str,
@@ -321,7 +348,7 @@ a good fraction of c within a few steps.",
             let best = rs
                 .iter()
                 .filter(|r| r.errors.u_rms.is_some())
-                .max_by_key(|r| r.nx);
+                .max_by_key(|r| (r.nx, r.variant == "recommended"));
             let fdg = fd_vs_ghia
                 .map(|(u, v)| format!("{u:.2e} / {v:.2e}"))
                 .unwrap_or_else(|| "—".into());
@@ -332,6 +359,24 @@ a good fraction of c within a few steps.",
                     let _ = writeln!(out, "| SPH ({}, nx = {}) against the FD reference | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms_fd), fmt(r.errors.v_rms_fd));
                 }
                 None => out.push_str("| SPH against Ghia | no run finished |\n| SPH against the FD reference | no run finished |\n"),
+            }
+            // The paper's own scheme at its largest resolution, beside the best run.
+            if let Some(p) = rs
+                .iter()
+                .filter(|r| r.variant == "paper")
+                .max_by_key(|r| r.nx)
+            {
+                let figure = match p.termination.reason() {
+                    r if r.is_empty() => {
+                        format!("{} / {}", fmt(p.errors.u_rms), fmt(p.errors.v_rms))
+                    }
+                    r => format!("{} ({r})", p.termination.label()),
+                };
+                let _ = writeln!(
+                    out,
+                    "| SPH (paper, nx = {}) against Ghia | {figure} |",
+                    p.nx
+                );
             }
             let _ = writeln!(
                 out,
@@ -376,10 +421,139 @@ a good fraction of c within a few steps.",
             }
         }
     }
+    if !sweep.is_empty() {
+        out.push_str(&sweep_section(dir, sweep)?);
+    }
     let _ = write!(
         out,
         "---\nRegenerate with `{command}`.  \nGenerated by {env}.\n"
     );
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())
+}
+
+/// The h/Δx sweep: a table (error per kernel and ratio at each nx), one figure per kernel
+/// (error against h/Δx, a line per nx) and one with every kernel at the largest nx.
+fn sweep_section(dir: &Path, sweep: &[SweepRun]) -> Result<String> {
+    let mut out = String::new();
+    let first = &sweep[0].result;
+    let base = first.variant.split('[').next().unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "## h/Δx sweep\n\n`{base}` with each kernel at h/Δx = 1.0, 1.3, 1.6, 2.0 on `{}`; only the kernel and h change \
+(the dummy walls deepen to cover the support). Error: the field RMS error. Table: `hdx_sweep.csv`.\n",
+        first.scene.name()
+    );
+    let mut nxs: Vec<usize> = sweep.iter().map(|r| r.result.nx).collect();
+    nxs.sort_unstable();
+    nxs.dedup();
+    out.push_str("| kernel | h/Δx |");
+    for n in &nxs {
+        let _ = write!(out, " nx = {n} | wall s |");
+    }
+    out.push('\n');
+    out.push_str(&"|---".repeat(2 + 2 * nxs.len()));
+    out.push_str("|\n");
+    let kernels: Vec<KernelKind> = KernelKind::ALL
+        .into_iter()
+        .filter(|k| sweep.iter().any(|r| r.kernel == *k))
+        .collect();
+    let mut ratios: Vec<f64> = sweep.iter().map(|r| r.h_over_dx).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.dedup();
+    let find = |k: KernelKind, q: f64, n: usize| {
+        sweep
+            .iter()
+            .find(|r| r.kernel == k && r.h_over_dx == q && r.result.nx == n)
+    };
+    for &k in &kernels {
+        for &q in &ratios {
+            let _ = write!(out, "| {} | {q:.1} |", k.name());
+            for &n in &nxs {
+                match find(k, q, n) {
+                    Some(r) if r.result.termination.reason().is_empty() => {
+                        let _ = write!(
+                            out,
+                            " {} | {:.1} |",
+                            fmt(r.result.errors.field_rms),
+                            r.result.wall_seconds
+                        );
+                    }
+                    Some(r) => {
+                        let _ = write!(
+                            out,
+                            " {} | {:.1} |",
+                            r.result.termination.label(),
+                            r.result.wall_seconds
+                        );
+                    }
+                    None => out.push_str(" — | — |"),
+                }
+            }
+            out.push('\n');
+        }
+    }
+    let failed: Vec<&SweepRun> = sweep
+        .iter()
+        .filter(|r| !r.result.termination.reason().is_empty())
+        .collect();
+    if !failed.is_empty() {
+        out.push_str("\nFailed sweep runs:\n\n");
+        for r in failed {
+            let _ = writeln!(
+                out,
+                "- {} nx = {}: {}",
+                r.result.variant,
+                r.result.nx,
+                r.result.termination.reason()
+            );
+        }
+    }
+    out.push('\n');
+    let curve = |k: KernelKind, n: usize| -> Vec<(f64, f64)> {
+        ratios
+            .iter()
+            .filter_map(|&q| Some((q, find(k, q, n)?.result.errors.field_rms?)))
+            .collect()
+    };
+    let axes = |title: String| Axes {
+        title,
+        x_label: "h/Δx".into(),
+        y_label: "field RMS error".into(),
+        log_x: false,
+        log_y: true,
+    };
+    let nmax = *nxs.last().unwrap_or(&0);
+    let overview: Vec<Series> = kernels
+        .iter()
+        .map(|&k| Series::new(k.name(), curve(k, nmax), Style::LinePoints))
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    if !overview.is_empty() {
+        let name = "hdx_sweep.svg";
+        svg::line_chart(
+            &dir.join(name),
+            &axes(format!("every kernel at nx = {nmax}")),
+            &overview,
+        )?;
+        let _ = writeln!(out, "![h/dx sweep, all kernels]({name})\n");
+    }
+    for &k in &kernels {
+        let series: Vec<Series> = nxs
+            .iter()
+            .map(|&n| Series::new(format!("nx = {n}"), curve(k, n), Style::LinePoints))
+            .filter(|s| !s.points.is_empty())
+            .collect();
+        if series.is_empty() {
+            continue;
+        }
+        let name = format!("hdx_sweep_{}.svg", k.name());
+        svg::line_chart(
+            &dir.join(&name),
+            &axes(format!("{} kernel", k.name())),
+            &series,
+        )?;
+        let _ = writeln!(out, "![h/dx sweep {}]({name})\n", k.name());
+    }
+    Ok(out)
 }

@@ -8,29 +8,89 @@ use crate::run::{run, Progress, RunRequest, RunResult};
 use crate::scene::Scene;
 use crate::variant::Variant;
 
-/// What to run.
+/// What to run: every scene × variant × matrix resolution, plus `extra` resolutions for
+/// named variants (the headline runs at nx = 80 and 100, too costly for the whole matrix).
 #[derive(Clone, Debug)]
 pub struct StudySpec {
     pub scenes: Vec<Scene>,
     pub variants: Vec<Variant>,
     pub resolutions: Vec<usize>,
+    pub extra: Vec<ExtraRuns>,
+}
+
+/// Further resolutions of one scene for some variants (`None`: every variant).
+#[derive(Clone, Debug)]
+pub struct ExtraRuns {
+    pub scene: Scene,
+    pub resolutions: Vec<usize>,
+    pub variants: Option<Vec<String>>,
 }
 
 impl StudySpec {
-    /// nx = 60, not 80, at the top: a cavity-re100 run costs ~nx³ (70 s at nx = 40 to
-    /// t = 30 L/U on two cores), and `--quick` must finish in minutes.
-    pub fn quick_resolutions() -> Vec<usize> {
-        vec![20, 40, 60]
+    /// nx = 20, 40, 60 for every variant on every scene: a cavity-re100 run costs ~nx³
+    /// (about 2 minutes at nx = 60 on two cores), and `--quick` must finish in minutes.
+    pub fn quick(scenes: Vec<Scene>, variants: Vec<Variant>) -> Self {
+        Self {
+            scenes,
+            variants,
+            resolutions: vec![20, 40, 60],
+            extra: vec![],
+        }
     }
 
-    /// Up to nx = 80: cavity-re1 costs ~nx⁴ (viscous time step), 76 s at nx = 60, so nx = 160
-    /// would take about an hour per working variant on two cores.
-    pub fn full_resolutions() -> Vec<usize> {
-        vec![20, 40, 60, 80]
+    /// The quick matrix, plus nx = 80 on stokes-mms for every variant (for the observed
+    /// order between 40 and 80) and nx = 80, 100 on the cavities for `paper` and
+    /// `recommended` (the headline comparison; nx = 100 at Re = 100 takes about 20 minutes).
+    pub fn full(scenes: Vec<Scene>, variants: Vec<Variant>) -> Self {
+        let headline = Some(vec!["paper".to_string(), "recommended".to_string()]);
+        let extra = vec![
+            ExtraRuns {
+                scene: Scene::StokesMms,
+                resolutions: vec![80],
+                variants: None,
+            },
+            ExtraRuns {
+                scene: Scene::CavityRe1,
+                resolutions: vec![80, 100],
+                variants: headline.clone(),
+            },
+            ExtraRuns {
+                scene: Scene::CavityRe100,
+                resolutions: vec![80, 100],
+                variants: headline,
+            },
+        ];
+        Self {
+            extra,
+            ..Self::quick(scenes, variants)
+        }
+    }
+
+    /// The runs in order (scene, then variant, then ascending nx), so that successive rows
+    /// of a variant give its observed orders.
+    pub fn plan(&self) -> Vec<(Scene, &Variant, usize)> {
+        let mut out = Vec::new();
+        for &scene in &self.scenes {
+            for v in &self.variants {
+                let mut nx = self.resolutions.clone();
+                for e in self.extra.iter().filter(|e| e.scene == scene) {
+                    if e.variants
+                        .as_ref()
+                        .is_none_or(|names| names.contains(&v.name))
+                    {
+                        nx.extend(&e.resolutions);
+                    }
+                }
+                nx.sort_unstable();
+                nx.dedup();
+                out.extend(nx.into_iter().map(|n| (scene, v, n)));
+            }
+        }
+        out
     }
 
     pub fn len(&self) -> usize {
-        self.scenes.len() * self.variants.len() * self.resolutions.len()
+        self.plan().len()
     }
 
     pub fn is_empty(&self) -> bool {
@@ -45,26 +105,21 @@ pub fn run_study(
     on_run: &mut dyn FnMut(usize, usize, &str),
     on_progress: &mut dyn FnMut(Progress),
 ) -> Result<Vec<RunResult>> {
-    let mut out = Vec::with_capacity(spec.len());
-    let mut k = 0;
-    for &scene in &spec.scenes {
-        for v in &spec.variants {
-            for &nx in &spec.resolutions {
-                on_run(
-                    k,
-                    spec.len(),
-                    &format!("{} {} nx={nx}", scene.name(), v.name),
-                );
-                k += 1;
-                let req = RunRequest {
-                    scene,
-                    variant: v.clone(),
-                    nx,
-                    reynolds: None,
-                };
-                out.push(run(&req, on_progress)?);
-            }
-        }
+    let plan = spec.plan();
+    let mut out = Vec::with_capacity(plan.len());
+    for (k, (scene, v, nx)) in plan.iter().enumerate() {
+        on_run(
+            k,
+            plan.len(),
+            &format!("{} {} nx={nx}", scene.name(), v.name),
+        );
+        let req = RunRequest {
+            scene: *scene,
+            variant: (*v).clone(),
+            nx: *nx,
+            reynolds: None,
+        };
+        out.push(run(&req, on_progress)?);
     }
     Ok(out)
 }
@@ -105,4 +160,41 @@ pub fn write_csv(df: &mut DataFrame, path: &std::path::Path) -> Result<()> {
     CsvWriter::new(&mut buf).include_header(true).finish(df)?;
     crate::output::write_atomic(path, &buf)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(name: &str) -> Variant {
+        crate::variant::load(&format!(
+            "{}/variants/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .expect("variant")
+    }
+
+    /// The full plan adds the headline resolutions to the named variants only, keeps each
+    /// variant's rows in ascending nx (the order column relies on it), and the quick plan is
+    /// the plain matrix.
+    #[test]
+    fn full_plan_adds_headline_runs_to_named_variants_only() {
+        let vs = vec![load("paper"), load("paper-adami"), load("recommended")];
+        let quick = StudySpec::quick(Scene::ALL.to_vec(), vs.clone());
+        assert_eq!(quick.len(), 3 * 3 * 3);
+        let full = StudySpec::full(Scene::ALL.to_vec(), vs);
+        let nx_of = |scene: Scene, name: &str| -> Vec<usize> {
+            full.plan()
+                .iter()
+                .filter(|(s, v, _)| *s == scene && v.name == name)
+                .map(|r| r.2)
+                .collect()
+        };
+        assert_eq!(
+            nx_of(Scene::CavityRe100, "recommended"),
+            [20, 40, 60, 80, 100]
+        );
+        assert_eq!(nx_of(Scene::CavityRe100, "paper-adami"), [20, 40, 60]);
+        assert_eq!(nx_of(Scene::StokesMms, "paper-adami"), [20, 40, 60, 80]);
+    }
 }
