@@ -370,7 +370,8 @@ a good fraction of c within a few steps.",
                     r if r.is_empty() => {
                         format!("{} / {}", fmt(p.errors.u_rms), fmt(p.errors.v_rms))
                     }
-                    r => format!("{} ({r})", p.termination.label()),
+                    // A reason quotes |ρ/ρ₀ − 1|: escape the bars inside a table cell.
+                    r => format!("{} ({})", p.termination.label(), r.replace('|', "\\|")),
                 };
                 let _ = writeln!(
                     out,
