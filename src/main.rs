@@ -57,10 +57,12 @@ enum Command {
         #[arg(long, conflicts_with_all = ["re", "out"])]
         report: bool,
     },
-    /// Run the variants on the three scenes at several resolutions; write
-    /// reports/convergence.md, reports/convergence.csv and SVG figures.
+    /// Run the variants on the three scenes at several resolutions and the h/dx sweep; write
+    /// reports/convergence.md, convergence.csv, hdx_sweep.csv and SVG figures.
     Convergence {
-        /// Resolutions 20, 40, 60 (minutes) instead of 20, 40, 60, 80.
+        /// The matrix at nx = 20, 40, 60 and the sweep at nx = 20, 40 only; without it the
+        /// study adds nx = 80 on stokes-mms for every variant, nx = 80 and 100 on the cavities
+        /// for `paper` and `recommended`, and nx = 60 to the sweep.
         #[arg(long)]
         quick: bool,
         /// Comma-separated variant names or paths (default: every file in variants/).
