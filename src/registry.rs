@@ -215,6 +215,16 @@ fn levenshtein(a: &str, b: &str) -> usize {
 mod tests {
     use super::*;
 
+    /// The parser finds a kernel kind by `KernelKind::name`, so the two lists must agree.
+    #[test]
+    fn every_registry_kernel_has_a_kind_of_that_name() {
+        let kinds: Vec<&str> = crate::variant::KernelKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .collect();
+        assert_eq!(kinds, names(Family::Kernel));
+    }
+
     #[test]
     fn misspelt_name_gets_nearest_match() {
         let e = lookup(Family::Kernel, "wendland-c3")

@@ -329,7 +329,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity, W: WallForce, F: BodyForce> Sim<K,
         }
     }
 
-    /// ṽ = v + τ â (TVF only), with τ the time since the last rate evaluation's kick.
+    /// ṽ = v + τ â (TVF only), τ being the kick just applied (½Δt in kick–drift–kick, Δt in
+    /// symplectic Euler), with â from the last rate evaluation.
     fn set_transport(&mut self, tau: f64) {
         if !D::TRANSPORT {
             return;

@@ -196,13 +196,12 @@ fn positive(key: &str, v: f64) -> Result<f64> {
 
 impl VariantSpec {
     pub fn check(&self) -> Result<Variant> {
-        let kernel = match registry::lookup(Family::Kernel, &self.kernel)?.name {
-            "cubic" => KernelKind::Cubic,
-            "quintic" => KernelKind::Quintic,
-            "wendland-c2" => KernelKind::WendlandC2,
-            "wendland-c4" => KernelKind::WendlandC4,
-            _ => KernelKind::Gaussian,
-        };
+        let name = registry::lookup(Family::Kernel, &self.kernel)?.name;
+        // `KernelKind::name` is the one map between kinds and registry names.
+        let kernel = KernelKind::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .unwrap_or(KernelKind::Gaussian);
         let density = match registry::lookup(Family::Density, &self.density)?.name {
             "continuity" => DensityKind::Continuity,
             "continuity-delta" => DensityKind::ContinuityDeltaSph,
