@@ -67,6 +67,8 @@ pub enum Error {
     #[error("finite-difference solver: {0}")]
     Fd(#[from] crate::reference::fd_cavity::FdError),
     #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     #[error("table: {0}")]
     Table(#[from] polars::error::PolarsError),

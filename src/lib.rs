@@ -16,6 +16,7 @@ pub mod scene;
 pub mod scheme;
 pub mod solver;
 pub mod study;
+pub mod table;
 pub mod variant;
 
 pub use error::{Error, Result};

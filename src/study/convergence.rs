@@ -154,14 +154,6 @@ pub fn table(runs: &[RunResult]) -> Result<DataFrame> {
     Ok(DataFrame::new(runs.len(), cols)?)
 }
 
-/// Writes the table as CSV (atomically).
-pub fn write_csv(df: &mut DataFrame, path: &std::path::Path) -> Result<()> {
-    let mut buf = Vec::new();
-    CsvWriter::new(&mut buf).include_header(true).finish(df)?;
-    crate::output::write_atomic(path, &buf)?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
