@@ -37,9 +37,12 @@ enum Command {
         /// Override the scene's Reynolds number (U L / nu > 0).
         #[arg(long, allow_negative_numbers = true)]
         re: Option<f64>,
-        /// Output folder (created or replaced whole).
+        /// Output folder: created, or replaced whole if sphbench wrote it.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an existing output folder that sphbench did not write.
+        #[arg(long)]
+        force: bool,
     },
     /// Solve the cavity with the finite-difference reference solver.
     Reference {
@@ -49,9 +52,12 @@ enum Command {
         /// Cells per side (even, >= 8).
         #[arg(long, default_value_t = 128)]
         n: usize,
-        /// Output folder (created or replaced whole).
+        /// Output folder: created, or replaced whole if sphbench wrote it.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an existing output folder that sphbench did not write.
+        #[arg(long)]
+        force: bool,
         /// Instead of one solve: the full study (Re = 0, 1, 100, 400, 1000 on n = 64, 128, 256),
         /// reports/reference.md and the caches in reference_data/.
         #[arg(long, conflicts_with_all = ["re", "out"])]
@@ -68,9 +74,12 @@ enum Command {
         /// Comma-separated variant names or paths (default: every file in variants/).
         #[arg(long, value_delimiter = ',')]
         variants: Option<Vec<String>>,
-        /// Output folder.
+        /// Output folder (created, or one sphbench wrote before).
         #[arg(long, default_value = "reports")]
         out: PathBuf,
+        /// Write into an existing folder that sphbench did not create.
+        #[arg(long)]
+        force: bool,
     },
     /// List every component and variant with a one-line description and citation.
     List,
@@ -132,11 +141,14 @@ fn cmd_run(
     nx: usize,
     re: Option<f64>,
     out: Option<PathBuf>,
+    force: bool,
 ) -> Result<()> {
     let variant =
         variant::load(variant_arg).with_context(|| format!("loading variant '{variant_arg}'"))?;
     let out = out
         .unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", scene.name(), variant.name)));
+    // Checked (and staged) before any work, so a bad --out costs nothing.
+    let stage = sphbench::output::StagedDir::new(&out, force)?;
     let req = RunRequest {
         scene,
         variant,
@@ -147,15 +159,29 @@ fn cmd_run(
     let res = run(&req, &mut observer(&pb))
         .with_context(|| format!("running {} with variant '{variant_arg}'", scene.name()))?;
     pb.finish_and_clear();
-    let dir = sphbench::report::run_output::write_run(&out, &res)
+    sphbench::report::run_output::write_run(stage.path(), &res)
         .with_context(|| format!("writing {}", out.display()))?;
+    let failed = matches!(res.termination, sphbench::run::Termination::Failed { .. });
+    // A failed run never replaces a previous output.
+    let dir = if failed && stage.target_exists() {
+        drop(stage);
+        format!(
+            "nothing written: the previous output in {} was left untouched",
+            out.display()
+        )
+    } else {
+        let d = stage
+            .commit()
+            .with_context(|| format!("writing {}", out.display()))?;
+        format!("written to {}", d.display())
+    };
     let e = &res.errors;
     let f = |x: Option<f64>| {
         x.map(|v| format!("{v:.4e}"))
             .unwrap_or_else(|| "n/a".into())
     };
     println!(
-        "{} {} nx={} : {} after {} steps (t = {:.4} time units, {:.1} s wall); errors: field {} u {} v {}; written to {}",
+        "{} {} nx={} : {} after {} steps (t = {:.4} time units, {:.1} s wall); errors: field {} u {} v {}; {}",
         res.scene.name(),
         res.variant,
         res.nx,
@@ -166,7 +192,7 @@ fn cmd_run(
         f(e.field_rms),
         f(e.u_rms),
         f(e.v_rms),
-        dir.display()
+        dir
     );
     if let sphbench::run::Termination::Failed { reason } = &res.termination {
         anyhow::bail!("the run went unstable: {reason}");
@@ -174,7 +200,9 @@ fn cmd_run(
     Ok(())
 }
 
-fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
+fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>, force: bool) -> Result<()> {
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/reference-re{re}-n{n}")));
+    let stage = sphbench::output::StagedDir::new(&out, force)?;
     use sphbench::reference::fd_cavity;
     use std::fmt::Write as _;
     let sol = fd_cavity::solve(n, re, Default::default())
@@ -189,8 +217,6 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
         studies.push(fd_cavity::solve(g, re, Default::default())?);
     }
     studies.push(sol.clone());
-    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/reference-re{re}-n{n}")));
-    let stage = sphbench::output::StagedDir::new(&out)?;
     let p = stage.path();
     let csv = |rows: Vec<(f64, f64)>, a: &str, b: &str| {
         let mut s = format!("{a},{b}\n");
@@ -275,6 +301,7 @@ fn cmd_reference(re: f64, n: usize, out: Option<PathBuf>) -> Result<()> {
 }
 
 fn cmd_reference_report() -> Result<()> {
+    sphbench::output::claim_dir(std::path::Path::new("reports"), false)?;
     let grids = sphbench::reference::fd_cavity::cache::CACHE_GRIDS;
     let mut cases = Vec::new();
     let pb = ProgressBar::new(5);
@@ -299,11 +326,18 @@ fn cmd_reference_report() -> Result<()> {
     Ok(())
 }
 
-fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Path) -> Result<()> {
+fn cmd_convergence(
+    quick: bool,
+    names: Option<Vec<String>>,
+    out: &std::path::Path,
+    force: bool,
+) -> Result<()> {
+    sphbench::output::claim_dir(out, force)?;
     // Read the revision before anything is written (a rewritten tracked file reads as dirty).
     let env = sphbench::output::environment();
-    use sphbench::study::convergence::{run_study, table, write_csv, StudySpec};
+    use sphbench::study::convergence::{run_study, table, StudySpec};
     use sphbench::study::hdx_sweep::{self, SweepSpec};
+    use sphbench::table::write_csv;
     let names: Vec<String> = match names {
         Some(n) => n,
         None => variant::all_paths()
@@ -344,11 +378,10 @@ fn cmd_convergence(quick: bool, names: Option<Vec<String>>, out: &std::path::Pat
     let sweep = with_study_bar("sweep", sweep_spec.len(), |on_run, on_progress| {
         hdx_sweep::run_sweep(&sweep_spec, on_run, on_progress)
     })?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut df = table(&runs)?;
-    write_csv(&mut df, &out.join("convergence.csv")).context("writing convergence.csv")?;
-    let mut sw = hdx_sweep::table(&sweep)?;
-    write_csv(&mut sw, &out.join("hdx_sweep.csv")).context("writing hdx_sweep.csv")?;
+    let df = table(&runs)?;
+    write_csv(&df, &out.join("convergence.csv")).context("writing convergence.csv")?;
+    let sw = hdx_sweep::table(&sweep)?;
+    write_csv(&sw, &out.join("hdx_sweep.csv")).context("writing hdx_sweep.csv")?;
     let fd_vs_ghia = fd100.map(|fd| {
         let rms = |pts: Vec<sphbench::reference::ghia::RefPoint>, f: &dyn Fn(f64) -> f64| {
             let d: Vec<f64> = pts
@@ -432,19 +465,27 @@ fn main() {
             nx,
             re,
             out,
-        } => cmd_run(scene, &variant, nx, re, out),
+            force,
+        } => cmd_run(scene, &variant, nx, re, out, force),
         Command::List => cmd_list(),
         Command::Convergence {
             quick,
             variants,
             out,
-        } => cmd_convergence(quick, variants, &out),
-        Command::Reference { re, n, out, report } => {
+            force,
+        } => cmd_convergence(quick, variants, &out, force),
+        Command::Reference {
+            re,
+            n,
+            out,
+            force,
+            report,
+        } => {
             if report {
                 cmd_reference_report()
             } else {
                 match re {
-                    Some(re) => cmd_reference(re, n, out),
+                    Some(re) => cmd_reference(re, n, out, force),
                     None => Err(anyhow::anyhow!("--re is required (or use --report)")),
                 }
             }

@@ -344,3 +344,109 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
         }
     }
 }
+
+fn tree(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(tree(&p));
+        } else {
+            out.push((p.clone(), std::fs::read(&p).unwrap()));
+        }
+    }
+    out.sort();
+    out
+}
+
+/// `--out` at a folder sphbench did not write, at a regular file, or at the working folder:
+/// refused before any work with one line that names `--force`, and left byte for byte as it
+/// was. A failed run never replaces a previous good output.
+#[test]
+fn out_never_destroys_what_sphbench_did_not_write() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let user = d.join("thesis");
+    std::fs::create_dir_all(user.join("chapters")).unwrap();
+    std::fs::write(user.join("chapters/one.tex"), "precious").unwrap();
+    std::fs::write(d.join("notes.txt"), "also precious").unwrap();
+    let before = tree(d);
+    let manifest = env!("CARGO_MANIFEST_DIR");
+    let variant = format!("{manifest}/variants/paper.toml");
+    for out in ["thesis", "notes.txt", "."] {
+        let o = Command::new(bin())
+            .args([
+                "run",
+                "--scene",
+                "stokes-mms",
+                "--variant",
+                &variant,
+                "--nx",
+                "12",
+                "--out",
+                out,
+            ])
+            .current_dir(d)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{out}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{out}: {err}");
+        if out == "thesis" {
+            assert!(err.contains("--force"), "{err}");
+        }
+        assert_eq!(tree(d), before, "{out} changed the folder");
+    }
+    // A good run, then a failing one (the paper scheme cannot hold the cavity) into it.
+    let ok = Command::new(bin())
+        .args([
+            "run",
+            "--scene",
+            "stokes-mms",
+            "--variant",
+            &variant,
+            "--nx",
+            "12",
+            "--out",
+            "r",
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let good = tree(&d.join("r"));
+    let bad = Command::new(bin())
+        .args([
+            "run",
+            "--scene",
+            "cavity-re100",
+            "--variant",
+            &variant,
+            "--nx",
+            "20",
+            "--out",
+            "r",
+        ])
+        .current_dir(d)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert_eq!(
+        tree(&d.join("r")),
+        good,
+        "a failed run replaced a good output"
+    );
+    let names: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.starts_with(".r.")),
+        "left {names:?}"
+    );
+}

@@ -1,13 +1,12 @@
-//! The output folder of `sphbench run`: summary.json, centerline_u.csv (y,u,u_ref),
-//! centerline_v.csv (x,v,v_ref) and SVG figures, staged and swapped in whole.
+//! The files of `sphbench run`: summary.json, centerline_u.csv (y,u,u_ref),
+//! centerline_v.csv (x,v,v_ref), field.csv and SVG figures, written into a (staged) folder.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::metrics::ProfileRow;
-use crate::output::StagedDir;
 use crate::run::RunResult;
 use crate::scene::Scene;
 
@@ -40,10 +39,8 @@ pub fn profile_series(rows: &[ProfileRow], label: &str, ref_label: &str) -> Vec<
     ]
 }
 
-/// Writes every file of a run into `dir` (created or replaced whole).
-pub fn write_run(dir: &Path, res: &RunResult) -> Result<PathBuf> {
-    let stage = StagedDir::new(dir)?;
-    let p = stage.path();
+/// Writes every file of a run into `p` (the caller's staging folder).
+pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
     let summary =
         serde_json::to_string_pretty(res).map_err(|e| std::io::Error::other(e.to_string()))?;
     std::fs::write(p.join("summary.json"), summary + "\n")?;
@@ -79,7 +76,7 @@ pub fn write_run(dir: &Path, res: &RunResult) -> Result<PathBuf> {
             0.6 / res.nx as f64 * 2.0,
         )?;
     }
-    Ok(stage.commit()?)
+    Ok(())
 }
 
 impl RunResult {
