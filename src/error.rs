@@ -77,3 +77,13 @@ pub enum Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// A number as people read it: plain for ordinary magnitudes, scientific otherwise (so 1e300
+/// is not printed with 300 digits), shortest round-trip digits in both.
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}

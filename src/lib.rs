@@ -2,17 +2,19 @@
 //! low-Reynolds flows (Coelho & Bertoldi's three cases, scored against exact solutions,
 //! Ghia et al. 1982 and an independent finite-difference solver).
 
+pub mod dispatch;
 pub mod error;
+pub mod executor;
 pub mod kernel;
 pub mod metrics;
 pub mod neighbors;
 pub mod output;
 pub mod particles;
+pub mod problem;
 pub mod reference;
 pub mod registry;
 pub mod report;
 pub mod run;
-pub mod scene;
 pub mod scheme;
 pub mod solver;
 pub mod study;

@@ -6,9 +6,9 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use sphbench::executor::Progress;
 use sphbench::registry::{self, Family};
-use sphbench::run::{run, Progress, RunRequest};
-use sphbench::scene::Scene;
+use sphbench::run::{run, RunRequest};
 use sphbench::variant;
 
 #[derive(Parser)]
@@ -26,8 +26,9 @@ struct Cli {
 enum Command {
     /// Run one variant on one scene and write summary.json, centreline CSVs and SVG figures.
     Run {
-        #[arg(long, value_enum)]
-        scene: Scene,
+        /// The problem (`sphbench list` shows them).
+        #[arg(long)]
+        scene: String,
         /// Variant name (a file in variants/) or path to a variant TOML file.
         #[arg(long, default_value = "paper")]
         variant: String,
@@ -136,7 +137,7 @@ fn observer(pb: &ProgressBar) -> impl FnMut(Progress) + '_ {
 }
 
 fn cmd_run(
-    scene: Scene,
+    scene: &str,
     variant_arg: &str,
     nx: usize,
     re: Option<f64>,
@@ -145,23 +146,21 @@ fn cmd_run(
 ) -> Result<()> {
     let variant =
         variant::load(variant_arg).with_context(|| format!("loading variant '{variant_arg}'"))?;
-    let out = out
-        .unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", scene.name(), variant.name)));
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/{scene}-{}-nx{nx}", variant.name)));
     // Checked (and staged) before any work, so a bad --out costs nothing.
     let stage = sphbench::output::StagedDir::new(&out, force)?;
-    let req = RunRequest {
-        scene,
-        variant,
-        nx,
-        reynolds: re,
-    };
-    let pb = progress_bar(format!("{} nx={nx}", scene.name()));
+    let mut req = RunRequest::new(scene, variant, nx)?;
+    req.reynolds = re;
+    let pb = progress_bar(format!("{scene} nx={nx}"));
     let res = run(&req, &mut observer(&pb))
-        .with_context(|| format!("running {} with variant '{variant_arg}'", scene.name()))?;
+        .with_context(|| format!("running {scene} with variant '{variant_arg}'"))?;
     pb.finish_and_clear();
     sphbench::report::run_output::write_run(stage.path(), &res)
         .with_context(|| format!("writing {}", out.display()))?;
-    let failed = matches!(res.termination, sphbench::run::Termination::Failed { .. });
+    let failed = matches!(
+        res.termination,
+        sphbench::executor::Termination::Failed { .. }
+    );
     // A failed run never replaces a previous output.
     let dir = if failed && stage.target_exists() {
         drop(stage);
@@ -182,7 +181,7 @@ fn cmd_run(
     };
     println!(
         "{} {} nx={} : {} after {} steps (t = {:.4} time units, {:.1} s wall); errors: field {} u {} v {}; {}",
-        res.scene.name(),
+        res.scene,
         res.variant,
         res.nx,
         res.termination.label(),
@@ -194,7 +193,7 @@ fn cmd_run(
         f(e.v_rms),
         dir
     );
-    if let sphbench::run::Termination::Failed { reason } = &res.termination {
+    if let sphbench::executor::Termination::Failed { reason } = &res.termination {
         anyhow::bail!("the run went unstable: {reason}");
     }
     Ok(())
@@ -353,15 +352,18 @@ fn cmd_convergence(
         .iter()
         .map(|n| variant::load(n).with_context(|| format!("loading variant '{n}'")))
         .collect::<Result<Vec<_>>>()?;
-    // Fetch (or build) the FD references first, so a missing cache fails before any SPH run.
-    let fd100 = sphbench::reference::fd_cavity::cached_reference(100.0)
-        .context("finite-difference reference at Re = 100")?;
-    sphbench::reference::fd_cavity::cached_reference(1.0)
+    // Resolve the FD references first, so a missing one fails before any SPH run.
+    let fd100 = Some(
+        sphbench::reference::fd_cavity::reference(100.0)
+            .context("finite-difference reference at Re = 100")?,
+    );
+    sphbench::reference::fd_cavity::reference(1.0)
         .context("finite-difference reference at Re = 1")?;
+    let scenes = sphbench::problem::names();
     let spec = if quick {
-        StudySpec::quick(Scene::ALL.to_vec(), variants)
+        StudySpec::quick(scenes, variants)
     } else {
-        StudySpec::full(Scene::ALL.to_vec(), variants)
+        StudySpec::full(scenes, variants)
     };
     // The sweep's base: `recommended` if it is among the variants, else the first.
     let base = spec
@@ -411,7 +413,7 @@ fn cmd_convergence(
         .iter()
         .find(|v| v.name == "paper")
         .unwrap_or(&spec.variants[0]);
-    let balances = [Scene::CavityRe1, Scene::CavityRe100]
+    let balances = ["cavity-re1", "cavity-re100"]
         .into_iter()
         .filter_map(|s| {
             sphbench::run::initial_balance(s, paper, 40)
@@ -443,8 +445,16 @@ fn cmd_list() -> Result<()> {
         }
     }
     println!("scenes:");
-    for s in Scene::ALL {
-        println!("  {}", s.name());
+    for p in sphbench::problem::PROBLEMS {
+        let (lo, hi) = p.reynolds_range();
+        println!(
+            "  {:<18} {} [Re = {}; --re in [{}, {}]]",
+            p.name(),
+            p.summary(),
+            sphbench::error::short(p.reynolds()),
+            sphbench::error::short(lo),
+            sphbench::error::short(hi)
+        );
     }
     println!("variants:");
     for p in variant::all_paths() {
@@ -466,7 +476,7 @@ fn main() {
             re,
             out,
             force,
-        } => cmd_run(scene, &variant, nx, re, out, force),
+        } => cmd_run(&scene, &variant, nx, re, out, force),
         Command::List => cmd_list(),
         Command::Convergence {
             quick,

@@ -108,15 +108,22 @@ impl Walls {
         self.x.is_empty()
     }
 
-    /// Fills `contact`, `normal` and `depth` against the box [0, L]²: the contact point is
-    /// the particle clamped to the box, so corner particles look along the diagonal to the
-    /// corner.
-    pub fn set_box_geometry(&mut self, length: f64) {
+    /// Fills `contact`, `normal` and `depth` against the fluid box [lo, hi]: the contact
+    /// point is the particle clamped to the box along its non-periodic axes, so corner
+    /// particles look along the diagonal to the corner.
+    pub fn set_box_geometry(&mut self, lo: [f64; 2], hi: [f64; 2], periodic: [bool; 2]) {
         let n = self.len();
         (self.contact, self.normal, self.depth) = (vec![], vec![], vec![]);
+        let clamp = |v: f64, c: usize| {
+            if periodic[c] {
+                v
+            } else {
+                v.clamp(lo[c], hi[c])
+            }
+        };
         for i in 0..n {
             let (x, y) = (self.x[i], self.y[i]);
-            let c = [x.clamp(0.0, length), y.clamp(0.0, length)];
+            let c = [clamp(x, 0), clamp(y, 1)];
             let d = (c[0] - x).hypot(c[1] - y);
             let nrm = if d > 0.0 {
                 [(c[0] - x) / d, (c[1] - y) / d]

@@ -7,10 +7,25 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::executor::Integrator;
 use crate::registry::{self, Family};
-use crate::scene::WallContinuity;
 use crate::scheme::eos::Eos;
-use crate::solver::Integrator;
+
+/// Which wall velocity enters the continuity sum (the paper does not say).
+///
+/// `Prescribed` uses the lid speed on lid particles. Because those particles do not move,
+/// the sum Σ m_b v_ab·∇W over the lid row does not cancel where the row ends, and the two
+/// fluid particles in the top corners are compressed (or expanded) at a rate ~ ρU/h from the
+/// first step: measured, a 10 % density deviation in under 20 steps at nx = 20.
+/// `Kinematic` uses the wall particles' actual velocity, zero, so the lid adds no spurious
+/// divergence; the prescribed velocity still drives the viscous sum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallContinuity {
+    #[default]
+    Kinematic,
+    Prescribed,
+}
 
 /// A variant file as written.
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sphbench::run::{run, RunRequest, Termination};
-use sphbench::scene::Scene;
+use sphbench::executor::Termination;
+use sphbench::run::{run, RunRequest};
 
 fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_sphbench"))
@@ -216,12 +216,7 @@ fn stokes_error_falls_with_resolution() {
     let mut prev = f64::INFINITY;
     for nx in [12, 24] {
         let r = run(
-            &RunRequest {
-                scene: Scene::StokesMms,
-                variant: paper(),
-                nx,
-                reynolds: None,
-            },
+            &RunRequest::new("stokes-mms", paper(), nx).unwrap(),
             &mut |_| {},
         )
         .unwrap();
@@ -242,12 +237,7 @@ fn unstable_run_is_a_typed_failure_not_a_crash() {
     let mut v = paper();
     v.density_bound = 1e-9;
     let r = run(
-        &RunRequest {
-            scene: Scene::CavityRe100,
-            variant: v,
-            nx: 16,
-            reynolds: None,
-        },
+        &RunRequest::new("cavity-re100", v, 16).unwrap(),
         &mut |_| {},
     )
     .unwrap();
@@ -279,12 +269,7 @@ fn variant(name: &str) -> sphbench::variant::Variant {
 #[test]
 fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
     let r = run(
-        &RunRequest {
-            scene: Scene::CavityRe100,
-            variant: variant("recommended"),
-            nx: 20,
-            reynolds: None,
-        },
+        &RunRequest::new("cavity-re100", variant("recommended"), 20).unwrap(),
         &mut |_| {},
     )
     .unwrap();
@@ -293,10 +278,10 @@ fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
         "{:?}",
         r.termination
     );
-    let (u, v) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
+    let (u, v) = (r.errors.u_rms_ghia.unwrap(), r.errors.v_rms_ghia.unwrap());
     assert!(u < 0.03 && v < 0.03, "u {u} v {v}");
     // Scored against the FD reference too, and the two agree to within Ghia's own error.
-    let (uf, vf) = (r.errors.u_rms_fd.unwrap(), r.errors.v_rms_fd.unwrap());
+    let (uf, vf) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
     assert!(
         (uf - u).abs() < 0.01 && (vf - v).abs() < 0.01,
         "fd {uf} {vf} vs ghia {u} {v}"
@@ -313,12 +298,7 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
     assert!(names.len() >= 12, "{names:?}");
     for name in &names {
         let r = run(
-            &RunRequest {
-                scene: Scene::StokesMms,
-                variant: variant(name),
-                nx: 12,
-                reynolds: None,
-            },
+            &RunRequest::new("stokes-mms", variant(name), 12).unwrap(),
             &mut |_| {},
         )
         .unwrap();
@@ -449,4 +429,114 @@ fn out_never_destroys_what_sphbench_did_not_write() {
         names.iter().all(|n| !n.starts_with(".r.")),
         "left {names:?}"
     );
+}
+
+/// The paper's three cases at nx = 20, with the paper's scheme and with `recommended`,
+/// pinned to the numbers of f0b4ef3, the revision before the problem refactor (every value
+/// as summary.json printed it, so any change of any bit fails). A deliberate change of the
+/// numerics updates these values in the same commit and says so in its message.
+#[test]
+fn paper_cases_are_pinned() {
+    // (scene, variant, steps, status, residual or failure step, field, u, v, u_ghia, v_ghia)
+    type Pin = (
+        &'static str,
+        &'static str,
+        u64,
+        &'static str,
+        Option<f64>,
+        [Option<f64>; 5],
+    );
+    let pins: [Pin; 6] = [
+        (
+            "stokes-mms",
+            "paper",
+            304,
+            "steady",
+            Some(0.0003935181092280725),
+            [
+                Some(130.33194558357238),
+                Some(0.15295095395183744),
+                Some(0.15295095395183533),
+                None,
+                None,
+            ],
+        ),
+        (
+            "stokes-mms",
+            "recommended",
+            576,
+            "steady",
+            Some(0.0003805382973100849),
+            [
+                Some(0.01960695288044024),
+                Some(0.00611051430083585),
+                Some(0.006110514300837122),
+                None,
+                None,
+            ],
+        ),
+        ("cavity-re1", "paper", 10, "failed", None, [None; 5]),
+        (
+            "cavity-re1",
+            "recommended",
+            3580,
+            "max-time",
+            Some(0.06406525798199293),
+            [
+                None,
+                Some(0.01690658185776251),
+                Some(0.006466594284657866),
+                None,
+                None,
+            ],
+        ),
+        ("cavity-re100", "paper", 3, "failed", None, [None; 5]),
+        (
+            "cavity-re100",
+            "recommended",
+            24000,
+            "max-time",
+            Some(0.04919349569063079),
+            [
+                None,
+                Some(0.011896273936422674),
+                Some(0.02130921687808228),
+                Some(0.010728249282787724),
+                Some(0.019101157588824507),
+            ],
+        ),
+    ];
+    for (scene, name, steps, status, residual, errs) in pins {
+        let r = run(
+            &RunRequest::new(scene, variant(name), 20).unwrap(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let e = &r.errors;
+        let got = [e.field_rms, e.u_rms, e.v_rms, e.u_rms_ghia, e.v_rms_ghia];
+        assert_eq!(
+            (r.steps, r.termination.label(), r.steady_residual, got),
+            (steps, status, residual, errs),
+            "{scene} {name}"
+        );
+    }
+    // The failures, to the step and the printed deviation.
+    for (scene, step, particle, deviation) in [
+        ("cavity-re1", 10, 3, 0.10381166187182578),
+        ("cavity-re100", 3, 0, 0.14546769802584725),
+    ] {
+        let r = run(&RunRequest::new(scene, paper(), 20).unwrap(), &mut |_| {}).unwrap();
+        match r.termination {
+            Termination::Failed {
+                reason:
+                    sphbench::error::Instability::Density {
+                        step: s,
+                        particle: p,
+                        deviation: d,
+                        ..
+                    },
+            } => assert_eq!((s, p, d), (step, particle, deviation), "{scene}"),
+            other => panic!("{scene}: {other:?}"),
+        }
+    }
 }

@@ -8,7 +8,6 @@ use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::metrics::observed_order;
 use crate::run::RunResult;
-use crate::scene::Scene;
 use crate::study::hdx_sweep::SweepRun;
 use crate::variant::KernelKind;
 
@@ -16,11 +15,12 @@ fn fmt(x: Option<f64>) -> String {
     x.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "—".into())
 }
 
-/// The error a scene is ranked by: the MMS field error, else the mean of the u and v errors.
+/// The error a run is ranked by: the field error where there is an exact field, else the
+/// mean of the u and v centreline errors.
 pub fn primary_error(r: &RunResult) -> Option<f64> {
-    match r.scene {
-        Scene::StokesMms => r.errors.field_rms,
-        _ => Some(0.5 * (r.errors.u_rms? + r.errors.v_rms?)),
+    match r.errors.field_rms {
+        Some(e) => Some(e),
+        None => Some(0.5 * (r.errors.u_rms? + r.errors.v_rms?)),
     }
 }
 
@@ -106,7 +106,7 @@ fn ranking(out: &mut String, runs: &[&RunResult]) {
     let _ = writeln!(
         out,
         "\nRanking by {} at each resolution, ordered at nx = {nrank} (failed runs last; — : not run or failed):\n",
-        if runs[0].scene == Scene::StokesMms {
+        if runs[0].errors.field_rms.is_some() {
             "the field RMS error"
         } else {
             "the mean of the u and v RMS errors"
@@ -138,7 +138,7 @@ fn ranking(out: &mut String, runs: &[&RunResult]) {
 /// of any run in the least time.
 fn work_precision(
     dir: &Path,
-    scene: Scene,
+    scene: &str,
     runs: &[&RunResult],
 ) -> Result<Option<(String, String)>> {
     let mut series = Vec::new();
@@ -166,9 +166,9 @@ fn work_precision(
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|b| format!("To reach an error of {target:.3e} (twice the smallest error of any run), `{}` needs the least time: {:.2} s (error {:.3e}).", b.2, b.1, b.0))
         .unwrap_or_default();
-    let name = format!("work_precision_{}.svg", scene.name());
+    let name = format!("work_precision_{}.svg", scene);
     let axes = Axes {
-        title: format!("{}: work against precision", scene.name()),
+        title: format!("{}: work against precision", scene),
         x_label: "relative RMS error".into(),
         y_label: "wall-clock seconds".into(),
         log_x: true,
@@ -178,7 +178,7 @@ fn work_precision(
     Ok(Some((name, fastest)))
 }
 
-fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<String>> {
+fn error_figure(dir: &Path, scene: &str, runs: &[&RunResult]) -> Result<Option<String>> {
     let mut series = Vec::new();
     let mut all = Vec::new();
     for v in &variant_names(runs) {
@@ -188,7 +188,7 @@ fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<
                 .filter_map(|r| Some((r.nx as f64, e(r)?)))
                 .collect::<Vec<_>>()
         };
-        if scene == Scene::StokesMms {
+        if rs.iter().any(|r| r.errors.field_rms.is_some()) {
             let p = pts(&|r| r.errors.field_rms);
             all.extend(p.clone());
             series.push(Series::new(format!("{v}: field RMS"), p, Style::LinePoints));
@@ -217,9 +217,9 @@ fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<
             Style::Dashed,
         ));
     }
-    let name = format!("convergence_{}.svg", scene.name());
+    let name = format!("convergence_{}.svg", scene);
     let axes = Axes {
-        title: format!("{}: error against resolution", scene.name()),
+        title: format!("{}: error against resolution", scene),
         x_label: "nx (fluid particles per side)".into(),
         y_label: "relative RMS error".into(),
         log_x: true,
@@ -231,7 +231,7 @@ fn error_figure(dir: &Path, scene: Scene, runs: &[&RunResult]) -> Result<Option<
 
 fn profile_figure(
     dir: &Path,
-    scene: Scene,
+    scene: &str,
     runs: &[&RunResult],
     variant: &str,
 ) -> Result<Option<String>> {
@@ -242,8 +242,8 @@ fn profile_figure(
     let Some(first) = rs.first() else {
         return Ok(None);
     };
-    let mut left = vec![profile_series(&first.u_line, "", &first.reference_label()).remove(0)];
-    let mut right = vec![profile_series(&first.v_line, "", &first.reference_label()).remove(0)];
+    let mut left = vec![profile_series(&first.u_line, "", &first.reference_label).remove(0)];
+    let mut right = vec![profile_series(&first.v_line, "", &first.reference_label).remove(0)];
     for r in &rs {
         left.push(Series::new(
             format!("SPH nx = {}", r.nx),
@@ -256,24 +256,16 @@ fn profile_figure(
             Style::Line,
         ));
     }
-    let name = format!("profiles_{}_{variant}.svg", scene.name());
+    let name = format!("profiles_{}_{variant}.svg", scene);
     let ax = Axes::linear;
     svg::line_chart_pair(
         &dir.join(&name),
         (
-            &ax(
-                format!("{}: u on x = 0.5 ({variant})", scene.name()),
-                "y/L",
-                "u/U",
-            ),
+            &ax(format!("{}: u on x = 0.5 ({variant})", scene), "y/L", "u/U"),
             &left,
         ),
         (
-            &ax(
-                format!("{}: v on y = 0.5 ({variant})", scene.name()),
-                "x/L",
-                "v/U",
-            ),
+            &ax(format!("{}: v on y = 0.5 ({variant})", scene), "x/L", "v/U"),
             &right,
         ),
     )?;
@@ -286,7 +278,7 @@ pub fn write(
     dir: &Path,
     runs: &[RunResult],
     sweep: &[SweepRun],
-    balances: &[(Scene, crate::run::InitialBalance)],
+    balances: &[(&str, crate::run::InitialBalance)],
     fd_vs_ghia: Option<(f64, f64)>,
     command: &str,
     env: &str,
@@ -298,18 +290,18 @@ errors, velocities divided by the scene's velocity scale: for `stokes-mms` over 
 two centrelines (u on x = 0.5, v on y = 0.5, 39 interior points); for the cavities at the reference's interior points \
 (Ghia's 15 per line for Re = 100, the 127 interior nodes of the FD reference for Re = 1). The observed order is \
 log(e₁/e₂)/log(nx₂/nx₁) between successive resolutions of the same variant. The full table is `convergence.csv`.\n\n");
-    for scene in Scene::ALL {
+    for scene in crate::problem::names() {
         let rs: Vec<&RunResult> = runs.iter().filter(|r| r.scene == scene).collect();
         if rs.is_empty() {
             continue;
         }
-        let _ = writeln!(out, "## {}\n", scene.name());
+        let _ = writeln!(out, "## {}\n", scene);
         if let Some(r) = rs.first() {
             let _ = writeln!(
                 out,
                 "Reference: {}. Re = {}.\n",
                 if r.reference.is_empty() {
-                    r.reference_label()
+                    r.reference_label.clone()
                 } else {
                     r.reference.clone()
                 },
@@ -344,7 +336,7 @@ a good fraction of c within a few steps.",
                 b.1.max_accel, b.1.at[0], b.1.at[1], b.1.lj_scale, b.1.max_accel / b.1.lj_scale
             );
         }
-        if scene == Scene::CavityRe100 {
+        if scene == "cavity-re100" {
             let best = rs
                 .iter()
                 .filter(|r| r.errors.u_rms.is_some())
@@ -355,8 +347,8 @@ a good fraction of c within a few steps.",
             out.push_str("\nSide by side at the largest resolution that finished (u RMS / v RMS at Ghia's interior points):\n\n| comparison | u / v |\n|---|---|\n");
             match best {
                 Some(r) => {
-                    let _ = writeln!(out, "| SPH ({}, nx = {}) against Ghia | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms), fmt(r.errors.v_rms));
-                    let _ = writeln!(out, "| SPH ({}, nx = {}) against the FD reference | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms_fd), fmt(r.errors.v_rms_fd));
+                    let _ = writeln!(out, "| SPH ({}, nx = {}) against Ghia | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms_ghia), fmt(r.errors.v_rms_ghia));
+                    let _ = writeln!(out, "| SPH ({}, nx = {}) against the FD reference | {} / {} |", r.variant, r.nx, fmt(r.errors.u_rms), fmt(r.errors.v_rms));
                 }
                 None => out.push_str("| SPH against Ghia | no run finished |\n| SPH against the FD reference | no run finished |\n"),
             }
@@ -368,7 +360,11 @@ a good fraction of c within a few steps.",
             {
                 let figure = match p.termination.reason() {
                     r if r.is_empty() => {
-                        format!("{} / {}", fmt(p.errors.u_rms), fmt(p.errors.v_rms))
+                        format!(
+                            "{} / {}",
+                            fmt(p.errors.u_rms_ghia),
+                            fmt(p.errors.v_rms_ghia)
+                        )
                     }
                     // A reason quotes |ρ/ρ₀ − 1|: escape the bars inside a table cell.
                     r => format!("{} ({})", p.termination.label(), r.replace('|', "\\|")),
@@ -398,7 +394,7 @@ a good fraction of c within a few steps.",
                 let _ = writeln!(out, "![profiles {v}]({f})\n");
             }
         }
-        if scene == Scene::StokesMms {
+        if scene == "stokes-mms" {
             // The paper variant's field if it ran, else the first variant's.
             let first = rs
                 .iter()
@@ -443,7 +439,7 @@ fn sweep_section(dir: &Path, sweep: &[SweepRun]) -> Result<String> {
         out,
         "## h/Δx sweep\n\n`{base}` with each kernel at h/Δx = 1.0, 1.3, 1.6, 2.0 on `{}`; only the kernel and h change \
 (the dummy walls deepen to cover the support). Error: the field RMS error. Table: `hdx_sweep.csv`.\n",
-        first.scene.name()
+        first.scene
     );
     let mut nxs: Vec<usize> = sweep.iter().map(|r| r.result.nx).collect();
     nxs.sort_unstable();

@@ -8,7 +8,6 @@ use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::metrics::ProfileRow;
 use crate::run::RunResult;
-use crate::scene::Scene;
 
 /// CSV text of a profile with the given column names. Values are written in Rust's
 /// shortest round-trip form, so a recomputation from the file reproduces the norms exactly.
@@ -54,40 +53,29 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
             p.join("centerline_v.csv"),
             profile_csv(&res.v_line, "x", "v"),
         )?;
-        let title = format!("{} / {} / nx = {}", res.scene.name(), res.variant, res.nx);
+        let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
         let ax = Axes::linear;
         svg::line_chart_pair(
             &p.join("centerlines.svg"),
             (
                 &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
-                &profile_series(&res.u_line, "SPH", &res.reference_label()),
+                &profile_series(&res.u_line, "SPH", &res.reference_label),
             ),
             (
                 &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
-                &profile_series(&res.v_line, "SPH", &res.reference_label()),
+                &profile_series(&res.v_line, "SPH", &res.reference_label),
             ),
         )?;
     }
-    if res.scene == Scene::StokesMms || !res.field.is_empty() {
+    if !res.field.is_empty() {
         svg::quiver(
             &p.join("velocity_field.svg"),
-            &format!("velocity vectors, {} nx = {}", res.scene.name(), res.nx),
+            &format!("velocity vectors, {} nx = {}", res.scene, res.nx),
             &res.field,
             0.6 / res.nx as f64 * 2.0,
         )?;
     }
     Ok(())
-}
-
-impl RunResult {
-    /// A short name of the reference for legends.
-    pub fn reference_label(&self) -> String {
-        match self.scene {
-            Scene::StokesMms => "exact".into(),
-            Scene::CavityRe100 => "Ghia 1982".into(),
-            Scene::CavityRe1 => "FD reference".into(),
-        }
-    }
 }
 
 /// field.csv: final particle positions and velocities (non-dimensional).

@@ -1,8 +1,7 @@
 //! The interchangeable parts of the scheme. What changes the pair loop is a type (density
-//! form, viscous operator, wall force, body force); what is only a number (EOS coefficients,
+//! form, viscous operator); what is only a number (EOS coefficients,
 //! δ, h/Δx) is data.
 
-pub mod body_force;
 pub mod density;
 pub mod eos;
 pub mod viscosity;

@@ -1,18 +1,18 @@
-//! Convergence study: every (scene, variant, resolution) run once, one table row per run.
+//! Convergence study: every (problem, variant, resolution) run once, one table row per run.
 //! A failed run is a row with its reason, never a crash or a missing row.
 
 use polars::prelude::*;
 
 use crate::error::Result;
-use crate::run::{run, Progress, RunRequest, RunResult};
-use crate::scene::Scene;
+use crate::executor::Progress;
+use crate::run::{run, RunRequest, RunResult};
 use crate::variant::Variant;
 
 /// What to run: every scene × variant × matrix resolution, plus `extra` resolutions for
 /// named variants (the headline runs at nx = 80 and 100, too costly for the whole matrix).
 #[derive(Clone, Debug)]
 pub struct StudySpec {
-    pub scenes: Vec<Scene>,
+    pub scenes: Vec<&'static str>,
     pub variants: Vec<Variant>,
     pub resolutions: Vec<usize>,
     pub extra: Vec<ExtraRuns>,
@@ -21,7 +21,7 @@ pub struct StudySpec {
 /// Further resolutions of one scene for some variants (`None`: every variant).
 #[derive(Clone, Debug)]
 pub struct ExtraRuns {
-    pub scene: Scene,
+    pub scene: &'static str,
     pub resolutions: Vec<usize>,
     pub variants: Option<Vec<String>>,
 }
@@ -29,7 +29,7 @@ pub struct ExtraRuns {
 impl StudySpec {
     /// nx = 20, 40, 60 for every variant on every scene: a cavity-re100 run costs ~nx³
     /// (about 2 minutes at nx = 60 on two cores), and `--quick` must finish in minutes.
-    pub fn quick(scenes: Vec<Scene>, variants: Vec<Variant>) -> Self {
+    pub fn quick(scenes: Vec<&'static str>, variants: Vec<Variant>) -> Self {
         Self {
             scenes,
             variants,
@@ -41,21 +41,21 @@ impl StudySpec {
     /// The quick matrix, plus nx = 80 on stokes-mms for every variant (for the observed
     /// order between 40 and 80) and nx = 80, 100 on the cavities for `paper` and
     /// `recommended` (the headline comparison; nx = 100 at Re = 100 takes about 20 minutes).
-    pub fn full(scenes: Vec<Scene>, variants: Vec<Variant>) -> Self {
+    pub fn full(scenes: Vec<&'static str>, variants: Vec<Variant>) -> Self {
         let headline = Some(vec!["paper".to_string(), "recommended".to_string()]);
         let extra = vec![
             ExtraRuns {
-                scene: Scene::StokesMms,
+                scene: "stokes-mms",
                 resolutions: vec![80],
                 variants: None,
             },
             ExtraRuns {
-                scene: Scene::CavityRe1,
+                scene: "cavity-re1",
                 resolutions: vec![80, 100],
                 variants: headline.clone(),
             },
             ExtraRuns {
-                scene: Scene::CavityRe100,
+                scene: "cavity-re100",
                 resolutions: vec![80, 100],
                 variants: headline,
             },
@@ -68,7 +68,7 @@ impl StudySpec {
 
     /// The runs in order (scene, then variant, then ascending nx), so that successive rows
     /// of a variant give its observed orders.
-    pub fn plan(&self) -> Vec<(Scene, &Variant, usize)> {
+    pub fn plan(&self) -> Vec<(&'static str, &Variant, usize)> {
         let mut out = Vec::new();
         for &scene in &self.scenes {
             for v in &self.variants {
@@ -108,17 +108,8 @@ pub fn run_study(
     let plan = spec.plan();
     let mut out = Vec::with_capacity(plan.len());
     for (k, (scene, v, nx)) in plan.iter().enumerate() {
-        on_run(
-            k,
-            plan.len(),
-            &format!("{} {} nx={nx}", scene.name(), v.name),
-        );
-        let req = RunRequest {
-            scene: *scene,
-            variant: (*v).clone(),
-            nx: *nx,
-            reynolds: None,
-        };
+        on_run(k, plan.len(), &format!("{scene} {} nx={nx}", v.name));
+        let req = RunRequest::new(scene, (*v).clone(), *nx)?;
         out.push(run(&req, on_progress)?);
     }
     Ok(out)
@@ -132,7 +123,7 @@ pub fn table(runs: &[RunResult]) -> Result<DataFrame> {
         |f: &dyn Fn(&RunResult) -> Option<f64>| runs.iter().map(f).collect::<Vec<Option<f64>>>();
     let u = |f: &dyn Fn(&RunResult) -> u64| runs.iter().map(f).collect::<Vec<u64>>();
     let cols = vec![
-        Column::new("scene".into(), s(&|r| r.scene.name().to_string())),
+        Column::new("scene".into(), s(&|r| r.scene.clone())),
         Column::new("variant".into(), s(&|r| r.variant.clone())),
         Column::new("nx".into(), u(&|r| r.nx as u64)),
         Column::new("n_fluid".into(), u(&|r| r.n_fluid as u64)),
@@ -148,8 +139,8 @@ pub fn table(runs: &[RunResult]) -> Result<DataFrame> {
         Column::new("err_field".into(), of(&|r| r.errors.field_rms)),
         Column::new("err_u".into(), of(&|r| r.errors.u_rms)),
         Column::new("err_v".into(), of(&|r| r.errors.v_rms)),
-        Column::new("err_u_fd".into(), of(&|r| r.errors.u_rms_fd)),
-        Column::new("err_v_fd".into(), of(&|r| r.errors.v_rms_fd)),
+        Column::new("err_u_ghia".into(), of(&|r| r.errors.u_rms_ghia)),
+        Column::new("err_v_ghia".into(), of(&|r| r.errors.v_rms_ghia)),
     ];
     Ok(DataFrame::new(runs.len(), cols)?)
 }
@@ -172,21 +163,18 @@ mod tests {
     #[test]
     fn full_plan_adds_headline_runs_to_named_variants_only() {
         let vs = vec![load("paper"), load("paper-adami"), load("recommended")];
-        let quick = StudySpec::quick(Scene::ALL.to_vec(), vs.clone());
+        let quick = StudySpec::quick(crate::problem::names(), vs.clone());
         assert_eq!(quick.len(), 3 * 3 * 3);
-        let full = StudySpec::full(Scene::ALL.to_vec(), vs);
-        let nx_of = |scene: Scene, name: &str| -> Vec<usize> {
+        let full = StudySpec::full(crate::problem::names(), vs);
+        let nx_of = |scene: &str, name: &str| -> Vec<usize> {
             full.plan()
                 .iter()
                 .filter(|(s, v, _)| *s == scene && v.name == name)
                 .map(|r| r.2)
                 .collect()
         };
-        assert_eq!(
-            nx_of(Scene::CavityRe100, "recommended"),
-            [20, 40, 60, 80, 100]
-        );
-        assert_eq!(nx_of(Scene::CavityRe100, "paper-adami"), [20, 40, 60]);
-        assert_eq!(nx_of(Scene::StokesMms, "paper-adami"), [20, 40, 60, 80]);
+        assert_eq!(nx_of("cavity-re100", "recommended"), [20, 40, 60, 80, 100]);
+        assert_eq!(nx_of("cavity-re100", "paper-adami"), [20, 40, 60]);
+        assert_eq!(nx_of("stokes-mms", "paper-adami"), [20, 40, 60, 80]);
     }
 }

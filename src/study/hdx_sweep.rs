@@ -5,13 +5,13 @@
 use polars::prelude::*;
 
 use crate::error::Result;
-use crate::run::{run, Progress, RunRequest, RunResult};
-use crate::scene::Scene;
+use crate::executor::Progress;
+use crate::run::{run, RunRequest, RunResult};
 use crate::variant::{check_h_over_dx, KernelKind, Variant};
 
 #[derive(Clone, Debug)]
 pub struct SweepSpec {
-    pub scene: Scene,
+    pub scene: &'static str,
     pub base: Variant,
     pub kernels: Vec<KernelKind>,
     pub ratios: Vec<f64>,
@@ -23,7 +23,7 @@ impl SweepSpec {
     /// scene: a run takes seconds), at nx = 20 and 40 (`--quick`) or 20, 40, 60.
     pub fn new(base: Variant, quick: bool) -> Self {
         Self {
-            scene: Scene::StokesMms,
+            scene: "stokes-mms",
             base,
             kernels: KernelKind::ALL.to_vec(),
             ratios: vec![1.0, 1.3, 1.6, 2.0],
@@ -74,12 +74,7 @@ pub fn run_sweep(
             let v = spec.variant(kernel, ratio)?;
             for &nx in &spec.resolutions {
                 on_run(out.len(), spec.len(), &format!("{} nx={nx}", v.name));
-                let req = RunRequest {
-                    scene: spec.scene,
-                    variant: v.clone(),
-                    nx,
-                    reynolds: None,
-                };
+                let req = RunRequest::new(spec.scene, v.clone(), nx)?;
                 let result = run(&req, on_progress)?;
                 out.push(SweepRun {
                     kernel,
@@ -98,7 +93,7 @@ pub fn table(runs: &[SweepRun]) -> Result<DataFrame> {
     let fl = |f: &dyn Fn(&SweepRun) -> f64| runs.iter().map(f).collect::<Vec<f64>>();
     let of = |f: &dyn Fn(&SweepRun) -> Option<f64>| runs.iter().map(f).collect::<Vec<_>>();
     let cols = vec![
-        Column::new("scene".into(), s(&|r| r.result.scene.name().to_string())),
+        Column::new("scene".into(), s(&|r| r.result.scene.clone())),
         Column::new("variant".into(), s(&|r| r.result.variant.clone())),
         Column::new("kernel".into(), s(&|r| r.kernel.name().to_string())),
         Column::new("h_over_dx".into(), fl(&|r| r.h_over_dx)),

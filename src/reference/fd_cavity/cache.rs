@@ -284,10 +284,32 @@ pub fn write_cache_from(study: &GridStudy, revision: &str) -> Result<CachedRefer
     Ok(c)
 }
 
-/// The cached reference for `re`, computed and written first if missing or stale.
+/// The cached reference for `re`, computed and written first if missing or stale (used by
+/// `reference --report`, never by a run).
 pub fn cached_reference(re: f64) -> Result<Option<CachedReference>> {
     if let Some(c) = read_cache(re)? {
         return Ok(Some(c));
     }
     write_cache(re, &crate::output::git_revision()).map(Some)
+}
+
+/// The reference for `re`: the cache if there is one, else the same Richardson
+/// extrapolation of n = 128 and 256 solved in memory (nothing is written).
+pub fn reference(re: f64) -> Result<CachedReference> {
+    if let Some(c) = read_cache(re)? {
+        return Ok(c);
+    }
+    let fine = &CACHE_GRIDS[1..];
+    let study = grid_study(re, fine)?;
+    let (u, est_error_u) = study.richardson(0);
+    let (v, est_error_v) = study.richardson(1);
+    Ok(CachedReference {
+        re,
+        grids: fine.to_vec(),
+        u,
+        v,
+        est_error_u,
+        est_error_v,
+        revision: "solved in memory".into(),
+    })
 }

@@ -469,7 +469,7 @@ pub fn interp_cubic(values: &[f64], s: f64) -> f64 {
 }
 
 pub mod cache;
-pub use cache::{cached_reference, grid_study, write_cache, CachedReference, GridStudy};
+pub use cache::{cached_reference, grid_study, reference, write_cache, CachedReference, GridStudy};
 
 #[cfg(test)]
 mod tests;

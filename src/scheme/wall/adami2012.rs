@@ -84,38 +84,59 @@ pub fn update<K: Kernel>(
 #[cfg(test)]
 mod tests {
     use crate::kernel::QuinticSpline;
-    use crate::scene::{Scene, SceneConfig};
-    use crate::scheme::body_force::NoForce;
+    use crate::particles::{Fluid, Walls};
+    use crate::problem::geometry::BoxGeometry;
     use crate::scheme::density::Summation;
     use crate::scheme::eos::Eos;
     use crate::scheme::viscosity::Morris;
-    use crate::scheme::wall::NoWallForce;
-    use crate::solver::{Integrator, Params, Sim};
+    use crate::solver::{PairLoop, Params, Physics, WallModel};
 
-    type RestSim = Sim<QuinticSpline, Summation, Morris, NoWallForce, NoForce>;
+    const RHO0: f64 = 1000.0;
 
-    /// Dummy walls, h = Δx, P = c²ρ, a tiny time step; rates evaluated once.
-    fn rest_sim(cfg: &SceneConfig, c2: f64, walls: crate::particles::Walls) -> RestSim {
-        let params = Params {
-            h: cfg.dx,
-            rho0: cfg.rho0,
+    /// The cavity box at nx = 16 with every wall at rest, or with the lid moving.
+    fn cavity(lid: f64) -> BoxGeometry {
+        let z = Some([0.0, 0.0]);
+        BoxGeometry {
+            nx: 16,
+            ny: 16,
+            dx: 1e-3 / 16.0,
+            walls: [z, z, Some([lid, 0.0]), z],
+            periodic: [false, false],
+        }
+    }
+
+    fn params(g: &BoxGeometry, c2: f64, eos: Eos) -> Params {
+        Params {
+            h: g.dx,
+            rho0: RHO0,
             c2,
-            nu: cfg.nu,
-            dt: 1e-6,
-            eos: Eos::Morris,
-            integrator: Integrator::KickDriftKick,
-            length: cfg.length,
-            density_bound: 0.1,
-            dummy_walls: true,
-            lid_ramp: 0.0,
+            nu: 1e-7,
+            eos,
             delta_sph: 0.1,
-            wall_slack: 0.5 * cfg.dx,
             background_pressure: 0.0,
             gravity: [0.0, 0.0],
-        };
-        let mut sim = RestSim::new(params, cfg.fluid(), walls, NoWallForce, NoForce);
-        sim.compute_rates();
-        sim
+            lo: [0.0, 0.0],
+            hi: g.hi(),
+        }
+    }
+
+    fn dummies(g: &BoxGeometry, p0: f64, prescribed: bool) -> Walls {
+        g.walls_from(g.wall_lattice(3), RHO0, p0, prescribed)
+    }
+
+    /// Fluid at rest with the pressures of the EOS, its rates evaluated once (h = Δx).
+    fn rates_once(g: &BoxGeometry, c2: f64, walls: Walls) -> (Fluid, Walls) {
+        let mut pl = PairLoop::<QuinticSpline, Summation, Morris>::new(
+            params(g, c2, Eos::Morris),
+            walls,
+            WallModel::Adami,
+        );
+        let mut f = g.fluid(RHO0);
+        f.rate = vec![[0.0; 5]; f.len()];
+        f.p = vec![0.0; f.len()];
+        pl.rates(&mut f, 1.0);
+        let w = pl.walls().clone();
+        (f, w)
     }
 
     /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
@@ -123,26 +144,20 @@ mod tests {
     /// 1.7 c²/Δx, see `run::initial_balance`), even with P = c²ρ.
     #[test]
     fn lattice_at_rest_feels_no_wall_force() {
-        let mut cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
-        cfg.lid_speed = 0.0;
-        let c2 = cfg.sound_speed2(0.01);
-        let sim = rest_sim(
-            &cfg,
-            c2,
-            cfg.dummy_walls(3, c2 * cfg.rho0, crate::scene::WallContinuity::Kinematic),
-        );
-        let unit = c2 / cfg.dx;
-        let worst = sim
-            .fluid
+        let g = cavity(0.0);
+        let c2 = 0.01;
+        let (f, w) = rates_once(&g, c2, dummies(&g, c2 * RHO0, false));
+        let unit = c2 / g.dx;
+        let worst = f
             .rate
             .iter()
             .map(|r| r[0].hypot(r[1]))
             .fold(0.0f64, f64::max);
         assert!(worst < 1e-9 * unit, "max |a| = {} c²/Δx", worst / unit);
         // Dummy pressure equals the fluid's for the dummies next to the fluid.
-        let p = Eos::Morris.pressure(sim.fluid.rho[0], cfg.rho0, c2);
-        let w = &sim.walls;
-        let near = |s: f64| (-1.5 * cfg.dx..cfg.length + 1.5 * cfg.dx).contains(&s);
+        let p = Eos::Morris.pressure(f.rho[0], RHO0, c2);
+        let l = g.hi()[0];
+        let near = |s: f64| (-1.5 * g.dx..l + 1.5 * g.dx).contains(&s);
         let mut n = 0;
         for i in (0..w.len()).filter(|&i| near(w.x[i]) && near(w.y[i])) {
             assert!(
@@ -160,46 +175,50 @@ mod tests {
     /// without the (g − a_w) term it misses by ~ρ₀|g|Δx.
     #[test]
     fn dummy_pressure_reproduces_a_linear_field() {
-        let cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
-        let c2 = cfg.sound_speed2(0.01);
-        let k = crate::kernel::Scaled::<QuinticSpline>::new(cfg.dx);
-        let g = [0.3, -9.81];
-        let field = |x: f64, y: f64| 5.0 + cfg.rho0 * (g[0] * x + g[1] * y);
-        let mut fluid = cfg.fluid();
+        let g = cavity(0.0);
+        let c2 = 0.01;
+        let k = crate::kernel::Scaled::<QuinticSpline>::new(g.dx);
+        let grav = [0.3, -9.81];
+        let field = |x: f64, y: f64| 5.0 + RHO0 * (grav[0] * x + grav[1] * y);
+        let mut fluid = g.fluid(RHO0);
         fluid.p = fluid
             .x
             .iter()
             .zip(&fluid.y)
             .map(|(&x, &y)| field(x, y))
             .collect();
-        let (l, pad) = (cfg.length, k.support());
+        let (l, pad) = (g.hi()[0], k.support());
         let mut grid = crate::neighbors::CellGrid::new(-pad, -pad, l + pad, l + pad, pad);
         grid.build(&fluid.x, &fluid.y);
         let mut scratch = Vec::new();
         fluid.sort_by(&grid, &mut scratch);
         let worst = |gravity: [f64; 2]| {
-            let mut w = cfg.dummy_walls(3, 0.0, crate::scene::WallContinuity::Kinematic);
+            let mut w = dummies(&g, 0.0, false);
             super::update(
                 &mut w,
                 &fluid,
                 &grid,
                 &k,
                 Eos::Linear { background: 0.0 },
-                cfg.rho0,
+                RHO0,
                 c2,
                 gravity,
             );
             let reached = |i: usize| {
                 let (dx, dy) = (w.x[i] - w.x[i].clamp(0.0, l), w.y[i] - w.y[i].clamp(0.0, l));
-                dx.hypot(dy) < k.support() - cfg.dx
+                dx.hypot(dy) < k.support() - g.dx
             };
             (0..w.len())
                 .filter(|&i| reached(i))
                 .map(|i| (w.p[i] - field(w.x[i], w.y[i])).abs())
                 .fold(0.0f64, f64::max)
         };
-        let scale = cfg.rho0 * 9.81 * cfg.dx;
-        assert!(worst(g) < 1e-10 * scale, "with g: {}", worst(g) / scale);
+        let scale = RHO0 * 9.81 * g.dx;
+        assert!(
+            worst(grav) < 1e-10 * scale,
+            "with g: {}",
+            worst(grav) / scale
+        );
         assert!(
             worst([0.0, 0.0]) > 0.5 * scale,
             "without g: {}",
@@ -211,18 +230,13 @@ mod tests {
     /// continuity velocity of every dummy at zero while the lid drives the viscous one.
     #[test]
     fn continuity_velocity_follows_the_variant() {
-        use crate::scene::WallContinuity;
-        let cfg = SceneConfig::new(Scene::CavityRe100, 16).unwrap();
-        let c2 = cfg.sound_speed2(0.01);
-        for (mode, moving) in [
-            (WallContinuity::Kinematic, false),
-            (WallContinuity::Prescribed, true),
-        ] {
-            let sim = rest_sim(&cfg, c2, cfg.dummy_walls(3, c2 * cfg.rho0, mode));
-            let w = &sim.walls;
-            assert_eq!(w.uc.iter().any(|&u| u != 0.0), moving, "{mode:?}");
+        let lid = 1e-2;
+        let g = cavity(lid);
+        for prescribed in [false, true] {
+            let (_, w) = rates_once(&g, 0.01, dummies(&g, 0.01 * RHO0, prescribed));
+            assert_eq!(w.uc.iter().any(|&u| u != 0.0), prescribed);
             assert!(
-                w.u.iter().any(|&u| u > cfg.lid_speed),
+                w.u.iter().any(|&u| u > lid),
                 "lid dummies carry 2U - u_fluid"
             );
         }

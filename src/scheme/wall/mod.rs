@@ -5,16 +5,6 @@
 pub mod adami2012;
 pub mod morris1997;
 
-/// A repulsive fluid–wall acceleration, zero beyond its cut-off.
-pub trait WallForce: Copy + Send + Sync + 'static {
-    /// The viscous term sees the Morris 1997 extrapolated velocity of each wall particle
-    /// (per pair, from the distances to the wall line) instead of its stored velocity.
-    const GHOST_VELOCITY: bool = false;
-
-    /// Acceleration of fluid particle a due to wall particle b, given r_ab and r² = |r_ab|².
-    fn accel(&self, rab: [f64; 2], r2: f64) -> [f64; 2];
-}
-
 /// Lennard-Jones-type repulsion (Monaghan 1994; Liu & Liu 2003), the paper's eq. (11):
 /// f = D[(r₀/r)^n1 − (r₀/r)^n2] r_ab/r² for r < r₀ and 0 otherwise.
 ///
@@ -41,26 +31,16 @@ impl LennardJones {
     }
 }
 
-impl WallForce for LennardJones {
+impl LennardJones {
+    /// Acceleration of fluid particle a due to wall particle b, given r_ab and r² = |r_ab|².
     #[inline(always)]
-    fn accel(&self, rab: [f64; 2], r2: f64) -> [f64; 2] {
+    pub fn accel(&self, rab: [f64; 2], r2: f64) -> [f64; 2] {
         if r2 >= self.r0_2 || r2 == 0.0 {
             return [0.0, 0.0];
         }
         let s = self.r0 / r2.sqrt();
         let k = self.d * (s.powi(self.n1) - s.powi(self.n2)) / r2;
         [k * rab[0], k * rab[1]]
-    }
-}
-
-/// No wall force (the dummy-particle wall acts through the pressure sum alone).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct NoWallForce;
-
-impl WallForce for NoWallForce {
-    #[inline(always)]
-    fn accel(&self, _rab: [f64; 2], _r2: f64) -> [f64; 2] {
-        [0.0, 0.0]
     }
 }
 

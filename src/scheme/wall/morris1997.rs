@@ -8,24 +8,8 @@
 //! differ; PHYSICS.md leaves it open, and fixed values keep this wall a single-factor change
 //! from the paper's).
 
-use super::WallForce;
-
 /// Cap on the extrapolation factor (Morris et al. 1997).
 pub const BETA_MAX: f64 = 1.5;
-
-/// The Morris wall exerts no force of its own; it acts through the sums, with the ghost
-/// velocity in the viscous term.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct MorrisFictitious;
-
-impl WallForce for MorrisFictitious {
-    const GHOST_VELOCITY: bool = true;
-
-    #[inline(always)]
-    fn accel(&self, _rab: [f64; 2], _r2: f64) -> [f64; 2] {
-        [0.0, 0.0]
-    }
-}
 
 /// β = min(β_max, 1 + d_b/d_a); β_max when a is on or past the wall line.
 #[inline(always)]

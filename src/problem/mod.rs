@@ -1,0 +1,199 @@
+//! Problems: one file per case. A problem owns its geometry (walls and periodic axes), its
+//! initial state, its body force, the velocity schedule of its moving walls, its reference,
+//! how it is scored and when a run of it ends. It builds a [`Case`]: plain data the
+//! executor and the scoring read, so nothing downstream matches on a problem.
+//!
+//! Adding a problem is one file and one line in [`PROBLEMS`].
+
+mod cavity;
+pub mod geometry;
+mod stokes_mms;
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::reference::ghia::RefPoint;
+use geometry::BoxGeometry;
+
+/// Every problem the harness knows, in the order `list` and the reports show them.
+pub static PROBLEMS: &[&dyn Problem] = &[
+    &stokes_mms::StokesMms,
+    &cavity::Cavity::RE1,
+    &cavity::Cavity::RE100,
+];
+
+/// A case family with its physical parameters; `case` fixes the resolution.
+pub trait Problem: Sync {
+    /// Registry name, as given to `--scene`.
+    fn name(&self) -> &'static str;
+    /// One line with the source of the case.
+    fn summary(&self) -> &'static str;
+    /// The Reynolds number it runs at, and the range `--re` may set.
+    fn reynolds(&self) -> f64;
+    fn reynolds_range(&self) -> (f64, f64);
+    /// The case at `nx` fluid particles per side (or across a channel), at `reynolds`
+    /// (already checked against the range).
+    fn case(&self, nx: usize, reynolds: f64) -> Result<Case>;
+}
+
+/// Smallest resolution accepted: below it the kernel support spans the box.
+pub const MIN_NX: usize = 8;
+/// Largest accepted (memory and time stay sane on a 2-core machine).
+pub const MAX_NX: usize = 1024;
+
+/// The registered problem of that name; an unknown name gets the list and the nearest one.
+pub fn lookup(name: &str) -> Result<&'static dyn Problem> {
+    PROBLEMS
+        .iter()
+        .copied()
+        .find(|p| p.name() == name)
+        .ok_or_else(|| {
+            let names = names();
+            Error::UnknownComponent {
+                family: "scene",
+                name: name.to_string(),
+                suggestion: crate::registry::nearest(name, &names),
+                allowed: names.join(", "),
+            }
+        })
+}
+
+pub fn names() -> Vec<&'static str> {
+    PROBLEMS.iter().map(|p| p.name()).collect()
+}
+
+/// Builds the case of `problem` at `nx`, at its own Reynolds number or at `reynolds`.
+pub fn case(problem: &dyn Problem, nx: usize, reynolds: Option<f64>) -> Result<Case> {
+    if !(MIN_NX..=MAX_NX).contains(&nx) {
+        return Err(Error::InvalidValue {
+            key: "nx".into(),
+            value: nx.to_string(),
+            reason: format!("allowed range is {MIN_NX}..={MAX_NX}"),
+        });
+    }
+    let re = reynolds.unwrap_or_else(|| problem.reynolds());
+    let (lo, hi) = problem.reynolds_range();
+    if !(re.is_finite() && (lo..=hi).contains(&re)) {
+        return Err(Error::InvalidValue {
+            key: "re".into(),
+            value: crate::error::short(re),
+            reason: format!(
+                "{} runs at Re in [{}, {}] (the viscosity must be positive and the reference must exist)",
+                problem.name(),
+                crate::error::short(lo),
+                crate::error::short(hi)
+            ),
+        });
+    }
+    problem.case(nx, re)
+}
+
+/// A uniform or position-dependent body acceleration.
+#[derive(Clone)]
+pub enum BodyForce {
+    None,
+    Field(Arc<dyn Fn(f64, f64) -> [f64; 2] + Send + Sync>),
+}
+
+impl BodyForce {
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> Option<[f64; 2]> {
+        match self {
+            BodyForce::None => None,
+            BodyForce::Field(f) => Some(f(x, y)),
+        }
+    }
+}
+
+/// When a steady run counts as steady: the relative change r = ‖s̄ₖ − s̄ₖ₋₁‖ / ‖s̄ₖ‖ between
+/// the means s̄ₖ of the probe velocities over consecutive windows of length `window` (10
+/// snapshots each) falls below `tol`, once the walls are up to speed; `t_max` caps the run.
+/// Times in seconds.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct SteadyRule {
+    pub window: f64,
+    pub tol: f64,
+    pub t_max: f64,
+}
+
+/// An exact velocity field (physical units) at a point.
+pub type ExactField = Arc<dyn Fn(f64, f64) -> [f64; 2] + Send + Sync>;
+
+/// Reference values on the two centrelines (u on x = ½L by y, v on y = ½L by x), in units
+/// of the velocity scale.
+#[derive(Clone, Debug)]
+pub struct Lines {
+    pub u: Vec<RefPoint>,
+    pub v: Vec<RefPoint>,
+}
+
+/// What a case is scored against, resolved before the run starts.
+#[derive(Clone)]
+pub struct Reference {
+    /// Where the values come from (for reports), and a short legend label.
+    pub source: String,
+    pub label: String,
+    /// The primary reference on the centrelines; the probes are its points.
+    pub lines: Lines,
+    /// Another reference at the same points (the FD solution beside Ghia's table).
+    pub secondary: Option<Lines>,
+    /// The exact field, where one exists.
+    pub field: Option<ExactField>,
+}
+
+/// One problem at one resolution: everything a run needs besides the variant.
+#[derive(Clone)]
+pub struct Case {
+    pub problem: &'static str,
+    pub nx: usize,
+    /// Length scale L (the box side).
+    pub length: f64,
+    pub rho0: f64,
+    pub nu: f64,
+    /// Velocity scale U₀ (lid speed, or max |u| of the manufactured solution).
+    pub velocity_scale: f64,
+    /// The time unit of reports (L/U or L²/ν), in seconds.
+    pub time_unit: f64,
+    pub reynolds: f64,
+    /// The paper's h/Δx for this case.
+    pub default_h_over_dx: f64,
+    pub geometry: BoxGeometry,
+    pub body_force: BodyForce,
+    /// max |F| of the body force (for c² and the force time-step limit).
+    pub force_max: f64,
+    /// Moving walls reach their speed as sin²(πt/2T) over this time T (0: impulsive). An
+    /// impulsive start sends Δρ/ρ ≈ U/c into the corners; the steady state does not depend
+    /// on the ramp, and the steady rule waits for its end.
+    pub wall_ramp: f64,
+    pub steady: SteadyRule,
+    pub reference: Reference,
+}
+
+impl Case {
+    pub fn dx(&self) -> f64 {
+        self.geometry.dx
+    }
+
+    /// Factor on the prescribed wall velocities at time t.
+    pub fn wall_factor(&self, t: f64) -> f64 {
+        if t >= self.wall_ramp {
+            1.0
+        } else {
+            (0.5 * std::f64::consts::PI * t / self.wall_ramp)
+                .sin()
+                .powi(2)
+        }
+    }
+
+    /// Probe points: the reference's points on both centrelines, u-line first.
+    pub fn probes(&self) -> Vec<[f64; 2]> {
+        let l = self.length;
+        let lines = &self.reference.lines;
+        lines
+            .u
+            .iter()
+            .map(|p| [0.5 * l, p.s * l])
+            .chain(lines.v.iter().map(|p| [p.s * l, 0.5 * l]))
+            .collect()
+    }
+}
