@@ -1,42 +1,60 @@
-//! Neighbour search and one full step of the paper scheme at nx = 40 and 160, on the
-//! stokes-mms case (the one the paper scheme runs stably). Throughput is particle-steps/s;
-//! the pairs per step are printed so pairs/s = particle-steps/s × pairs/particle.
+//! One full step and one rate evaluation of the paper scheme at nx = 40 and 160, on the
+//! stokes-mms case (the one the paper scheme runs stably). Throughput is in pair
+//! interactions per second: `Throughput::Elements(pairs)`, pairs being the directed
+//! neighbour pairs within the support (each fluid pair counted for both particles, plus
+//! fluid–wall pairs), the count the speed issue's 20.3 pairs per particle refer to.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sphbench::problem;
 use sphbench::run::{executor, RunRequest};
 
-fn paper_executor(nx: usize) -> sphbench::executor::Executor {
-    let v = sphbench::variant::load(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-        .expect("paper variant");
-    let req = RunRequest::new("stokes-mms", v, nx).expect("request");
+/// The executor of a variant on a problem after `warm` steps (off the perfect lattice).
+fn warm_executor(
+    variant: &str,
+    scene: &str,
+    nx: usize,
+    warm: usize,
+) -> sphbench::executor::Executor {
+    let path = format!("{}/variants/{variant}.toml", env!("CARGO_MANIFEST_DIR"));
+    let v = sphbench::variant::load(&path).expect("variant");
+    let req = RunRequest::new(scene, v, nx).expect("request");
     let case = problem::case(req.problem, nx, None).expect("case");
-    let mut ex = executor(
-        &case,
-        &req.variant,
-        case.default_h_over_dx,
-        case.body_force.clone(),
-    );
-    // Leave the perfect lattice first.
-    for _ in 0..20 {
+    let hdx = req.variant.h_over_dx.unwrap_or(case.default_h_over_dx);
+    let mut ex = executor(&case, &req.variant, hdx, case.body_force.clone());
+    for _ in 0..warm {
         ex.advance().expect("stable");
     }
     ex
 }
 
 fn bench(c: &mut Criterion) {
-    let mut g = c.benchmark_group("paper");
-    for nx in [40usize, 160] {
-        let mut ex = paper_executor(nx);
-        let n = ex.fluid.len() as u64;
-        let pairs = ex.physics.count_pairs(&mut ex.fluid);
-        eprintln!("nx = {nx}: {n} fluid particles, {pairs} pairs per rate evaluation ({:.1} per particle)", pairs as f64 / n as f64);
-        g.throughput(Throughput::Elements(n));
-        g.bench_with_input(BenchmarkId::new("full_step", nx), &nx, |b, _| {
-            b.iter(|| ex.advance().expect("stable"))
-        });
+    // The paper scheme on the manufactured solution (it cannot run the cavity), and the
+    // recommended scheme on the cavity at Re = 100 after 2000 steps (the flow is under way).
+    for (variant, scene, warm) in [
+        ("paper", "stokes-mms", 20),
+        ("recommended", "cavity-re100", 2000),
+    ] {
+        let mut g = c.benchmark_group(variant);
+        for nx in [40usize, 160] {
+            let mut ex = warm_executor(variant, scene, nx, warm);
+            let n = ex.fluid.len() as u64;
+            let pairs = ex.physics.count_pairs(&mut ex.fluid);
+            let lanes = ex.physics.lanes();
+            eprintln!(
+            "nx = {nx}: {n} fluid particles, {pairs} pairs per rate evaluation ({:.1} per particle), {lanes} lanes evaluated ({:.2} directed pairs per lane)",
+            pairs as f64 / n as f64,
+            pairs as f64 / lanes as f64
+        );
+            g.throughput(Throughput::Elements(pairs));
+            g.bench_with_input(BenchmarkId::new("full_step", nx), &nx, |b, _| {
+                b.iter(|| ex.advance().expect("stable"))
+            });
+            g.bench_with_input(BenchmarkId::new("rates", nx), &nx, |b, _| {
+                b.iter(|| ex.compute_rates())
+            });
+        }
+        g.finish();
     }
-    g.finish();
 }
 
 criterion_group!(benches, bench);

@@ -376,6 +376,8 @@ mod tests {
             gravity: [0.0, 0.0],
             lo: [0.0, 0.0],
             hi: [2.0, 2.0],
+            periodic: [false, false],
+            skin: 0.1 * h,
         }
     }
 

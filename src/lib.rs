@@ -16,6 +16,7 @@ pub mod registry;
 pub mod report;
 pub mod run;
 pub mod scheme;
+pub mod simd;
 pub mod solver;
 pub mod study;
 pub mod table;

@@ -20,6 +20,12 @@ pub struct CellGrid {
     cell_of: Vec<u32>,
 }
 
+impl Default for CellGrid {
+    fn default() -> Self {
+        Self::new(0.0, 0.0, 1.0, 1.0, 1.0)
+    }
+}
+
 impl CellGrid {
     /// An empty grid covering [x0, x1] × [y0, y1] with cells of side ≥ `cell`.
     pub fn new(x0: f64, y0: f64, x1: f64, y1: f64, cell: f64) -> Self {

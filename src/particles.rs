@@ -1,5 +1,6 @@
-//! Struct-of-arrays particle state. Fluid particles move and are re-sorted by cell every step;
-//! wall particles are fixed, carry their prescribed velocity, and are sorted once.
+//! Struct-of-arrays particle state. Fluid particles move and are re-sorted by cell whenever
+//! the neighbour lists are rebuilt; wall particles are fixed and carry their prescribed
+//! velocity.
 
 use crate::neighbors::{permute, CellGrid};
 
@@ -80,11 +81,6 @@ pub struct Walls {
     pub factor: f64,
     /// Continuity uses the prescribed velocity (else zero), for walls without dummy update.
     pub continuity_prescribed: bool,
-    /// For the Morris 1997 ghost velocity: the nearest point of the fluid box and the unit
-    /// normal from the particle towards it (its distance is `depth`). Empty otherwise.
-    pub contact: Vec<[f64; 2]>,
-    pub normal: Vec<[f64; 2]>,
-    pub depth: Vec<f64>,
 }
 
 impl Walls {
@@ -108,67 +104,21 @@ impl Walls {
         self.x.is_empty()
     }
 
-    /// Fills `contact`, `normal` and `depth` against the fluid box [lo, hi]: the contact
-    /// point is the particle clamped to the box along its non-periodic axes, so corner
-    /// particles look along the diagonal to the corner.
-    pub fn set_box_geometry(&mut self, lo: [f64; 2], hi: [f64; 2], periodic: [bool; 2]) {
-        let n = self.len();
-        (self.contact, self.normal, self.depth) = (vec![], vec![], vec![]);
-        let clamp = |v: f64, c: usize| {
-            if periodic[c] {
-                v
-            } else {
-                v.clamp(lo[c], hi[c])
-            }
-        };
-        for i in 0..n {
-            let (x, y) = (self.x[i], self.y[i]);
-            let c = [clamp(x, 0), clamp(y, 1)];
-            let d = (c[0] - x).hypot(c[1] - y);
-            let nrm = if d > 0.0 {
-                [(c[0] - x) / d, (c[1] - y) / d]
-            } else {
-                [0.0, 0.0]
-            };
-            self.contact.push(c);
-            self.normal.push(nrm);
-            self.depth.push(d);
-        }
-    }
-
-    /// Normal distance of point (x, y) from particle i's wall line, positive on the fluid
-    /// side.
-    #[inline(always)]
-    pub fn fluid_distance(&self, i: usize, x: f64, y: f64) -> f64 {
-        let (c, n) = (self.contact[i], self.normal[i]);
-        (x - c[0]) * n[0] + (y - c[1]) * n[1]
-    }
-
-    pub fn sort_by(&mut self, grid: &CellGrid) {
-        let o = grid.order();
-        let mut s = Vec::new();
+    /// Appends a copy of particle `w` at (x, y) (a periodic image).
+    pub fn push_copy(&mut self, w: usize, x: f64, y: f64) {
+        self.x.push(x);
+        self.y.push(y);
         for a in [
-            &mut self.x,
-            &mut self.y,
             &mut self.u,
             &mut self.v,
-            &mut self.uc,
-            &mut self.vc,
             &mut self.up,
             &mut self.vp,
+            &mut self.uc,
+            &mut self.vc,
             &mut self.rho,
             &mut self.p,
-            &mut self.depth,
         ] {
-            if !a.is_empty() {
-                permute(a, o, &mut s);
-            }
-        }
-        let mut s2 = Vec::new();
-        for a in [&mut self.contact, &mut self.normal] {
-            if !a.is_empty() {
-                permute(a, o, &mut s2);
-            }
+            a.push(a[w]);
         }
     }
 }

@@ -182,11 +182,10 @@ fn walls(case: &Case, v: &Variant, hdx: f64, p0: f64) -> (Walls, WallModel) {
             (w, WallModel::LennardJones(model))
         }
         WallKind::Adami { .. } => (lattice(v.wall.layers(v.kernel, hdx)), WallModel::Adami),
-        WallKind::MorrisFictitious { .. } => {
-            let mut w = lattice(v.wall.layers(v.kernel, hdx));
-            w.set_box_geometry([0.0, 0.0], g.hi(), g.periodic);
-            (w, WallModel::MorrisGhost)
-        }
+        WallKind::MorrisFictitious { .. } => (
+            lattice(v.wall.layers(v.kernel, hdx)),
+            WallModel::MorrisGhost,
+        ),
     }
 }
 
@@ -194,6 +193,7 @@ fn walls(case: &Case, v: &Variant, hdx: f64, p0: f64) -> (Walls, WallModel) {
 pub fn executor(case: &Case, v: &Variant, hdx: f64, body_force: BodyForce) -> Executor {
     let h = hdx * case.dx();
     let c2 = sound_speed2(case, v, hdx);
+    let dt = time_step(case, h, c2);
     let params = Params {
         h,
         rho0: case.rho0,
@@ -205,12 +205,14 @@ pub fn executor(case: &Case, v: &Variant, hdx: f64, body_force: BodyForce) -> Ex
         gravity: [0.0, 0.0],
         lo: [0.0, 0.0],
         hi: case.geometry.hi(),
+        periodic: case.geometry.periodic,
+        skin: crate::solver::skin(h, case.velocity_scale, dt),
     };
     let p0 = v.eos.pressure(case.rho0, case.rho0, c2);
     let (walls, model) = walls(case, v, hdx, p0);
     let (summation, transport) = crate::dispatch::density_flags(v);
     let settings = Settings {
-        dt: time_step(case, h, c2),
+        dt,
         integrator: v.integrator,
         summation,
         transport,

@@ -432,9 +432,13 @@ fn out_never_destroys_what_sphbench_did_not_write() {
 }
 
 /// The paper's three cases at nx = 20, with the paper's scheme and with `recommended`,
-/// pinned to the numbers of f0b4ef3, the revision before the problem refactor (every value
-/// as summary.json printed it, so any change of any bit fails). A deliberate change of the
-/// numerics updates these values in the same commit and says so in its message.
+/// pinned to every printed digit (any change of any bit fails). The refactor of 5a861fa left
+/// them bit-for-bit at the values of f0b4ef3. Deliberate changes of the numerics update them
+/// in the same commit and say so:
+/// - the Verlet-list pair loop (symmetric pairs, lanes, branch-free kernels, a skin fitted to
+///   the flow): summation order only; the stokes and Re = 1 numbers agree with f0b4ef3 to
+///   12-16 digits, the unsteady Re = 100 run at its 30 L/U cap moves within its own spread
+///   (a 1e-12 Δx nudge of one particle moves its u error from 1.55 % to 1.11 %).
 #[test]
 fn paper_cases_are_pinned() {
     // (scene, variant, steps, status, residual or failure step, field, u, v, u_ghia, v_ghia)
@@ -452,11 +456,11 @@ fn paper_cases_are_pinned() {
             "paper",
             304,
             "steady",
-            Some(0.0003935181092280725),
+            Some(0.0003935181092281035),
             [
                 Some(130.33194558357238),
-                Some(0.15295095395183744),
-                Some(0.15295095395183533),
+                Some(0.15295095395183553),
+                Some(0.15295095395183717),
                 None,
                 None,
             ],
@@ -466,11 +470,11 @@ fn paper_cases_are_pinned() {
             "recommended",
             576,
             "steady",
-            Some(0.0003805382973100849),
+            Some(0.0003805382973101972),
             [
-                Some(0.01960695288044024),
-                Some(0.00611051430083585),
-                Some(0.006110514300837122),
+                Some(0.019606952880440218),
+                Some(0.006110514300836023),
+                Some(0.006110514300836338),
                 None,
                 None,
             ],
@@ -481,11 +485,11 @@ fn paper_cases_are_pinned() {
             "recommended",
             3580,
             "max-time",
-            Some(0.06406525798199293),
+            Some(0.06406525798202985),
             [
                 None,
-                Some(0.01690658185776251),
-                Some(0.006466594284657866),
+                Some(0.016906581857763413),
+                Some(0.006466594284674886),
                 None,
                 None,
             ],
@@ -496,13 +500,13 @@ fn paper_cases_are_pinned() {
             "recommended",
             24000,
             "max-time",
-            Some(0.04919349569063079),
+            Some(0.0399325516755412),
             [
                 None,
-                Some(0.011896273936422674),
-                Some(0.02130921687808228),
-                Some(0.010728249282787724),
-                Some(0.019101157588824507),
+                Some(0.016925196104580393),
+                Some(0.009911529230709433),
+                Some(0.016347467056594265),
+                Some(0.0072285878769322385),
             ],
         ),
     ];

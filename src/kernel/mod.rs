@@ -3,7 +3,11 @@
 //! compiles to its own branch-free pair loop.
 //!
 //! Convention (PHYSICS.md §1–2): W(r, h) = σ₂/h² · w(q), q = r/h, and
-//! ∇_a W_ab = F_ab r_ab with F_ab = (1/r) dW/dr ≤ 0.
+//! ∇_a W_ab = F_ab r_ab with F_ab = (1/r) dW/dr = σ₂/h⁴ · w'(q)/q ≤ 0.
+//!
+//! Each kernel is written once over [`Real`], branch-free, and is exactly zero at and beyond
+//! its support, so the pair loop can evaluate neighbour-list candidates outside the support
+//! (and the padding sentinel) without a test: they add exact zeros.
 
 mod cubic_spline;
 mod gaussian;
@@ -17,6 +21,8 @@ pub use quintic_spline::QuinticSpline;
 pub use wendland_c2::WendlandC2;
 pub use wendland_c4::WendlandC4;
 
+use crate::simd::Real;
+
 /// A radially symmetric 2D smoothing kernel with compact support `SUPPORT · h`.
 pub trait Kernel: Copy + Send + Sync + 'static {
     /// Registry name, as written in variant files.
@@ -25,10 +31,12 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     const SUPPORT: f64;
     /// 2D normalisation σ₂ so that ∫ W dA = 1.
     const SIGMA_2D: f64;
-    /// Dimensionless shape w(q).
-    fn w(q: f64) -> f64;
-    /// Its derivative dw/dq.
-    fn dw(q: f64) -> f64;
+    /// Dimensionless shape w(q), zero for q ≥ `SUPPORT`.
+    fn w<T: Real>(q: T) -> T;
+    /// w'(q)/q as a quotient (numerator, denominator), so that the pair loop folds the
+    /// division into the one it needs anyway (kernels polynomial in q have denominator q,
+    /// the others 1).
+    fn dw_q<T: Real>(q: T) -> (T, T);
 }
 
 /// A kernel at a fixed smoothing length, with the factors of W and F precomputed.
@@ -62,20 +70,32 @@ impl<K: Kernel> Scaled<K> {
 
     /// W(r).
     #[inline(always)]
-    pub fn w(&self, r: f64) -> f64 {
-        self.w_factor * K::w(r * self.inv_h)
+    pub fn w<T: Real>(&self, r: T) -> T {
+        T::splat(self.w_factor) * K::w(r * T::splat(self.inv_h))
     }
 
     /// dW/dr.
-    #[inline(always)]
     pub fn dw_dr(&self, r: f64) -> f64 {
-        self.f_factor * K::dw(r * self.inv_h)
+        let q = r * self.inv_h;
+        let (num, den) = K::dw_q(q);
+        self.f_factor * (num / den) * q
     }
 
     /// F = (1/r) dW/dr, for r > 0.
-    #[inline(always)]
     pub fn f(&self, r: f64) -> f64 {
-        self.dw_dr(r) / r
+        let q = r * self.inv_h;
+        let (num, den) = K::dw_q(q);
+        self.f_factor * self.inv_h * num / den
+    }
+
+    /// 1/h (the pair loop forms q = r/h itself).
+    pub fn inv_h(&self) -> f64 {
+        self.inv_h
+    }
+
+    /// σ₂/h⁴, the factor of w'(q)/q in F.
+    pub fn f_scale(&self) -> f64 {
+        self.f_factor * self.inv_h
     }
 }
 
@@ -139,6 +159,11 @@ mod tests {
                 fn vanishes_at_support() {
                     let k = Scaled::<$k>::new(1.0);
                     assert!(k.w(k.support()).abs() < 2e-4 * k.w(0.0));
+                    // Exactly zero beyond it, gradient included (the pair loop relies on it).
+                    for q in [<$k>::SUPPORT, <$k>::SUPPORT + 0.1, 7.0, 1e30] {
+                        assert_eq!(<$k>::w(q), 0.0);
+                        assert_eq!(<$k>::dw_q(q).0, 0.0);
+                    }
                 }
             }
         )*};

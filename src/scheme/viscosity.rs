@@ -1,46 +1,29 @@
 //! Viscous operators (PHYSICS.md §4). Both are written with the dynamic viscosity μ = ρν,
-//! which is where public codes slip by a factor ρ₀ (1000 for water).
+//! which is where public codes slip by a factor ρ₀ (1000 for water), and both in the form the
+//! pair loop evaluates: the per-particle factors m ν/ρ of the two particles summed into one
+//! pair coefficient, (μ_a + μ_b)/(ρ_a ρ_b) · m = m ν (1/ρ_a + 1/ρ_b).
 
-/// One pair's contribution to dv_a/dt.
+use crate::simd::Real;
+
+/// One pair's contribution to dv_a/dt (the pair loop negates it for b).
 pub trait Viscosity: Copy + Send + Sync + 'static {
     const NAME: &'static str;
-    /// `mb`: mass of b; `nu`: kinematic viscosity; `f`: F_ab = (1/r) dW/dr; `r2` = |r_ab|²;
-    /// `eta2` = 0.01 h² regularisation.
-    fn pair(
-        mb: f64,
-        nu: f64,
-        rho_a: f64,
-        rho_b: f64,
-        vab: [f64; 2],
-        rab: [f64; 2],
-        f: f64,
-        r2: f64,
-        eta2: f64,
-    ) -> [f64; 2];
+    /// `c` = m ν (1/ρ_a + 1/ρ_b); `v` = v_ab; `r` = r_ab; `fvis` = F r²/(r² + η²) and
+    /// `d` = F/(r² + η²), with F = (1/r) dW/dr and η² = 0.01 h².
+    fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, fvis: T, d: T) -> (T, T);
 }
 
 /// Morris, Fox & Zhu 1997 (the paper's eq. 8, second term):
-/// Σ_b m_b (μ_a + μ_b) v_ab (r_ab·∇_a W_ab) / (ρ_a ρ_b (r² + η²)), μ = ρν.
+/// Σ_b m_b (μ_a + μ_b) v_ab (r_ab·∇_a W_ab) / (ρ_a ρ_b (r² + η²)), μ = ρν; r·∇W = F r².
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Morris;
 
 impl Viscosity for Morris {
     const NAME: &'static str = "morris";
     #[inline(always)]
-    fn pair(
-        mb: f64,
-        nu: f64,
-        rho_a: f64,
-        rho_b: f64,
-        vab: [f64; 2],
-        _rab: [f64; 2],
-        f: f64,
-        r2: f64,
-        eta2: f64,
-    ) -> [f64; 2] {
-        // (μa + μb)/(ρa ρb) = ν (ρa + ρb)/(ρa ρb); r·∇W = F r².
-        let k = mb * nu * (rho_a + rho_b) / (rho_a * rho_b) * f * r2 / (r2 + eta2);
-        [k * vab[0], k * vab[1]]
+    fn accel<T: Real>(c: T, vx: T, vy: T, _rx: T, _ry: T, fvis: T, _d: T) -> (T, T) {
+        let k = c * fvis;
+        (k * vx, k * vy)
     }
 }
 
@@ -53,20 +36,9 @@ pub struct MonaghanLaminar;
 impl Viscosity for MonaghanLaminar {
     const NAME: &'static str = "monaghan";
     #[inline(always)]
-    fn pair(
-        mb: f64,
-        nu: f64,
-        rho_a: f64,
-        rho_b: f64,
-        vab: [f64; 2],
-        rab: [f64; 2],
-        f: f64,
-        r2: f64,
-        eta2: f64,
-    ) -> [f64; 2] {
-        let vr = vab[0] * rab[0] + vab[1] * rab[1];
-        let k = 4.0 * mb * nu * (rho_a + rho_b) / (rho_a * rho_b) * vr / (r2 + eta2) * f;
-        [k * rab[0], k * rab[1]]
+    fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, _fvis: T, d: T) -> (T, T) {
+        let k = T::splat(4.0) * c * (vx * rx + vy * ry) * d;
+        (k * rx, k * ry)
     }
 }
 
@@ -101,9 +73,12 @@ mod tests {
                 }
                 let vb = [yb * yb, xb * xb];
                 let vab = [va[0] - vb[0], va[1] - vb[1]];
-                let p = V::pair(m, nu, rho, rho, vab, rab, k.f(r2.sqrt()), r2, 0.01 * h * h);
-                acc[0] += p[0];
-                acc[1] += p[1];
+                let (f, eta2) = (k.f(r2.sqrt()), 0.01 * h * h);
+                let c = m * nu * (1.0 / rho + 1.0 / rho);
+                let (d, fvis) = (f / (r2 + eta2), f * r2 / (r2 + eta2));
+                let p = V::accel(c, vab[0], vab[1], rab[0], rab[1], fvis, d);
+                acc[0] += p.0;
+                acc[1] += p.1;
             }
         }
         [acc[0] / (2.0 * nu), acc[1] / (2.0 * nu)]

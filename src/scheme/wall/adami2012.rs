@@ -16,68 +16,25 @@
 //! g is the uniform body acceleration of `Params::gravity` (zero in the three scenes) and
 //! a_w = 0 (walls at rest, or a lid moving steadily). The manufactured Stokes forcing is not
 //! a g: viscosity, not a pressure gradient, balances it, so it does not enter eq. 27.
+//!
+//! The sums are gathered by the pair loop (`solver::passes`); this file holds the model.
 
-use rayon::prelude::*;
+/// The sums a dummy particle w takes over the fluid f around it: Σ W, Σ W u, Σ W v, Σ W p,
+/// Σ W ρ (x_w − x_f), Σ W ρ (y_w − y_f).
+pub type Sums = [f64; 6];
 
-use crate::kernel::{Kernel, Scaled};
-use crate::neighbors::CellGrid;
-use crate::particles::{Fluid, Walls};
-use crate::scheme::eos::Eos;
-
-/// Refreshes every dummy particle's velocity, pressure and density from the fluid.
-#[allow(clippy::too_many_arguments)]
-pub fn update<K: Kernel>(
-    walls: &mut Walls,
-    fluid: &Fluid,
-    fgrid: &CellGrid,
-    k: &Scaled<K>,
-    eos: Eos,
-    rho0: f64,
-    c2: f64,
-    g: [f64; 2],
-) {
-    let f = fluid;
-    let state: Vec<[f64; 4]> = (0..walls.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|w| {
-            let (xw, yw) = (walls.x[w], walls.y[w]);
-            let (mut sw, mut su, mut sv, mut sp) = (0.0, 0.0, 0.0, 0.0);
-            let mut sr = [0.0f64; 2];
-            for b in fgrid.block_ranges(xw, yw).into_iter().flatten() {
-                let r2 = (xw - f.x[b]).powi(2) + (yw - f.y[b]).powi(2);
-                if r2 < k.support2 {
-                    let wk = k.w(r2.sqrt());
-                    sw += wk;
-                    su += wk * f.u[b];
-                    sv += wk * f.v[b];
-                    sp += wk * f.p[b];
-                    let rw = wk * f.rho[b];
-                    sr[0] += rw * (xw - f.x[b]);
-                    sr[1] += rw * (yw - f.y[b]);
-                }
-            }
-            let (up, vp) = (walls.factor * walls.up[w], walls.factor * walls.vp[w]);
-            if sw > 1e-12 * k.w(0.0) {
-                let pg = g[0] * sr[0] + g[1] * sr[1];
-                [2.0 * up - su / sw, 2.0 * vp - sv / sw, (sp + pg) / sw, 0.0]
-            } else {
-                [up, vp, eos.pressure(rho0, rho0, c2), 0.0]
-            }
-        })
-        .collect();
-    let c = if walls.continuity_prescribed {
-        walls.factor
+/// The dummy particle's (u, v) for the viscous sum and its pressure, from its sums, its
+/// prescribed velocity and the uniform body acceleration g. A particle that no fluid
+/// reaches (Σ W below 1e-12 W(0)) keeps its prescribed velocity and the pressure `p0`.
+#[inline]
+pub fn dummy_state(s: &Sums, prescribed: [f64; 2], g: [f64; 2], w0: f64, p0: f64) -> [f64; 3] {
+    let [sw, su, sv, sp, srx, sry] = *s;
+    let [up, vp] = prescribed;
+    if sw > 1e-12 * w0 {
+        let pg = g[0] * srx + g[1] * sry;
+        [2.0 * up - su / sw, 2.0 * vp - sv / sw, (sp + pg) / sw]
     } else {
-        0.0
-    };
-    for (w, s) in state.into_iter().enumerate() {
-        walls.u[w] = s[0];
-        walls.v[w] = s[1];
-        walls.uc[w] = c * walls.up[w];
-        walls.vc[w] = c * walls.vp[w];
-        walls.p[w] = s[2];
-        walls.rho[w] = eos.density(s[2], rho0, c2);
+        [up, vp, p0]
     }
 }
 
@@ -86,7 +43,7 @@ mod tests {
     use crate::kernel::QuinticSpline;
     use crate::particles::{Fluid, Walls};
     use crate::problem::geometry::BoxGeometry;
-    use crate::scheme::density::Summation;
+    use crate::scheme::density::{Continuity, Summation};
     use crate::scheme::eos::Eos;
     use crate::scheme::viscosity::Morris;
     use crate::solver::{PairLoop, Params, Physics, WallModel};
@@ -105,7 +62,7 @@ mod tests {
         }
     }
 
-    fn params(g: &BoxGeometry, c2: f64, eos: Eos) -> Params {
+    fn params(g: &BoxGeometry, c2: f64, eos: Eos, gravity: [f64; 2]) -> Params {
         Params {
             h: g.dx,
             rho0: RHO0,
@@ -114,9 +71,11 @@ mod tests {
             eos,
             delta_sph: 0.1,
             background_pressure: 0.0,
-            gravity: [0.0, 0.0],
+            gravity,
             lo: [0.0, 0.0],
             hi: g.hi(),
+            periodic: [false, false],
+            skin: 0.1 * g.dx,
         }
     }
 
@@ -124,19 +83,22 @@ mod tests {
         g.walls_from(g.wall_lattice(3), RHO0, p0, prescribed)
     }
 
-    /// Fluid at rest with the pressures of the EOS, its rates evaluated once (h = Δx).
+    fn ready(f: &mut Fluid) {
+        f.rate = vec![[0.0; 5]; f.len()];
+        f.p = vec![0.0; f.len()];
+    }
+
+    /// Fluid at rest with summation density and P = c²ρ, rates evaluated once (h = Δx).
     fn rates_once(g: &BoxGeometry, c2: f64, walls: Walls) -> (Fluid, Walls) {
         let mut pl = PairLoop::<QuinticSpline, Summation, Morris>::new(
-            params(g, c2, Eos::Morris),
+            params(g, c2, Eos::Morris, [0.0, 0.0]),
             walls,
             WallModel::Adami,
         );
         let mut f = g.fluid(RHO0);
-        f.rate = vec![[0.0; 5]; f.len()];
-        f.p = vec![0.0; f.len()];
+        ready(&mut f);
         pl.rates(&mut f, 1.0);
-        let w = pl.walls().clone();
-        (f, w)
+        (f, pl.walls().clone())
     }
 
     /// Fluid at rest on the lattice with dummy layers: the extrapolated wall pressure balances
@@ -172,41 +134,34 @@ mod tests {
 
     /// Eq. 27 reproduces a hydrostatic field p = p₀ + ρ₀ g·x exactly at every dummy particle
     /// closer than 2Δx to the box (the depth-2.5Δx layer sits on the quintic support edge);
-    /// without the (g − a_w) term it misses by ~ρ₀|g|Δx.
+    /// without the (g − a_w) term it misses by ~ρ₀|g|Δx. The fluid carries the field through
+    /// its density (continuity form, linear EOS, so ρ is not recomputed). With c² = 1e6 the
+    /// density is uniform to 1e-8, as the hydrostatic field assumes, and the round-off of
+    /// c²(ρ − ρ₀) is about 1e-7 of ρ₀|g|Δx: hence the tolerance.
     #[test]
     fn dummy_pressure_reproduces_a_linear_field() {
         let g = cavity(0.0);
-        let c2 = 0.01;
-        let k = crate::kernel::Scaled::<QuinticSpline>::new(g.dx);
+        let c2 = 1e6;
         let grav = [0.3, -9.81];
         let field = |x: f64, y: f64| 5.0 + RHO0 * (grav[0] * x + grav[1] * y);
-        let mut fluid = g.fluid(RHO0);
-        fluid.p = fluid
-            .x
-            .iter()
-            .zip(&fluid.y)
-            .map(|(&x, &y)| field(x, y))
-            .collect();
-        let (l, pad) = (g.hi()[0], k.support());
-        let mut grid = crate::neighbors::CellGrid::new(-pad, -pad, l + pad, l + pad, pad);
-        grid.build(&fluid.x, &fluid.y);
-        let mut scratch = Vec::new();
-        fluid.sort_by(&grid, &mut scratch);
+        let eos = Eos::Linear { background: 0.0 };
+        let (l, support) = (g.hi()[0], 3.0 * g.dx);
         let worst = |gravity: [f64; 2]| {
-            let mut w = dummies(&g, 0.0, false);
-            super::update(
-                &mut w,
-                &fluid,
-                &grid,
-                &k,
-                Eos::Linear { background: 0.0 },
-                RHO0,
-                c2,
-                gravity,
+            let mut pl = PairLoop::<QuinticSpline, Continuity, Morris>::new(
+                params(&g, c2, eos, gravity),
+                dummies(&g, 0.0, false),
+                WallModel::Adami,
             );
+            let mut f = g.fluid(RHO0);
+            ready(&mut f);
+            f.rho = (0..f.len())
+                .map(|i| eos.density(field(f.x[i], f.y[i]), RHO0, c2))
+                .collect();
+            pl.rates(&mut f, 1.0);
+            let w = pl.walls();
             let reached = |i: usize| {
                 let (dx, dy) = (w.x[i] - w.x[i].clamp(0.0, l), w.y[i] - w.y[i].clamp(0.0, l));
-                dx.hypot(dy) < k.support() - g.dx
+                dx.hypot(dy) < support - g.dx
             };
             (0..w.len())
                 .filter(|&i| reached(i))
@@ -215,7 +170,7 @@ mod tests {
         };
         let scale = RHO0 * 9.81 * g.dx;
         assert!(
-            worst(grav) < 1e-10 * scale,
+            worst(grav) < 1e-6 * scale,
             "with g: {}",
             worst(grav) / scale
         );

@@ -11,6 +11,33 @@
 /// Cap on the extrapolation factor (Morris et al. 1997).
 pub const BETA_MAX: f64 = 1.5;
 
+/// Where a fictitious particle at (x, y) meets the fluid box [lo, hi]: the contact point
+/// (the particle clamped to the box along the non-periodic axes, so corner particles look
+/// along the diagonal to the corner), the unit normal towards it and its distance d_b.
+pub fn contact(
+    x: f64,
+    y: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    periodic: [bool; 2],
+) -> ([f64; 2], [f64; 2], f64) {
+    let clamp = |v: f64, k: usize| {
+        if periodic[k] {
+            v
+        } else {
+            v.clamp(lo[k], hi[k])
+        }
+    };
+    let c = [clamp(x, 0), clamp(y, 1)];
+    let d = (c[0] - x).hypot(c[1] - y);
+    let n = if d > 0.0 {
+        [(c[0] - x) / d, (c[1] - y) / d]
+    } else {
+        [0.0, 0.0]
+    };
+    (c, n, d)
+}
+
 /// β = min(β_max, 1 + d_b/d_a); β_max when a is on or past the wall line.
 #[inline(always)]
 pub fn beta(d_a: f64, d_b: f64) -> f64 {

@@ -1,0 +1,277 @@
+//! Verlet neighbour lists with a skin, periodic images and the fixed chunks of the
+//! deterministic symmetric accumulation.
+//!
+//! * Lists hold every candidate within `reach` = support + skin at the last rebuild. They stay
+//!   valid until some particle has moved skin/2, so most steps need no neighbour search;
+//!   candidates outside the support contribute exact zeros (the kernels vanish there).
+//! * Each rebuild wraps positions into the periodic box and re-sorts the fluid by cell, so
+//!   neighbours stay close in memory.
+//! * Fluid–fluid pairs are listed once (b > a) and evaluated once for both particles. A
+//!   periodic image is a copy of a fluid particle shifted by one period; pairs with images
+//!   are gather-only (they act on the real particle only), so a pair across the boundary is
+//!   counted once from each side, as it should be.
+//! * Rows are padded to whole SSE2 vectors ([`TAIL`] lanes) with a sentinel index whose
+//!   particle lies far away, so the pair loop runs whole vectors and the padding adds exact
+//!   zeros.
+//! * The particles are cut into chunks that depend on the particle count only. A chunk adds
+//!   its rows' contributions into its own buffer (its particles and the ones after them that
+//!   its pairs reach); the buffers are then summed per particle in chunk order. The result is
+//!   the same bits on any number of threads.
+
+use crate::neighbors::CellGrid;
+
+/// Pair lanes per group of the pair loop (two SSE2 vectors); a row may end with one half
+/// group of [`TAIL`] lanes.
+pub const LANES: usize = 4;
+/// Rows are padded to a multiple of this (one SSE2 vector).
+pub const TAIL: usize = 2;
+
+/// A sentinel position: far enough that every kernel is exactly zero, near enough that
+/// r² and r²(r² + η²) stay finite.
+pub const FAR: f64 = 1e30;
+
+/// Compressed rows: row `a` is `idx[start[a]..start[a + 1]]`.
+#[derive(Clone, Debug, Default)]
+pub struct Rows {
+    pub start: Vec<u32>,
+    pub idx: Vec<u32>,
+}
+
+impl Rows {
+    fn begin(&mut self) {
+        self.start.clear();
+        self.idx.clear();
+        self.start.push(0);
+    }
+
+    /// Ends the current row, padding it to whole vectors with `sentinel`.
+    fn end_row(&mut self, sentinel: u32) {
+        let s = *self.start.last().unwrap_or(&0) as usize;
+        while (self.idx.len() - s) % TAIL != 0 {
+            self.idx.push(sentinel);
+        }
+        self.start.push(self.idx.len() as u32);
+    }
+
+    #[inline(always)]
+    pub fn row(&self, a: usize) -> &[u32] {
+        &self.idx[self.start[a] as usize..self.start[a + 1] as usize]
+    }
+}
+
+/// One chunk of fluid particles and the range its buffer covers.
+#[derive(Clone, Copy, Debug)]
+pub struct Chunk {
+    pub lo: usize,
+    pub hi: usize,
+    /// The buffer covers [lo, end): its own particles and those its pairs reach beyond.
+    pub end: usize,
+}
+
+/// The particles a rebuild produced and the lists between them.
+#[derive(Clone, Debug, Default)]
+pub struct Lists {
+    /// Number of real fluid particles; ext index n.. are images, the last one the sentinel.
+    pub n: usize,
+    /// Source particle and shift of each image (ext index n + k).
+    pub image_src: Vec<u32>,
+    pub image_shift: Vec<[f64; 2]>,
+    /// Fluid–fluid pairs b > a (real particles only).
+    pub half: Rows,
+    /// Fluid–image pairs (ext indices ≥ n), gather only.
+    pub images: Rows,
+    /// Fluid–wall pairs (wall indices), gather only; the wall sentinel pads.
+    pub walls: Rows,
+    /// Wall–fluid pairs (ext indices) for every wall particle, for the Adami update.
+    pub wall_fluid: Rows,
+    pub chunks: Vec<Chunk>,
+    /// For each chunk t, the earlier chunks whose buffers reach into it.
+    pub sources: Vec<Vec<usize>>,
+    /// Ext positions at the rebuild, and the grid over them (for point queries).
+    pub grid: CellGrid,
+    /// Real positions at the rebuild (for the displacement test).
+    pub x_ref: Vec<f64>,
+    pub y_ref: Vec<f64>,
+    pub rebuilds: u64,
+}
+
+/// Geometry of the lists.
+#[derive(Clone, Copy, Debug)]
+pub struct Reach {
+    pub support: f64,
+    pub skin: f64,
+    pub lo: [f64; 2],
+    pub hi: [f64; 2],
+    pub periodic: [bool; 2],
+}
+
+impl Reach {
+    pub fn radius(&self) -> f64 {
+        self.support + self.skin
+    }
+
+    /// A cell grid over the fluid region padded by the reach (and by a period's worth of
+    /// images along periodic axes).
+    pub fn grid(&self) -> CellGrid {
+        let pad = self.radius();
+        CellGrid::new(
+            self.lo[0] - pad,
+            self.lo[1] - pad,
+            self.hi[0] + pad,
+            self.hi[1] + pad,
+            pad,
+        )
+    }
+}
+
+/// Chunk size: a function of n only (never of the thread count), large enough that a
+/// buffer's reach beyond its chunk is a small fraction of it.
+fn chunk_size(n: usize) -> usize {
+    (n / 32).clamp(64, 4096)
+}
+
+impl Lists {
+    /// Whether some particle has moved more than skin/2 since the last rebuild.
+    pub fn stale(&self, x: &[f64], y: &[f64], skin: f64) -> bool {
+        if self.x_ref.len() != x.len() {
+            return true;
+        }
+        let lim = 0.25 * skin * skin;
+        x.iter()
+            .zip(y)
+            .zip(self.x_ref.iter().zip(&self.y_ref))
+            .any(|((&x, &y), (&x0, &y0))| (x - x0).powi(2) + (y - y0).powi(2) > lim)
+    }
+
+    /// The images of sorted real particles: every shifted copy within reach of the box.
+    fn make_images(&mut self, x: &[f64], y: &[f64], r: &Reach) {
+        self.image_src.clear();
+        self.image_shift.clear();
+        let period = [r.hi[0] - r.lo[0], r.hi[1] - r.lo[1]];
+        let shifts = |c: usize| -> &'static [f64] {
+            if r.periodic[c] {
+                &[0.0, -1.0, 1.0]
+            } else {
+                &[0.0]
+            }
+        };
+        let near = |v: f64, c: usize| v > r.lo[c] - r.radius() && v < r.hi[c] + r.radius();
+        for a in 0..x.len() {
+            for &sx in shifts(0) {
+                for &sy in shifts(1) {
+                    if sx == 0.0 && sy == 0.0 {
+                        continue;
+                    }
+                    let s = [sx * period[0], sy * period[1]];
+                    if near(x[a] + s[0], 0) && near(y[a] + s[1], 1) {
+                        self.image_src.push(a as u32);
+                        self.image_shift.push(s);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Rebuilds everything from sorted, wrapped real positions `x, y` and fixed walls.
+    /// Returns the ext positions (real, images, sentinel).
+    pub fn rebuild(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        walls: (&[f64], &[f64], &CellGrid),
+        n_real_walls: usize,
+        r: &Reach,
+    ) -> (Vec<f64>, Vec<f64>) {
+        let n = x.len();
+        self.n = n;
+        self.make_images(x, y, r);
+        let mut ex: Vec<f64> = x.to_vec();
+        let mut ey: Vec<f64> = y.to_vec();
+        for (k, &s) in self.image_src.iter().enumerate() {
+            ex.push(x[s as usize] + self.image_shift[k][0]);
+            ey.push(y[s as usize] + self.image_shift[k][1]);
+        }
+        let n_ext = ex.len();
+        let mut grid = r.grid();
+        grid.build(&ex, &ey);
+        let rr = r.radius() * r.radius();
+        let (wx, wy, wgrid) = walls;
+        let wall_sentinel = wx.len() as u32;
+        let fluid_sentinel = n_ext as u32;
+        self.half.begin();
+        self.images.begin();
+        self.walls.begin();
+        let order = grid.order();
+        for a in 0..n {
+            let (xa, ya) = (x[a], y[a]);
+            for slot in grid.block_ranges(xa, ya).into_iter().flatten() {
+                let b = order[slot] as usize;
+                if b == a || (xa - ex[b]).powi(2) + (ya - ey[b]).powi(2) >= rr {
+                    continue;
+                }
+                if b >= n {
+                    self.images.idx.push(b as u32);
+                } else if b > a {
+                    self.half.idx.push(b as u32);
+                }
+            }
+            self.half.end_row(fluid_sentinel);
+            self.images.end_row(fluid_sentinel);
+            let wo = wgrid.order();
+            for slot in wgrid.block_ranges(xa, ya).into_iter().flatten() {
+                let w = wo[slot] as usize;
+                if (xa - wx[w]).powi(2) + (ya - wy[w]).powi(2) < rr {
+                    self.walls.idx.push(w as u32);
+                }
+            }
+            self.walls.end_row(wall_sentinel);
+        }
+        self.wall_fluid.begin();
+        for w in 0..n_real_walls {
+            for slot in grid.block_ranges(wx[w], wy[w]).into_iter().flatten() {
+                let b = order[slot] as usize;
+                if (wx[w] - ex[b]).powi(2) + (wy[w] - ey[b]).powi(2) < rr {
+                    self.wall_fluid.idx.push(b as u32);
+                }
+            }
+            self.wall_fluid.end_row(fluid_sentinel);
+        }
+        self.make_chunks();
+        self.grid = grid;
+        self.x_ref = x.to_vec();
+        self.y_ref = y.to_vec();
+        self.rebuilds += 1;
+        ex.push(FAR);
+        ey.push(FAR);
+        (ex, ey)
+    }
+
+    fn make_chunks(&mut self) {
+        let n = self.n;
+        let c = chunk_size(n);
+        self.chunks.clear();
+        let mut lo = 0;
+        while lo < n {
+            let hi = (lo + c).min(n);
+            let end = (lo..hi)
+                .flat_map(|a| self.half.row(a).iter())
+                .map(|&b| b as usize + 1)
+                .filter(|&b| b <= n)
+                .max()
+                .unwrap_or(hi)
+                .max(hi);
+            self.chunks.push(Chunk { lo, hi, end });
+            lo = hi;
+        }
+        self.sources = self
+            .chunks
+            .iter()
+            .enumerate()
+            .map(|(t, ct)| {
+                (0..t)
+                    .filter(|&s| self.chunks[s].end > ct.lo)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+    }
+}

@@ -1,0 +1,540 @@
+//! The three passes of a rate evaluation, four pairs per iteration in two [`F2`] vectors.
+//!
+//! Per pair (PHYSICS.md §3–7), with r = r_ab, v = v_ab, F = (1/r) dW/dr, η² = 0.01h²:
+//!   pressure      −m (P_a/ρ_a² + P_b/ρ_b²) F r
+//!   viscosity     `Viscosity::accel` with m ν (1/ρ_a + 1/ρ_b), F r²/(r² + η²), F/(r² + η²)
+//!   continuity    m F v·r                                        (both particles)
+//!   δ-SPH         2δhc (m/ρ_b)(ρ_a − ρ_b) F r²/(r² + η²)        (a; b mirrored)
+//!   TVF           −p_b m (1/ρ_a² + 1/ρ_b²) F r into â, and ½ m (1/ρ_a² + 1/ρ_b²) F
+//!                 (ρ_a v_a (ṽ_a − v_a)·r + ρ_b v_b (ṽ_b − v_b)·r) into a (fluid pairs only)
+//! F and F/(r² + η²) come from one division: d = σ/h⁴ · num/(den (r² + η²)) with
+//! w'(q)/q = num/den, F = d (r² + η²).
+//!
+//! Safety of the unchecked loads: every index in a row is below the length of the array
+//! it indexes (the lists are built from those arrays, and the sentinel is their last entry),
+//! which `debug_check` asserts in debug builds.
+
+use rayon::prelude::*;
+
+use super::lists::{Lists, Rows, LANES, TAIL};
+use super::{Ext, PairLoop, WallExt, WallModel};
+use crate::kernel::Kernel;
+use crate::particles::Fluid;
+use crate::scheme::density::DensityForm;
+use crate::scheme::viscosity::Viscosity;
+use crate::scheme::wall::{adami2012, morris1997};
+use crate::simd::F2;
+
+/// Below any real q (particles at one point give F = 0, as if the pair were skipped).
+const TINY: f64 = 1e-300;
+
+/// Constants of a rate pass.
+#[derive(Clone, Copy)]
+struct C {
+    inv_h: f64,
+    f_scale: f64,
+    eta2: f64,
+    m: f64,
+    m_wall: f64,
+    diff: f64,
+    pb: f64,
+}
+
+/// The geometric factors of a pair: r, r², F, F r²/(r² + η²), F/(r² + η²).
+#[derive(Clone, Copy)]
+struct Geo {
+    rx: F2,
+    ry: F2,
+    r2: F2,
+    f: F2,
+    fvis: F2,
+    d: F2,
+}
+
+#[inline(always)]
+fn geometry<K: Kernel>(c: &C, xa: F2, ya: F2, xb: F2, yb: F2) -> Geo {
+    let (rx, ry) = (xa - xb, ya - yb);
+    let r2 = rx * rx + ry * ry;
+    let q = r2.sqrt() * F2::splat(c.inv_h);
+    let (num, den) = K::dw_q(q);
+    let e = r2 + F2::splat(c.eta2);
+    let d = F2::splat(c.f_scale) * num / (den.max(F2::splat(TINY)) * e);
+    Geo {
+        rx,
+        ry,
+        r2,
+        f: d * e,
+        fvis: d * r2,
+        d,
+    }
+}
+
+/// What one pair gives particle a (the same pair gives b `mirror`).
+#[derive(Clone, Copy)]
+struct Contrib {
+    ax: F2,
+    ay: F2,
+    dr: F2,
+    tx: F2,
+    ty: F2,
+}
+
+/// The a-side values, broadcast.
+#[derive(Clone, Copy)]
+struct ASide {
+    x: F2,
+    y: F2,
+    u: F2,
+    v: F2,
+    rho: F2,
+    mp: F2,
+    mn: F2,
+    mi: F2,
+    mi2: F2,
+    du: F2,
+    dv: F2,
+    ru: F2,
+    rv: F2,
+}
+
+#[inline(always)]
+fn a_side<D: DensityForm>(e: &Ext, a: usize) -> ASide {
+    let s = F2::splat;
+    let opt = |v: &[f64], on: bool| if on { s(v[a]) } else { s(0.0) };
+    ASide {
+        x: s(e.x[a]),
+        y: s(e.y[a]),
+        u: s(e.u[a]),
+        v: s(e.v[a]),
+        rho: s(e.rho[a]),
+        mp: s(e.mp[a]),
+        mn: s(e.mn[a]),
+        mi: opt(&e.mi, D::DIFFUSION),
+        mi2: opt(&e.mi2, D::TRANSPORT),
+        du: opt(&e.du, D::TRANSPORT),
+        dv: opt(&e.dv, D::TRANSPORT),
+        ru: opt(&e.ru, D::TRANSPORT),
+        rv: opt(&e.rv, D::TRANSPORT),
+    }
+}
+
+/// A fluid pair (a, b) for lanes (i, j): what a gets, and what b gets.
+///
+/// # Safety
+/// `i`, `j` below the ext length.
+#[inline(always)]
+unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity>(
+    c: &C,
+    a: &ASide,
+    e: &Ext,
+    i: usize,
+    j: usize,
+) -> (Contrib, Contrib) {
+    let g = |v: &[f64]| F2::gather(v, i, j);
+    let geo = geometry::<K>(c, a.x, a.y, g(&e.x), g(&e.y));
+    let (vx, vy) = (a.u - g(&e.u), a.v - g(&e.v));
+    let pk = -(a.mp + g(&e.mp)) * geo.f;
+    let (visx, visy) = V::accel(a.mn + g(&e.mn), vx, vy, geo.rx, geo.ry, geo.fvis, geo.d);
+    let mut ax = pk * geo.rx + visx;
+    let mut ay = pk * geo.ry + visy;
+    let zero = F2::splat(0.0);
+    let (mut dra, mut drb) = (zero, zero);
+    if !D::SUMMATION {
+        let dr = F2::splat(c.m) * geo.f * (vx * geo.rx + vy * geo.ry);
+        dra = dr;
+        drb = dr;
+    }
+    if D::DIFFUSION {
+        let k = F2::splat(c.diff) * (a.rho - g(&e.rho)) * geo.fvis;
+        dra = dra + k * g(&e.mi);
+        drb = drb - k * a.mi;
+    }
+    let (mut tx, mut ty) = (zero, zero);
+    if D::TRANSPORT {
+        let s = a.mi2 + g(&e.mi2);
+        let sf = s * geo.f;
+        tx = -(F2::splat(c.pb) * sf * geo.rx);
+        ty = -(F2::splat(c.pb) * sf * geo.ry);
+        let da = a.du * geo.rx + a.dv * geo.ry;
+        let db = g(&e.du) * geo.rx + g(&e.dv) * geo.ry;
+        let k2 = F2::splat(0.5) * sf;
+        ax = ax + k2 * (a.ru * da + g(&e.ru) * db);
+        ay = ay + k2 * (a.rv * da + g(&e.rv) * db);
+    }
+    let to_a = Contrib {
+        ax,
+        ay,
+        dr: dra,
+        tx,
+        ty,
+    };
+    let to_b = Contrib {
+        ax: -ax,
+        ay: -ay,
+        dr: drb,
+        tx: -tx,
+        ty: -ty,
+    };
+    (to_a, to_b)
+}
+
+/// A fluid–wall pair for lanes (i, j) of the wall arrays: what a gets.
+///
+/// # Safety
+/// `i`, `j` below the wall ext length.
+#[inline(always)]
+unsafe fn wall_pair<K: Kernel, D: DensityForm, V: Viscosity>(
+    c: &C,
+    a: &ASide,
+    w: &WallExt,
+    geom: &WallGeom,
+    i: usize,
+    j: usize,
+) -> Contrib {
+    let g = |v: &[f64]| F2::gather(v, i, j);
+    let geo = geometry::<K>(c, a.x, a.y, g(&w.x), g(&w.y));
+    let (mut vx, mut vy) = (a.u - g(&w.u), a.v - g(&w.v));
+    if let WallGeom::Morris {
+        cx,
+        cy,
+        nx,
+        ny,
+        depth,
+    } = geom
+    {
+        // v_ab = β (v_a − v_w), β from a's and b's distances to b's wall line.
+        let (xa, ya) = (a.x.lo(), a.y.lo());
+        let beta = |k: usize| {
+            let da = (xa - cx[k]) * nx[k] + (ya - cy[k]) * ny[k];
+            morris1997::beta(da, depth[k])
+        };
+        let b = F2::new(beta(i), beta(j));
+        vx = b * vx;
+        vy = b * vy;
+    }
+    let pk = -(a.mp + g(&w.mp)) * geo.f;
+    let (visx, visy) = V::accel(a.mn + g(&w.mn), vx, vy, geo.rx, geo.ry, geo.fvis, geo.d);
+    let mut ax = pk * geo.rx + visx;
+    let mut ay = pk * geo.ry + visy;
+    if let WallGeom::LennardJones(lj) = geom {
+        let f0 = lj.accel([geo.rx.lo(), geo.ry.lo()], geo.r2.lo());
+        let f1 = lj.accel([geo.rx.hi(), geo.ry.hi()], geo.r2.hi());
+        ax = ax + F2::new(f0[0], f1[0]);
+        ay = ay + F2::new(f0[1], f1[1]);
+    }
+    let zero = F2::splat(0.0);
+    let mut dr = zero;
+    if !D::SUMMATION {
+        let (cx, cy) = (a.u - g(&w.uc), a.v - g(&w.vc));
+        dr = F2::splat(c.m_wall) * geo.f * (cx * geo.rx + cy * geo.ry);
+    }
+    if D::DIFFUSION {
+        dr = dr + F2::splat(c.diff) * g(&w.mi) * (a.rho - g(&w.rho)) * geo.fvis;
+    }
+    let (mut tx, mut ty) = (zero, zero);
+    if D::TRANSPORT {
+        let sf = (a.mi2 + g(&w.mi2)) * geo.f;
+        tx = -(F2::splat(c.pb) * sf * geo.rx);
+        ty = -(F2::splat(c.pb) * sf * geo.ry);
+    }
+    Contrib { ax, ay, dr, tx, ty }
+}
+
+/// What the wall pairs need of the wall model.
+enum WallGeom<'a> {
+    Plain,
+    LennardJones(crate::scheme::wall::LennardJones),
+    Morris {
+        cx: &'a [f64],
+        cy: &'a [f64],
+        nx: &'a [f64],
+        ny: &'a [f64],
+        depth: &'a [f64],
+    },
+}
+
+/// The rate fields a density form produces: (a_x, a_y) always, dρ/dt unless ρ is summed,
+/// â only with the transport velocity. The others are compile-time zeros and are skipped.
+#[inline(always)]
+fn active<D: DensityForm>(field: usize) -> bool {
+    match field {
+        2 => !D::SUMMATION,
+        3 | 4 => D::TRANSPORT,
+        _ => true,
+    }
+}
+
+/// Lane-wise accumulation of a row total.
+#[derive(Clone, Copy)]
+struct Acc([F2; 5]);
+
+impl Acc {
+    fn zero() -> Self {
+        Acc([F2::splat(0.0); 5])
+    }
+    #[inline(always)]
+    fn add<D: DensityForm>(&mut self, c: &Contrib) {
+        for (f, v) in [c.ax, c.ay, c.dr, c.tx, c.ty].into_iter().enumerate() {
+            if active::<D>(f) {
+                self.0[f] = self.0[f] + v;
+            }
+        }
+    }
+    /// ((l₀ + l₁) + (l₂ + l₃)) per field, from the two halves of the groups.
+    fn total(lo: &Acc, hi: &Acc) -> [f64; 5] {
+        std::array::from_fn(|f| {
+            let (a, b) = (lo.0[f], hi.0[f]);
+            (a.lo() + a.hi()) + (b.lo() + b.hi())
+        })
+    }
+}
+
+/// Adds lane contributions into two buffer entries (lane order), active fields only.
+///
+/// # Safety
+/// `k0` and `k1` below `buf.len()` (they come from [`slot`]).
+#[inline(always)]
+unsafe fn scatter<D: DensityForm>(buf: &mut [[f64; 5]], k0: usize, k1: usize, c: &Contrib) {
+    let v = [c.ax, c.ay, c.dr, c.tx, c.ty];
+    let (b0, b1) = (
+        buf.as_mut_ptr().add(k0) as *mut f64,
+        buf.as_mut_ptr().add(k1) as *mut f64,
+    );
+    for f in (0..5).filter(|&f| active::<D>(f)) {
+        *b0.add(f) += v[f].lo();
+    }
+    for f in (0..5).filter(|&f| active::<D>(f)) {
+        *b1.add(f) += v[f].hi();
+    }
+}
+
+/// A row as whole groups of [`LANES`] and an optional tail of [`TAIL`] lanes.
+#[inline(always)]
+fn groups(row: &[u32]) -> (std::slice::ChunksExact<'_, u32>, Option<[usize; TAIL]>) {
+    let it = row.chunks_exact(LANES);
+    let tail = match it.remainder() {
+        [i, j] => Some([*i as usize, *j as usize]),
+        _ => None,
+    };
+    (it, tail)
+}
+
+/// Runs `each(a, buffer)` for every particle of every chunk, in parallel over chunks.
+fn per_chunk(
+    lists: &Lists,
+    bufs: &mut [Vec<[f64; 5]>],
+    each: impl Fn(usize, &mut [[f64; 5]], usize) + Sync,
+) {
+    bufs.par_iter_mut().enumerate().for_each(|(t, buf)| {
+        buf.iter_mut().for_each(|b| *b = [0.0; 5]);
+        let ch = lists.chunks[t];
+        for a in ch.lo..ch.hi {
+            each(a, buf, ch.lo);
+        }
+    });
+}
+
+/// Index in a chunk buffer, or the spare slot for the sentinel (ext index n and beyond).
+#[inline(always)]
+fn slot(b: usize, lo: usize, len: usize) -> usize {
+    (b.wrapping_sub(lo)).min(len - 1)
+}
+
+impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
+    fn debug_check(&self) {
+        if cfg!(debug_assertions) {
+            let (ne, nw) = (self.ext.x.len(), self.wext.x.len());
+            let l = &self.lists;
+            assert!(l
+                .half
+                .idx
+                .iter()
+                .chain(&l.images.idx)
+                .all(|&b| (b as usize) < ne));
+            assert!(l.wall_fluid.idx.iter().all(|&b| (b as usize) < ne));
+            assert!(l.walls.idx.iter().all(|&b| (b as usize) < nw));
+        }
+    }
+
+    /// ρ_a = m W(0) + Σ_b m W_ab over fluid (symmetric), images and walls.
+    pub(super) fn density_pass(&mut self, fluid: &mut Fluid) {
+        self.debug_check();
+        let k = self.kernel;
+        let (m, mw) = (fluid.mass, self.walls.mass);
+        let (e, we, l) = (&self.ext, &self.wext, &self.lists);
+        let w = |x: F2, y: F2, xs: &[f64], ys: &[f64], i: usize, j: usize| {
+            // SAFETY: list indices are below the array lengths (`debug_check`).
+            let (xb, yb) = unsafe { (F2::gather(xs, i, j), F2::gather(ys, i, j)) };
+            let (rx, ry) = (x - xb, y - yb);
+            k.w((rx * rx + ry * ry).sqrt())
+        };
+        per_chunk(l, &mut self.bufs, |a, buf, lo| {
+            let (x, y) = (F2::splat(e.x[a]), F2::splat(e.y[a]));
+            let len = buf.len();
+            let mut s = [F2::splat(0.0); 2];
+            let mut half = |h: usize, i: usize, j: usize, s: &mut [F2; 2]| {
+                let mwv = F2::splat(m) * w(x, y, &e.x, &e.y, i, j);
+                s[h] = s[h] + mwv;
+                buf[slot(i, lo, len)][0] += mwv.lo();
+                buf[slot(j, lo, len)][0] += mwv.hi();
+            };
+            let (full, tail) = groups(l.half.row(a));
+            for grp in full {
+                half(0, grp[0] as usize, grp[1] as usize, &mut s);
+                half(1, grp[2] as usize, grp[3] as usize, &mut s);
+            }
+            if let Some([i, j]) = tail {
+                half(0, i, j, &mut s);
+            }
+            let mut gather = |rows: &Rows, xs: &[f64], ys: &[f64], mass: f64| {
+                for pair in rows.row(a).chunks_exact(TAIL) {
+                    let (i, j) = (pair[0] as usize, pair[1] as usize);
+                    s[1] = s[1] + F2::splat(mass) * w(x, y, xs, ys, i, j);
+                }
+            };
+            gather(&l.images, &e.x, &e.y, m);
+            gather(&l.walls, &we.x, &we.y, mw);
+            buf[a - lo][0] += (s[0].lo() + s[0].hi()) + (s[1].lo() + s[1].hi());
+        });
+        let mut out = std::mem::take(&mut fluid.rate);
+        self.merge(&mut out);
+        let self_term = m * k.w(0.0);
+        for (r, o) in fluid.rho.iter_mut().zip(&out) {
+            *r = self_term + o[0];
+        }
+        fluid.rate = out;
+    }
+
+    /// Adami 2012 eqs. 22, 23, 27: every wall particle takes ṽ_w, v̂_w = 2v_w − ṽ_w,
+    /// p_w and ρ_w = EOS⁻¹(p_w) from the fluid around it (see `scheme::wall::adami2012`).
+    pub(super) fn adami_update(&mut self) {
+        let k = self.kernel;
+        let prm = &self.params;
+        let (e, l) = (&self.ext, &self.lists);
+        let w = &self.walls;
+        let g = prm.gravity;
+        let p0 = prm.eos.pressure(prm.rho0, prm.rho0, prm.c2);
+        let state: Vec<[f64; 3]> = (0..self.n_real_walls)
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|iw| {
+                let (x, y) = (F2::splat(w.x[iw]), F2::splat(w.y[iw]));
+                let z = F2::splat(0.0);
+                let mut s = [[z; 6]; 2];
+                for (g, pair) in l.wall_fluid.row(iw).chunks_exact(TAIL).enumerate() {
+                    let h = g % 2;
+                    {
+                        let (i, j) = (pair[0] as usize, pair[1] as usize);
+                        // SAFETY: list indices are below the ext length (`debug_check`).
+                        let gt = |v: &[f64]| unsafe { F2::gather(v, i, j) };
+                        let (rx, ry) = (x - gt(&e.x), y - gt(&e.y));
+                        let wk = k.w((rx * rx + ry * ry).sqrt());
+                        let rw = wk * gt(&e.rho);
+                        let terms = [
+                            wk,
+                            wk * gt(&e.u),
+                            wk * gt(&e.v),
+                            wk * gt(&e.p),
+                            rw * rx,
+                            rw * ry,
+                        ];
+                        for (acc, t) in s[h].iter_mut().zip(terms) {
+                            *acc = *acc + t;
+                        }
+                    }
+                }
+                let t: adami2012::Sums = std::array::from_fn(|f| {
+                    (s[0][f].lo() + s[0][f].hi()) + (s[1][f].lo() + s[1][f].hi())
+                });
+                let prescribed = [w.factor * w.up[iw], w.factor * w.vp[iw]];
+                adami2012::dummy_state(&t, prescribed, g, k.w(0.0), p0)
+            })
+            .collect();
+        let c = if w.continuity_prescribed {
+            w.factor
+        } else {
+            0.0
+        };
+        let (eos, rho0, c2) = (prm.eos, prm.rho0, prm.c2);
+        let w = &mut self.walls;
+        for (iw, s) in state.into_iter().enumerate() {
+            w.u[iw] = s[0];
+            w.v[iw] = s[1];
+            w.uc[iw] = c * w.up[iw];
+            w.vc[iw] = c * w.vp[iw];
+            w.p[iw] = s[2];
+            w.rho[iw] = eos.density(s[2], rho0, c2);
+        }
+        for (k, &src) in self.wall_src.iter().enumerate() {
+            let (d, s) = (self.n_real_walls + k, src as usize);
+            (w.u[d], w.v[d], w.uc[d], w.vc[d]) = (w.u[s], w.v[s], w.uc[s], w.vc[s]);
+            (w.p[d], w.rho[d]) = (w.p[s], w.rho[s]);
+        }
+    }
+
+    /// The fused rate pass into `fluid.rate`.
+    pub(super) fn rate_pass(&mut self, fluid: &mut Fluid) {
+        self.debug_check();
+        let prm = &self.params;
+        let c = C {
+            inv_h: self.kernel.inv_h(),
+            f_scale: self.kernel.f_scale(),
+            eta2: 0.01 * prm.h * prm.h,
+            m: fluid.mass,
+            m_wall: self.walls.mass,
+            diff: 2.0 * prm.delta_sph * prm.h * prm.c2.sqrt(),
+            pb: prm.background_pressure,
+        };
+        let geom = match self.wall {
+            WallModel::LennardJones(lj) => WallGeom::LennardJones(lj),
+            WallModel::Adami => WallGeom::Plain,
+            WallModel::MorrisGhost => WallGeom::Morris {
+                cx: &self.wext.cx,
+                cy: &self.wext.cy,
+                nx: &self.wext.nx,
+                ny: &self.wext.ny,
+                depth: &self.wext.depth,
+            },
+        };
+        let (e, we, l) = (&self.ext, &self.wext, &self.lists);
+        per_chunk(l, &mut self.bufs, |a, buf, lo| {
+            let sa = a_side::<D>(e, a);
+            let len = buf.len();
+            let (mut s0, mut s1) = (Acc::zero(), Acc::zero());
+            // SAFETY (every block below): list indices are below the lengths of the arrays
+            // they index (`debug_check`), and `slot` keeps buffer indices below `len`.
+            let half = |i: usize, j: usize, s: &mut Acc, buf: &mut [[f64; 5]]| unsafe {
+                let (to_a, to_b) = fluid_pair::<K, D, V>(&c, &sa, e, i, j);
+                s.add::<D>(&to_a);
+                scatter::<D>(buf, slot(i, lo, len), slot(j, lo, len), &to_b);
+            };
+            let (full, tail) = groups(l.half.row(a));
+            for grp in full {
+                half(grp[0] as usize, grp[1] as usize, &mut s0, buf);
+                half(grp[2] as usize, grp[3] as usize, &mut s1, buf);
+            }
+            if let Some([i, j]) = tail {
+                half(i, j, &mut s0, buf);
+            }
+            let row = Acc::total(&s0, &s1);
+            let mut g = Acc::zero();
+            for pair in l.images.row(a).chunks_exact(TAIL) {
+                let (i, j) = (pair[0] as usize, pair[1] as usize);
+                g.add::<D>(&unsafe { fluid_pair::<K, D, V>(&c, &sa, e, i, j) }.0);
+            }
+            let images = Acc::total(&g, &Acc::zero());
+            let mut wa = Acc::zero();
+            for pair in l.walls.row(a).chunks_exact(TAIL) {
+                let (i, j) = (pair[0] as usize, pair[1] as usize);
+                wa.add::<D>(&unsafe { wall_pair::<K, D, V>(&c, &sa, we, &geom, i, j) });
+            }
+            let walls = Acc::total(&wa, &Acc::zero());
+            for f in 0..5 {
+                buf[a - lo][f] += (row[f] + images[f]) + walls[f];
+            }
+        });
+        let mut out = std::mem::take(&mut fluid.rate);
+        self.merge(&mut out);
+        fluid.rate = out;
+    }
+}
