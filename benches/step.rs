@@ -1,26 +1,19 @@
-//! One full step and one rate evaluation of the paper scheme at nx = 40 and 160, on the
-//! stokes-mms case (the one the paper scheme runs stably). Throughput is in pair
+//! One full step and one rate evaluation of paper-adami at nx = 40 and 160, on the
+//! stokes-mms case, and of recommended on cavity-re100. Throughput is in pair
 //! interactions per second: `Throughput::Elements(pairs)`, pairs being the directed
 //! neighbour pairs within the support (each fluid pair counted for both particles, plus
 //! fluid–wall pairs), the count the speed issue's 20.3 pairs per particle refer to.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sphbench::problem;
-use sphbench::run::{executor, RunRequest};
+use sphbench::run::executor;
 
 /// The executor of a variant on a problem after `warm` steps (off the perfect lattice).
-fn warm_executor(
-    variant: &str,
-    scene: &str,
-    nx: usize,
-    warm: usize,
-) -> sphbench::executor::Executor {
-    let path = format!("{}/variants/{variant}.toml", env!("CARGO_MANIFEST_DIR"));
-    let v = sphbench::variant::load(&path).expect("variant");
-    let req = RunRequest::new(scene, v, nx).expect("request");
-    let case = problem::case(req.problem, nx, None).expect("case");
-    let hdx = req.variant.h_over_dx.unwrap_or(case.default_h_over_dx);
-    let mut ex = executor(&case, &req.variant, hdx, case.body_force.clone());
+fn warm_executor(variant: &str, scene: &str, nx: usize, warm: usize) -> sphbench::executor::Executor {
+    std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+    let v = sphbench::variant::load(variant).expect("variant");
+    let case = problem::case(problem::lookup(scene).expect("scene"), nx, None).expect("case");
+    let mut ex = executor(&case, &v, &Default::default()).expect("executor");
     for _ in 0..warm {
         ex.advance().expect("stable");
     }
@@ -28,10 +21,10 @@ fn warm_executor(
 }
 
 fn bench(c: &mut Criterion) {
-    // The paper scheme on the manufactured solution (it cannot run the cavity), and the
+    // The closest working relative of the paper scheme on the manufactured solution, and the
     // recommended scheme on the cavity at Re = 100 after 2000 steps (the flow is under way).
     for (variant, scene, warm) in [
-        ("paper", "stokes-mms", 20),
+        ("paper-adami", "stokes-mms", 20),
         ("recommended", "cavity-re100", 2000),
     ] {
         let mut g = c.benchmark_group(variant);

@@ -10,7 +10,8 @@ use crate::scheme::density::{
 };
 use crate::scheme::viscosity::{MonaghanLaminar, Morris};
 use crate::solver::{PairLoop, Params, Physics, WallModel};
-use crate::variant::{DensityKind, KernelKind, Variant, ViscosityKind};
+use crate::registry::{DensityKind, KernelKind, ViscosityKind};
+use crate::variant::Variant;
 
 pub fn physics(v: &Variant, params: Params, walls: Walls, wall: WallModel) -> Box<dyn Physics> {
     match v.kernel {
@@ -49,6 +50,27 @@ fn with_density<K: Kernel, D: DensityForm>(
         ViscosityKind::Monaghan => {
             Box::new(PairLoop::<K, D, MonaghanLaminar>::new(params, walls, wall))
         }
+    }
+}
+
+/// Λ = λ_max h²/ν of the variant's viscous operator and of Morris' on the lattice at h/Δx
+/// (see `scheme::viscosity::lattice_rate`).
+pub fn lattice_rates(v: &Variant, hdx: f64) -> (f64, f64) {
+    use crate::scheme::viscosity::lattice_rate;
+    fn with<K: Kernel>(op: ViscosityKind, hdx: f64) -> (f64, f64) {
+        let morris = lattice_rate::<K, Morris>(hdx);
+        let own = match op {
+            ViscosityKind::Morris => morris,
+            ViscosityKind::Monaghan => lattice_rate::<K, MonaghanLaminar>(hdx),
+        };
+        (own, morris)
+    }
+    match v.kernel {
+        KernelKind::Cubic => with::<CubicSpline>(v.viscosity, hdx),
+        KernelKind::Quintic => with::<QuinticSpline>(v.viscosity, hdx),
+        KernelKind::WendlandC2 => with::<WendlandC2>(v.viscosity, hdx),
+        KernelKind::WendlandC4 => with::<WendlandC4>(v.viscosity, hdx),
+        KernelKind::Gaussian => with::<Gaussian>(v.viscosity, hdx),
     }
 }
 

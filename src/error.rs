@@ -2,18 +2,19 @@
 
 use std::path::PathBuf;
 
-/// Why a simulation stopped before reaching a steady state or its time cap.
-#[derive(Clone, Debug, PartialEq, thiserror::Error, serde::Serialize)]
-pub enum Instability {
+/// Why a simulation stopped before its end (a hard failure, issue 10): the run stops at
+/// once and the failure names the step, the time and the particle.
+#[derive(Clone, Debug, PartialEq, thiserror::Error, serde::Serialize, serde::Deserialize)]
+pub enum Failure {
     #[error("non-finite {quantity} at step {step} (t = {time:.4e} s), particle {particle}")]
     NonFinite {
         step: u64,
         time: f64,
         particle: u32,
-        quantity: &'static str,
+        quantity: String,
     },
     #[error(
-        "particle {particle} left the box at step {step} (t = {time:.4e} s): ({x:.4e}, {y:.4e})"
+        "particle {particle} left the domain at step {step} (t = {time:.4e} s): ({x:.4e}, {y:.4e})"
     )]
     LeftDomain {
         step: u64,
@@ -32,6 +33,76 @@ pub enum Instability {
         deviation: f64,
         bound: f64,
     },
+    #[error("speed {speed:.3} U > {bound} U at step {step} (t = {time:.4e} s), particle {particle}")]
+    Velocity {
+        step: u64,
+        time: f64,
+        particle: u32,
+        speed: f64,
+        bound: f64,
+    },
+    #[error("step cap of {cap} steps reached at t = {time:.4e} s")]
+    StepCap { cap: u64, time: f64 },
+}
+
+impl Failure {
+    /// The outcome name (`stability.csv`, summary.json).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Failure::NonFinite { .. } => "non-finite",
+            Failure::LeftDomain { .. } => "left-domain",
+            Failure::Density { .. } => "density-bound",
+            Failure::Velocity { .. } => "velocity-bound",
+            Failure::StepCap { .. } => "step-cap",
+        }
+    }
+
+    /// Step and time of the failure.
+    pub fn at(&self) -> (u64, f64) {
+        match *self {
+            Failure::NonFinite { step, time, .. }
+            | Failure::LeftDomain { step, time, .. }
+            | Failure::Density { step, time, .. }
+            | Failure::Velocity { step, time, .. } => (step, time),
+            Failure::StepCap { cap, time } => (cap, time),
+        }
+    }
+}
+
+/// A soft failure (issue 10): recorded at its first occurrence; the run goes on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SoftKind {
+    /// max |ρ/ρ₀ − 1| above max(1 %, 2 Ma²).
+    DensityFluctuation,
+    /// A pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx.
+    Clumping,
+    /// max |Σ_b V_b W_ab − 1| above 0.05.
+    KernelConsistency,
+    /// Kinetic energy growing where the exact solution decays or the fluid is at rest.
+    EnergyGrowth,
+}
+
+impl SoftKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SoftKind::DensityFluctuation => "density-fluctuation",
+            SoftKind::Clumping => "clumping",
+            SoftKind::KernelConsistency => "kernel-consistency",
+            SoftKind::EnergyGrowth => "energy-growth",
+        }
+    }
+}
+
+/// The first occurrence of a soft failure.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SoftFailure {
+    pub kind: SoftKind,
+    pub step: u64,
+    pub time: f64,
+    /// The measured value and the bound it crossed.
+    pub value: f64,
+    pub bound: f64,
 }
 
 #[derive(Debug, thiserror::Error)]

@@ -1,73 +1,83 @@
-//! The executor: non-generic. It owns the fluid state and drives a boxed [`Physics`]:
-//! time integration, the state checks after every step, the steady-state rule and the
-//! observer calls, and it says why a run ended.
+//! The executor: non-generic. It owns the fluid state and drives a boxed [`Physics`]: the
+//! step size, the time integration and the hard checks after every step. What a run does
+//! with it (steady windows, a fixed end, scored checkpoints) is in `driver`.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::error::Instability;
+use crate::error::Failure;
 use crate::particles::Fluid;
-use crate::problem::{BodyForce, SteadyRule};
+use crate::problem::BodyForce;
 use crate::solver::Physics;
 
 /// The explicit time integrator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Integrator {
-    /// Kick–drift–kick (velocity Verlet): v½ = v + ½Δt a(xⁿ); x ← x + Δt v½ (ρ likewise);
-    /// a(xⁿ⁺¹, v½); v ← v½ + ½Δt a. One rate evaluation per step.
-    KickDriftKick,
+    /// Kick–drift–kick with lagged rates: v½ = vⁿ + ½Δt aⁿ, x ← x + Δt v½ (ρ likewise),
+    /// then a(xⁿ⁺¹, v½, ρ½), vⁿ⁺¹ = v½ + ½Δt a. One rate evaluation per step. The rates
+    /// see the half-step velocity and density, not vⁿ⁺¹ and ρⁿ⁺¹, so for the viscous and
+    /// continuity terms (which depend on v and ρ) the scheme is first order, not velocity
+    /// Verlet (which it is only for forces that depend on x alone). PySPH's
+    /// `TransportVelocityStep` is this scheme.
+    KdkLagged,
     /// Symplectic Euler: v ← v + Δt a(xⁿ, vⁿ), ρ ← ρ + Δt ρ̇; x ← x + Δt vⁿ⁺¹. First order.
     SymplecticEuler,
+    /// Monaghan's predictor–corrector (midpoint): y½ = yⁿ + ½Δt f(yⁿ), yⁿ⁺¹ = yⁿ + Δt f(y½)
+    /// for y = (x, v, ρ). Two rate evaluations per step; second order in every term
+    /// (PHYSICS.md §8; PySPH's two-stage `WCSPHStep` is the same scheme).
+    PredictorCorrector,
 }
 
-/// How a run ended.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-#[serde(tag = "status", rename_all = "kebab-case")]
-pub enum Termination {
-    /// The steady-state rule was met.
-    Steady,
-    /// The time cap was reached first.
-    MaxTime,
-    /// The run went unstable.
-    Failed { reason: Instability },
-}
-
-impl Termination {
-    pub fn label(&self) -> &'static str {
+impl Integrator {
+    /// Rate evaluations per step (the cost of a step relative to the others).
+    pub fn evaluations(self) -> u32 {
         match self {
-            Termination::Steady => "steady",
-            Termination::MaxTime => "max-time",
-            Termination::Failed { .. } => "failed",
-        }
-    }
-
-    pub fn reason(&self) -> String {
-        match self {
-            Termination::Failed { reason } => reason.to_string(),
-            _ => String::new(),
+            Integrator::PredictorCorrector => 2,
+            _ => 1,
         }
     }
 }
 
-/// Progress report passed to the observer every steady-state window.
-#[derive(Clone, Copy, Debug)]
-pub struct Progress {
-    pub step: u64,
-    pub time: f64,
-    pub t_max: f64,
-    pub residual: Option<f64>,
+/// How the step size is chosen, every step, from the current state:
+/// Δt = min(C_a h/(c + max|v|), Fo h²/ν, C_f min_a √(h/|a_a|)), with |a_a| each particle's
+/// total acceleration from the last rate evaluation; or a fixed Δt.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct StepRule {
+    /// Acoustic CFL number C_a = cΔt/h.
+    pub cfl: f64,
+    /// Fourier number Fo = νΔt/h² of the viscous limit (already fitted to the operator).
+    pub fourier: f64,
+    /// Coefficient C_f of the force limit.
+    pub force: f64,
+    /// A fixed step (seconds), overriding the rule.
+    pub fixed: Option<f64>,
+    pub h: f64,
+    pub c: f64,
+    pub nu: f64,
+}
+
+/// Step sizes taken so far.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct StepStats {
+    pub min: f64,
+    pub max: f64,
+    pub sum: f64,
+    /// Steps whose size the acoustic, viscous or force limit set.
+    pub acoustic: u64,
+    pub viscous: u64,
+    pub force: u64,
 }
 
 /// Everything the executor needs besides the physics and the state.
 #[derive(Clone)]
 pub struct Settings {
-    pub dt: f64,
+    pub step: StepRule,
     pub integrator: Integrator,
     /// ρ comes from summation (else it is integrated from dρ/dt).
     pub summation: bool,
     /// Particles move with the transport velocity (Adami 2013).
     pub transport: bool,
     pub body_force: BodyForce,
-    /// Moving walls ramp up over this time (see `Case::wall_ramp`).
+    /// Factor on the prescribed wall velocities: sin²(πt/2T) during a ramp of this T.
     pub wall_ramp: f64,
     /// The fluid region; a particle further than `slack` outside it along a non-periodic
     /// axis has crossed a wall.
@@ -78,6 +88,12 @@ pub struct Settings {
     pub rho0: f64,
     /// A run stops once some |ρ/ρ₀ − 1| exceeds this.
     pub density_bound: f64,
+    /// ... or some speed exceeds this (in m/s; 10 U).
+    pub speed_bound: f64,
+    /// Velocity scale U, to report speeds in units of it.
+    pub velocity_scale: f64,
+    /// No run takes more steps than this.
+    pub max_steps: u64,
 }
 
 pub struct Executor {
@@ -86,14 +102,8 @@ pub struct Executor {
     pub settings: Settings,
     pub step: u64,
     pub time: f64,
+    pub stats: StepStats,
     rates_fresh: bool,
-}
-
-fn norm(a: &[[f64; 2]]) -> f64 {
-    a.iter()
-        .map(|p| p[0] * p[0] + p[1] * p[1])
-        .sum::<f64>()
-        .sqrt()
 }
 
 impl Executor {
@@ -116,11 +126,14 @@ impl Executor {
             settings,
             step: 0,
             time: 0.0,
+            stats: StepStats {
+                min: f64::INFINITY,
+                ..Default::default()
+            },
             rates_fresh: false,
         }
     }
 
-    /// Factor on the prescribed wall velocities at time t: sin²(πt/2T) during the ramp.
     fn wall_factor(&self, t: f64) -> f64 {
         let ramp = self.settings.wall_ramp;
         if t >= ramp {
@@ -130,12 +143,12 @@ impl Executor {
         }
     }
 
-    /// Rates at the current state, body force included.
-    pub fn compute_rates(&mut self) {
-        let factor = self.wall_factor(self.time);
+    /// Rates at the current state and time `t` (for the wall velocities), body force
+    /// included.
+    fn rates_at(&mut self, t: f64) {
+        let factor = self.wall_factor(t);
         self.physics.rates(&mut self.fluid, factor);
-        if let BodyForce::None = self.settings.body_force {
-        } else {
+        if !matches!(self.settings.body_force, BodyForce::None) {
             let f = &mut self.fluid;
             for i in 0..f.len() {
                 if let Some(g) = self.settings.body_force.at(f.x[i], f.y[i]) {
@@ -147,10 +160,52 @@ impl Executor {
         self.rates_fresh = true;
     }
 
+    /// Rates at the current state.
+    pub fn compute_rates(&mut self) {
+        self.rates_at(self.time);
+    }
+
+    /// The next step size by the rule, and which limit set it (0 acoustic, 1 viscous, 2 force).
+    pub fn step_size(&mut self) -> (f64, usize) {
+        let r = self.settings.step;
+        if let Some(dt) = r.fixed {
+            return (dt, 0);
+        }
+        if !self.rates_fresh {
+            self.compute_rates();
+        }
+        let f = &self.fluid;
+        let vmax = (0..f.len())
+            .map(|i| f.u[i] * f.u[i] + f.v[i] * f.v[i])
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        let amax = f
+            .rate
+            .iter()
+            .map(|a| a[0] * a[0] + a[1] * a[1])
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        let limits = [
+            r.cfl * r.h / (r.c + vmax),
+            r.fourier * r.h * r.h / r.nu,
+            if amax > 0.0 {
+                r.force * (r.h / amax).sqrt()
+            } else {
+                f64::INFINITY
+            },
+        ];
+        let (k, dt) = limits
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::INFINITY), |m, (k, d)| if d < m.1 { (k, d) } else { m });
+        (dt, k)
+    }
+
     fn kick(&mut self, dt: f64) {
         let summation = self.settings.summation;
         let f = &mut self.fluid;
-        for i in 0..f.x.len() {
+        for i in 0..f.len() {
             let r = f.rate[i];
             f.u[i] += dt * r[0];
             f.v[i] += dt * r[1];
@@ -160,14 +215,13 @@ impl Executor {
         }
     }
 
-    /// ṽ = v + τ â (TVF only), τ being the kick just applied (½Δt in kick–drift–kick, Δt in
-    /// symplectic Euler), with â from the last rate evaluation.
+    /// ṽ = v + τ â (TVF only), with â from the last rate evaluation.
     fn set_transport(&mut self, tau: f64) {
         if !self.settings.transport {
             return;
         }
         let f = &mut self.fluid;
-        for i in 0..f.x.len() {
+        for i in 0..f.len() {
             f.ut[i] = f.u[i] + tau * f.rate[i][3];
             f.vt[i] = f.v[i] + tau * f.rate[i][4];
         }
@@ -187,38 +241,126 @@ impl Executor {
         }
     }
 
-    /// Advances one time step and checks the state.
-    pub fn advance(&mut self) -> Result<(), Instability> {
-        let dt = self.settings.dt;
+    /// One predictor–corrector step (see [`Integrator::PredictorCorrector`]). With the
+    /// transport velocity the particles move with ṽ = v + ½Δt â at each stage.
+    fn midpoint(&mut self, dt: f64) {
+        if !self.rates_fresh {
+            self.compute_rates();
+        }
+        // yⁿ by particle id: the predictor's rate evaluation may re-sort the fluid.
+        let f = &self.fluid;
+        let by_id = |a: &[f64]| {
+            let mut out = vec![0.0; a.len()];
+            for (k, &id) in f.id.iter().enumerate() {
+                out[id as usize] = a[k];
+            }
+            out
+        };
+        let y0 = [by_id(&f.x), by_id(&f.y), by_id(&f.u), by_id(&f.v), by_id(&f.rho)];
+        // Predictor: y½ = yⁿ + ½Δt f(yⁿ).
+        self.set_transport(0.5 * dt);
+        self.drift(0.5 * dt);
+        self.kick(0.5 * dt);
+        self.rates_at(self.time + 0.5 * dt);
+        // Corrector: yⁿ⁺¹ = yⁿ + Δt f(y½).
+        let (tvf, summation) = (self.settings.transport, self.settings.summation);
+        let f = &mut self.fluid;
+        for k in 0..f.len() {
+            let (id, r) = (f.id[k] as usize, f.rate[k]);
+            let (tu, tv) = if tvf {
+                (f.u[k] + 0.5 * dt * r[3], f.v[k] + 0.5 * dt * r[4])
+            } else {
+                (f.u[k], f.v[k])
+            };
+            f.x[k] = y0[0][id] + dt * tu;
+            f.y[k] = y0[1][id] + dt * tv;
+            f.u[k] = y0[2][id] + dt * r[0];
+            f.v[k] = y0[3][id] + dt * r[1];
+            if !summation {
+                f.rho[k] = y0[4][id] + dt * r[2];
+            }
+        }
+        self.rates_fresh = false;
+    }
+
+    /// Advances one step of size `dt` and checks the state.
+    pub fn advance_by(&mut self, dt: f64) -> Result<(), Failure> {
         match self.settings.integrator {
-            Integrator::KickDriftKick => {
+            Integrator::KdkLagged => {
                 if !self.rates_fresh {
                     self.compute_rates();
                 }
                 self.kick(0.5 * dt);
                 self.set_transport(0.5 * dt);
                 self.drift(dt);
-                self.compute_rates();
+                self.rates_at(self.time + dt);
                 self.kick(0.5 * dt);
             }
             Integrator::SymplecticEuler => {
-                self.compute_rates();
+                if !self.rates_fresh {
+                    self.compute_rates();
+                }
                 self.kick(dt);
                 self.set_transport(dt);
                 self.drift(dt);
                 self.rates_fresh = false;
             }
+            Integrator::PredictorCorrector => self.midpoint(dt),
         }
         self.step += 1;
         self.time += dt;
+        let s = &mut self.stats;
+        (s.min, s.max, s.sum) = (s.min.min(dt), s.max.max(dt), s.sum + dt);
         self.check()
     }
 
-    /// Non-finite values, particles through a wall, density beyond the bound.
-    pub fn check(&self) -> Result<(), Instability> {
+    /// Advances one step by the step rule.
+    pub fn advance(&mut self) -> Result<(), Failure> {
+        let (dt, k) = self.step_size();
+        self.count_limit(k);
+        self.advance_by(dt)
+    }
+
+    fn count_limit(&mut self, k: usize) {
+        let s = &mut self.stats;
+        match k {
+            0 => s.acoustic += 1,
+            1 => s.viscous += 1,
+            _ => s.force += 1,
+        }
+    }
+
+    /// Steps until `t_end` (the last step shortened to land on it), calling `each` after
+    /// every step. Stops with a failure, or when the step cap is reached.
+    pub fn advance_until(
+        &mut self,
+        t_end: f64,
+        each: &mut dyn FnMut(&mut Executor),
+    ) -> Result<(), Failure> {
+        // Below this, t_end counts as reached (round-off of the sum of steps).
+        let eps = 1e-12 * t_end.abs().max(f64::MIN_POSITIVE);
+        while self.time < t_end - eps {
+            if self.step >= self.settings.max_steps {
+                return Err(Failure::StepCap {
+                    cap: self.settings.max_steps,
+                    time: self.time,
+                });
+            }
+            let (dt, k) = self.step_size();
+            self.count_limit(k);
+            let dt = dt.min(t_end - self.time);
+            self.advance_by(dt)?;
+            each(self);
+        }
+        Ok(())
+    }
+
+    /// Non-finite values, particles through a wall, density or speed beyond the bounds.
+    pub fn check(&self) -> Result<(), Failure> {
         let f = &self.fluid;
         let s = &self.settings;
         let (step, time) = (self.step, self.time);
+        let vb2 = s.speed_bound * s.speed_bound;
         for i in 0..f.len() {
             let particle = f.id[i];
             for (q, val) in [
@@ -229,11 +371,11 @@ impl Executor {
                 ("rho", f.rho[i]),
             ] {
                 if !val.is_finite() {
-                    return Err(Instability::NonFinite {
+                    return Err(Failure::NonFinite {
                         step,
                         time,
                         particle,
-                        quantity: q,
+                        quantity: q.into(),
                     });
                 }
             }
@@ -242,7 +384,7 @@ impl Executor {
                 s.periodic[c] || (s.lo[c] - s.slack..=s.hi[c] + s.slack).contains(&v)
             };
             if !inside(0, x) || !inside(1, y) {
-                return Err(Instability::LeftDomain {
+                return Err(Failure::LeftDomain {
                     step,
                     time,
                     particle,
@@ -252,7 +394,7 @@ impl Executor {
             }
             let deviation = (f.rho[i] / s.rho0 - 1.0).abs();
             if deviation > s.density_bound {
-                return Err(Instability::Density {
+                return Err(Failure::Density {
                     step,
                     time,
                     particle,
@@ -260,242 +402,31 @@ impl Executor {
                     bound: s.density_bound,
                 });
             }
+            let v2 = f.u[i] * f.u[i] + f.v[i] * f.v[i];
+            if v2 > vb2 {
+                return Err(Failure::Velocity {
+                    step,
+                    time,
+                    particle,
+                    speed: v2.sqrt() / s.velocity_scale,
+                    bound: s.speed_bound / s.velocity_scale,
+                });
+            }
         }
         Ok(())
     }
 
-    /// Runs until the steady rule is met, the cap is reached or the run fails. Returns how
-    /// it ended, the last window's probe means and the last residual.
-    pub fn run_steady(
-        &mut self,
-        rule: SteadyRule,
-        probes: &[[f64; 2]],
-        observer: &mut dyn FnMut(Progress),
-    ) -> (Termination, Option<Vec<[f64; 2]>>, Option<f64>) {
-        let dt = self.settings.dt;
-        let steps_per_window = (rule.window / dt).ceil().max(1.0) as u64;
-        // Each window's probe velocity is the mean of SAMPLES snapshots spread over it, so
-        // that particle noise neither stalls the steady rule nor enters the reported profile.
-        const SAMPLES: u64 = 10;
-        let every = (steps_per_window / SAMPLES).max(1);
-        let mut previous: Option<Vec<[f64; 2]>> = None;
-        let mut residual = None;
-        let termination = 'outer: loop {
-            let mut acc = vec![[0.0f64; 2]; probes.len()];
-            let mut count = 0usize;
-            for s in 1..=steps_per_window {
-                if let Err(reason) = self.advance() {
-                    break 'outer Termination::Failed { reason };
-                }
-                if s % every == 0 {
-                    let vals = self.physics.sample_velocity(&self.fluid, probes);
-                    for (a, w) in acc.iter_mut().zip(vals) {
-                        a[0] += w[0];
-                        a[1] += w[1];
-                    }
-                    count += 1;
-                }
-            }
-            let now: Vec<[f64; 2]> = acc
-                .iter()
-                .map(|a| [a[0] / count as f64, a[1] / count as f64])
-                .collect();
-            if let Some(prev) = &previous {
-                let diff: Vec<[f64; 2]> = now
-                    .iter()
-                    .zip(prev)
-                    .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
-                    .collect();
-                residual = Some(norm(&diff) / norm(&now).max(f64::MIN_POSITIVE));
-            }
-            previous = Some(now);
-            observer(Progress {
-                step: self.step,
-                time: self.time,
-                t_max: rule.t_max,
-                residual,
-            });
-            if residual.is_some_and(|r| r < rule.tol) && self.time > self.settings.wall_ramp {
-                break Termination::Steady;
-            }
-            if self.time >= rule.t_max {
-                break Termination::MaxTime;
-            }
-        };
-        (termination, previous, residual)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::kernel::{CubicSpline, Kernel, QuinticSpline};
-    use crate::particles::Walls;
-    use crate::scheme::density::{Continuity, DensityForm, SummationTvf};
-    use crate::scheme::eos::Eos;
-    use crate::scheme::viscosity::{MonaghanLaminar, Morris, Viscosity};
-    use crate::scheme::wall::LennardJones;
-    use crate::solver::{PairLoop, Params, WallModel};
-
-    /// A jittered lattice with random velocities and densities, no walls, no body force.
-    fn blob() -> Fluid {
-        let (n, dx) = (12usize, 0.1);
-        let mut s = 7u64;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
-        let mut f = Fluid {
-            mass: 1000.0 * dx * dx,
-            ..Default::default()
-        };
-        for j in 0..n {
-            for i in 0..n {
-                f.x.push(0.3 + (i as f64 + 0.3 * r()) * dx);
-                f.y.push(0.3 + (j as f64 + 0.3 * r()) * dx);
-                f.u.push(0.01 * r());
-                f.v.push(0.01 * r());
-                f.rho.push(1000.0 * (1.0 + 0.01 * r()));
-            }
-        }
-        f.id = (0..(n * n) as u32).collect();
-        f
+    /// Velocities at points (fluid interpolation, see `Physics::sample_velocity`).
+    pub fn sample(&self, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        self.physics.sample_velocity(&self.fluid, points)
     }
 
-    fn params(h: f64, background_pressure: f64) -> Params {
-        Params {
-            h,
-            rho0: 1000.0,
-            c2: 1.0,
-            nu: 1e-3,
-            eos: Eos::Morris,
-            delta_sph: 0.1,
-            background_pressure,
-            gravity: [0.0, 0.0],
-            lo: [0.0, 0.0],
-            hi: [2.0, 2.0],
-            periodic: [false, false],
-            skin: 0.1 * h,
-        }
-    }
-
-    /// An executor on a fluid without walls in [0, 2]².
-    fn exec<K: Kernel, D: DensityForm, V: Viscosity>(
-        fluid: Fluid,
-        params: Params,
-        density_bound: f64,
-    ) -> Executor {
-        let lj = WallModel::LennardJones(LennardJones::new(1.0, 0.05, 12, 6));
-        let physics = Box::new(PairLoop::<K, D, V>::new(params, Walls::default(), lj));
-        let settings = Settings {
-            dt: 1e-3,
-            integrator: Integrator::KickDriftKick,
-            summation: D::SUMMATION,
-            transport: D::TRANSPORT,
-            body_force: BodyForce::None,
-            wall_ramp: 0.0,
-            lo: [0.0, 0.0],
-            hi: [2.0, 2.0],
-            periodic: [false, false],
-            slack: 0.0,
-            rho0: 1000.0,
-            density_bound,
-        };
-        Executor::new(physics, fluid, settings, |r| r)
-    }
-
-    fn momentum(f: &Fluid) -> [f64; 2] {
-        [
-            f.u.iter().sum::<f64>() * f.mass,
-            f.v.iter().sum::<f64>() * f.mass,
-        ]
-    }
-
-    fn conserves<D: DensityForm, V: Viscosity>() {
-        // Summation density halves at the blob's free edge, hence the loose density bound.
-        let mut ex = exec::<CubicSpline, D, V>(blob(), params(0.13, 1000.0), 0.9);
-        let p0 = momentum(&ex.fluid);
-        for _ in 0..50 {
-            ex.advance().unwrap();
-        }
-        let p1 = momentum(&ex.fluid);
-        let scale = ex.fluid.mass * 0.01 * ex.fluid.len() as f64;
-        for c in 0..2 {
-            assert!(
-                (p1[c] - p0[c]).abs() < 1e-12 * scale,
-                "momentum {c}: {} -> {}",
-                p0[c],
-                p1[c]
-            );
-        }
-    }
-
-    #[test]
-    fn pair_forces_conserve_momentum() {
-        conserves::<Continuity, Morris>();
-        conserves::<Continuity, MonaghanLaminar>();
-        // The TVF stress term ½(A_a + A_b)·∇W is antisymmetric in the pair as well.
-        conserves::<SummationTvf, Morris>();
-    }
-
-    /// The TVF background pressure pushes a displaced particle back towards its lattice site
-    /// (a sign error would cluster the particles instead) and leaves an undisturbed interior
-    /// lattice particle alone.
-    #[test]
-    fn transport_velocity_restores_a_displaced_particle() {
-        let (n, dx) = (17usize, 0.1);
-        let mut f = Fluid {
-            mass: 1000.0 * dx * dx,
-            ..Default::default()
-        };
-        for j in 0..n {
-            for i in 0..n {
-                f.x.push(0.3 + i as f64 * dx);
-                f.y.push(0.3 + j as f64 * dx);
-            }
-        }
-        let centre = n * n / 2;
-        f.x[centre] += 0.2 * dx;
-        f.u = vec![0.0; n * n];
-        f.v = vec![0.0; n * n];
-        f.rho = vec![1000.0; n * n];
-        f.id = (0..(n * n) as u32).collect();
-        let mut ex = exec::<QuinticSpline, SummationTvf, Morris>(f, params(dx, 1000.0), 0.5);
-        ex.compute_rates();
-        let f = &ex.fluid;
-        let at = |id: u32| f.id.iter().position(|&k| k == id).unwrap();
-        let r = f.rate[at(centre as u32)];
-        assert!(
-            r[3] < 0.0 && r[4].abs() < 1e-9 * r[3].abs(),
-            "displaced: {r:?}"
-        );
-        // Four rows below the centre: beyond the quintic support (3h) of both the displaced
-        // particle and the free edge, so nothing acts on it.
-        let quiet = f.rate[at((centre - 4 * n) as u32)];
-        assert!(
-            quiet[3].hypot(quiet[4]) < 1e-3 * r[3].abs(),
-            "quiet: {quiet:?}"
-        );
-    }
-
-    #[test]
-    fn results_do_not_depend_on_thread_count() {
-        let go = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let mut ex =
-                    exec::<CubicSpline, Continuity, Morris>(blob(), params(0.13, 0.0), 0.5);
-                for _ in 0..20 {
-                    ex.advance().unwrap();
-                }
-                ex.fluid.u.clone()
-            })
-        };
-        assert_eq!(go(1), go(2));
+    /// Kinetic energy per unit mass, ½ Σ|v|²/N.
+    pub fn kinetic_energy(&self) -> f64 {
+        let f = &self.fluid;
+        0.5 * (0..f.len())
+            .map(|i| f.u[i] * f.u[i] + f.v[i] * f.v[i])
+            .sum::<f64>()
+            / f.len().max(1) as f64
     }
 }

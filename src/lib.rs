@@ -2,7 +2,9 @@
 //! low-Reynolds flows (Coelho & Bertoldi's three cases, scored against exact solutions,
 //! Ghia et al. 1982 and an independent finite-difference solver).
 
+pub mod cli;
 pub mod dispatch;
+pub mod driver;
 pub mod error;
 pub mod executor;
 pub mod kernel;
@@ -15,6 +17,7 @@ pub mod reference;
 pub mod registry;
 pub mod report;
 pub mod run;
+pub mod score;
 pub mod scheme;
 pub mod simd;
 pub mod solver;

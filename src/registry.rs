@@ -1,9 +1,13 @@
-//! The one static list of component names. The variant parser, `sphbench list` and the
-//! "did you mean" in errors all read this table, so a name exists in one place only.
+//! The one static list of scheme components. The variant parser, `sphbench list`, the study
+//! matrix and the "did you mean" in errors all read this table; each entry carries the enum
+//! value it stands for, so parsing a name can never fall through to a wrong component.
+
+use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::executor::Integrator;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Family {
     Kernel,
     Density,
@@ -23,6 +27,7 @@ impl Family {
         Family::Integrator,
     ];
 
+    /// The variant key of the family.
     pub fn key(self) -> &'static str {
         match self {
             Family::Kernel => "kernel",
@@ -35,155 +40,165 @@ impl Family {
     }
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum KernelKind {
+    Cubic,
+    Quintic,
+    WendlandC2,
+    WendlandC4,
+    Gaussian,
+}
+
+impl KernelKind {
+    /// Support radius in units of h.
+    pub fn support(self) -> f64 {
+        match self {
+            KernelKind::Quintic | KernelKind::Gaussian => 3.0,
+            _ => 2.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DensityKind {
+    Continuity,
+    Summation,
+    ContinuityDeltaSph,
+    SummationTvf,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ViscosityKind {
+    Morris,
+    Monaghan,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallName {
+    LennardJones,
+    Adami,
+    MorrisFictitious,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EosName {
+    Morris,
+    Linear,
+    Tait,
+}
+
+/// What a component name stands for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Value {
+    Kernel(KernelKind),
+    Density(DensityKind),
+    Viscosity(ViscosityKind),
+    Wall(WallName),
+    Eos(EosName),
+    Integrator(Integrator),
+}
+
 #[derive(Debug)]
 pub struct Component {
     pub family: Family,
     pub name: &'static str,
     pub summary: &'static str,
     pub citation: &'static str,
+    pub value: Value,
+}
+
+macro_rules! component {
+    ($fam:ident, $name:expr, $val:expr, $summary:expr, $cite:expr) => {
+        Component {
+            family: Family::$fam,
+            name: $name,
+            summary: $summary,
+            citation: $cite,
+            value: $val,
+        }
+    };
 }
 
 pub static COMPONENTS: &[Component] = &[
-    Component {
-        family: Family::Kernel,
-        name: "cubic",
-        summary: "cubic B-spline M4, support 2h, sigma = 10/(7 pi)",
-        citation: "Monaghan & Lattanzio 1985",
-    },
-    Component {
-        family: Family::Kernel,
-        name: "quintic",
-        summary: "quintic B-spline M6, support 3h, sigma = 7/(478 pi)",
-        citation: "Morris, Fox & Zhu 1997",
-    },
-    Component {
-        family: Family::Kernel,
-        name: "wendland-c2",
-        summary: "Wendland C2, support 2h, sigma = 7/(4 pi)",
-        citation: "Wendland 1995; Dehnen & Aly 2012",
-    },
-    Component {
-        family: Family::Kernel,
-        name: "wendland-c4",
-        summary: "Wendland C4, support 2h, sigma = 9/(4 pi)",
-        citation: "Wendland 1995; Dehnen & Aly 2012",
-    },
-    Component {
-        family: Family::Kernel,
-        name: "gaussian",
-        summary: "Gaussian truncated at 3h, renormalised",
-        citation: "Gingold & Monaghan 1977",
-    },
-    Component {
-        family: Family::Density,
-        name: "continuity",
-        summary: "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)",
-        citation: "Monaghan 1992; Morris et al. 1997",
-    },
-    Component {
-        family: Family::Density,
-        name: "continuity-delta",
-        summary: "continuity plus delta-SPH diffusion 2 delta h c sum V_b (rho_a - rho_b) F_ab, delta = 0.1",
-        citation: "Molteni & Colagrossi 2009; Marrone et al. 2011",
-    },
-    Component {
-        family: Family::Density,
-        name: "summation",
-        summary: "rho = sum m_b W_ab, wall particles included",
-        citation: "Monaghan 1992",
-    },
-    Component {
-        family: Family::Density,
-        name: "summation-tvf",
-        summary: "summation density, particles advected with the transport velocity (background pressure c^2 rho0)",
-        citation: "Adami, Hu & Adams 2013",
-    },
-    Component {
-        family: Family::Viscosity,
-        name: "morris",
-        summary: "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu",
-        citation: "Morris, Fox & Zhu 1997",
-    },
-    Component {
-        family: Family::Viscosity,
-        name: "monaghan",
-        summary: "laminar projected operator, 2(d+2) nu (v.r)/(r^2+eta^2) grad W",
-        citation: "Monaghan 2005; Sun et al. 2017",
-    },
-    Component {
-        family: Family::Wall,
-        name: "lennard-jones",
-        summary: "one row of wall particles at dx/2 in every sum, LJ repulsion for r < r0",
-        citation: "Monaghan 1994; Liu & Liu 2003",
-    },
-    Component {
-        family: Family::Wall,
-        name: "adami",
-        summary: "dummy-particle layers to the kernel support, extrapolated pressure, no-slip dummy velocity",
-        citation: "Adami, Hu & Adams 2012",
-    },
-    Component {
-        family: Family::Wall,
-        name: "morris-fictitious",
-        summary: "lattice layers to the kernel support at rho0, viscous v_ab = beta (v_a - v_w), beta = min(1.5, 1 + d_b/d_a)",
-        citation: "Morris, Fox & Zhu 1997",
-    },
-    Component {
-        family: Family::Eos,
-        name: "morris",
-        summary: "P = c^2 rho (paper eq. 3)",
-        citation: "Morris, Fox & Zhu 1997",
-    },
-    Component {
-        family: Family::Eos,
-        name: "linear",
-        summary: "P = c^2 (rho - rho0) + background c^2 rho0",
-        citation: "Adami, Hu & Adams 2013",
-    },
-    Component {
-        family: Family::Eos,
-        name: "tait",
-        summary: "P = rho0 c^2/7 ((rho/rho0)^7 - 1) + background c^2 rho0",
-        citation: "Cole 1948; Monaghan 1994",
-    },
-    Component {
-        family: Family::Integrator,
-        name: "kdk",
-        summary: "kick-drift-kick (velocity Verlet), one rate evaluation per step",
-        citation: "Verlet 1967; PySPH TransportVelocityStep",
-    },
-    Component {
-        family: Family::Integrator,
-        name: "symplectic-euler",
-        summary: "semi-implicit Euler, first order",
-        citation: "Hairer, Lubich & Wanner 2006",
-    },
+    component!(Kernel, "cubic", Value::Kernel(KernelKind::Cubic),
+        "cubic B-spline M4, support 2h, sigma = 10/(7 pi)", "Monaghan & Lattanzio 1985"),
+    component!(Kernel, "quintic", Value::Kernel(KernelKind::Quintic),
+        "quintic B-spline M6, support 3h, sigma = 7/(478 pi)", "Morris, Fox & Zhu 1997"),
+    component!(Kernel, "wendland-c2", Value::Kernel(KernelKind::WendlandC2),
+        "Wendland C2, support 2h, sigma = 7/(4 pi)", "Wendland 1995; Dehnen & Aly 2012"),
+    component!(Kernel, "wendland-c4", Value::Kernel(KernelKind::WendlandC4),
+        "Wendland C4, support 2h, sigma = 9/(4 pi)", "Wendland 1995; Dehnen & Aly 2012"),
+    component!(Kernel, "gaussian", Value::Kernel(KernelKind::Gaussian),
+        "Gaussian truncated at 3h, renormalised", "Gingold & Monaghan 1977"),
+    component!(Density, "continuity", Value::Density(DensityKind::Continuity),
+        "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)", "Monaghan 1992; Morris et al. 1997"),
+    component!(Density, "continuity-delta", Value::Density(DensityKind::ContinuityDeltaSph),
+        "continuity plus delta-SPH diffusion 2 delta h c sum V_b (rho_a - rho_b) F_ab",
+        "Molteni & Colagrossi 2009; Marrone et al. 2011"),
+    component!(Density, "summation", Value::Density(DensityKind::Summation),
+        "rho = sum m_b W_ab, wall particles included", "Monaghan 1992"),
+    component!(Density, "summation-tvf", Value::Density(DensityKind::SummationTvf),
+        "summation density, particles advected with the transport velocity (background pressure c^2 rho0)",
+        "Adami, Hu & Adams 2013"),
+    component!(Viscosity, "morris", Value::Viscosity(ViscosityKind::Morris),
+        "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu",
+        "Morris, Fox & Zhu 1997"),
+    component!(Viscosity, "monaghan", Value::Viscosity(ViscosityKind::Monaghan),
+        "laminar projected operator, 2(d+2) nu (v.r)/(r^2+eta^2) grad W", "Monaghan 2005; Sun et al. 2017"),
+    component!(Wall, "lennard-jones", Value::Wall(WallName::LennardJones),
+        "one row of wall particles on the wall line in every sum, LJ repulsion for r < r0",
+        "Monaghan 1994; Liu & Liu 2003"),
+    component!(Wall, "adami", Value::Wall(WallName::Adami),
+        "dummy-particle layers to the kernel support, extrapolated pressure, no-slip dummy velocity",
+        "Adami, Hu & Adams 2012"),
+    component!(Wall, "morris-fictitious", Value::Wall(WallName::MorrisFictitious),
+        "lattice layers to the kernel support at rho0, viscous v_ab = beta (v_a - v_w), beta = min(1.5, 1 + d_b/d_a)",
+        "Morris, Fox & Zhu 1997"),
+    component!(Eos, "morris", Value::Eos(EosName::Morris), "P = c^2 rho (paper eq. 3)", "Morris, Fox & Zhu 1997"),
+    component!(Eos, "linear", Value::Eos(EosName::Linear),
+        "P = c^2 (rho - rho0) + background c^2 rho0", "Adami, Hu & Adams 2013"),
+    component!(Eos, "tait", Value::Eos(EosName::Tait),
+        "P = rho0 c^2/7 ((rho/rho0)^7 - 1) + background c^2 rho0", "Cole 1948; Monaghan 1994"),
+    component!(Integrator, "kdk-lagged", Value::Integrator(Integrator::KdkLagged),
+        "kick-drift-kick with rates at the half-step velocity and density; one rate evaluation per step; first order in the viscous and continuity terms (not velocity Verlet)",
+        "PySPH TransportVelocityStep; Adami et al. 2013"),
+    component!(Integrator, "symplectic-euler", Value::Integrator(Integrator::SymplecticEuler),
+        "semi-implicit Euler, first order", "Hairer, Lubich & Wanner 2006"),
+    component!(Integrator, "predictor-corrector", Value::Integrator(Integrator::PredictorCorrector),
+        "midpoint predictor-corrector, two rate evaluations per step, second order",
+        "Monaghan 1989; PySPH WCSPHStep"),
 ];
+
+/// The components of a family, in registry order.
+pub fn of(family: Family) -> impl Iterator<Item = &'static Component> {
+    COMPONENTS.iter().filter(move |c| c.family == family)
+}
 
 /// Names of a family, in registry order.
 pub fn names(family: Family) -> Vec<&'static str> {
+    of(family).map(|c| c.name).collect()
+}
+
+/// The registry name of a component value.
+pub fn name_of(value: Value) -> &'static str {
     COMPONENTS
         .iter()
-        .filter(|c| c.family == family)
-        .map(|c| c.name)
-        .collect()
+        .find(|c| c.value == value)
+        .map_or("?", |c| c.name)
 }
 
 /// Checks `name` against the family; an unknown name is answered with the allowed ones and
 /// the nearest match.
 pub fn lookup(family: Family, name: &str) -> Result<&'static Component, Error> {
-    COMPONENTS
-        .iter()
-        .find(|c| c.family == family && c.name == name)
-        .ok_or_else(|| {
-            let allowed = names(family);
-            Error::UnknownComponent {
-                family: family.key(),
-                name: name.to_string(),
-                suggestion: nearest(name, &allowed),
-                allowed: allowed.join(", "),
-            }
-        })
+    of(family).find(|c| c.name == name).ok_or_else(|| {
+        let allowed = names(family);
+        Error::UnknownComponent {
+            family: family.key(),
+            name: name.to_string(),
+            suggestion: nearest(name, &allowed),
+            allowed: allowed.join(", "),
+        }
+    })
 }
 
 /// The candidate closest to `name` by edit distance, if it is plausibly a misspelling.
@@ -215,14 +230,19 @@ fn levenshtein(a: &str, b: &str) -> usize {
 mod tests {
     use super::*;
 
-    /// The parser finds a kernel kind by `KernelKind::name`, so the two lists must agree.
+    /// Every name is unique within its family and maps back from its value.
     #[test]
-    fn every_registry_kernel_has_a_kind_of_that_name() {
-        let kinds: Vec<&str> = crate::variant::KernelKind::ALL
-            .iter()
-            .map(|k| k.name())
-            .collect();
-        assert_eq!(kinds, names(Family::Kernel));
+    fn names_and_values_are_one_to_one() {
+        for fam in Family::ALL {
+            let ns = names(fam);
+            let mut sorted = ns.clone();
+            sorted.sort_unstable();
+            sorted.dedup();
+            assert_eq!(sorted.len(), ns.len(), "{fam:?}");
+        }
+        for c in COMPONENTS {
+            assert_eq!(name_of(c.value), c.name);
+        }
     }
 
     #[test]

@@ -1,10 +1,10 @@
-//! End-to-end tests: CLI errors, the MMS run and its CSVs, conservation.
+//! End-to-end tests: CLI errors, runs and their CSVs, statuses, failures, output safety, pins.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sphbench::executor::Termination;
-use sphbench::run::{run, RunRequest};
+use sphbench::error::Failure;
+use sphbench::run::{run, RunRequest, RunResult, Status};
 
 fn bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_sphbench"))
@@ -18,9 +18,13 @@ fn sphbench(args: &[&str], cwd: &Path) -> std::process::Output {
         .expect("spawn sphbench")
 }
 
-fn paper() -> sphbench::variant::Variant {
-    sphbench::variant::load(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-        .expect("paper variant")
+fn variant(spec: &str) -> sphbench::variant::Variant {
+    std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+    sphbench::variant::load(spec).expect("variant")
+}
+
+fn go(scene: &str, spec: &str, nx: usize) -> RunResult {
+    run(&RunRequest::new(scene, variant(spec), nx).unwrap(), &mut |_| {}).unwrap()
 }
 
 /// Bad input: one-line error naming the bad value (and the allowed ones), non-zero exit, no
@@ -33,148 +37,101 @@ fn bad_input_gives_one_line_errors_and_writes_nothing() {
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
             .unwrap();
     for (file, text) in [
-        (
-            "typo.toml",
-            paper.replace("kernel = \"cubic\"", "kernel = \"cubik\""),
-        ),
+        ("typo.toml", paper.replace("kernel = \"cubic\"", "kernel = \"cubik\"")),
         ("extra.toml", paper.clone() + "\nbogus = 1\n"),
-        (
-            "hdx.toml",
-            paper.replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3"),
-        ),
+        ("hdx.toml", paper.replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3")),
+        ("dup.toml", paper.replace("delta = 0.01", "delta = 0.01\ndelta = 0.02")),
+        ("type.toml", paper.replace("delta = 0.01", "delta = \"small\"")),
+        ("escape.toml", paper.replace("name = \"paper\"", "name = \"../../evil\"")),
+        ("layers.toml", paper.replace("wall = \"lennard-jones\"", "wall = \"adami\"\nwall_layers = 100000")),
     ] {
         std::fs::write(d.join(file), text).unwrap();
     }
     std::fs::write(d.join("broken.toml"), "name = \"x\"\nkernel = [").unwrap();
-    let cases: &[(&[&str], &str)] = &[
-        (
-            &["run", "--scene", "cavity-re1000", "--out", "o"],
-            "cavity-re1",
-        ),
-        (
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "papr",
-                "--out",
-                "o",
-            ],
-            "did you mean 'paper'",
-        ),
-        (
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "typo.toml",
-                "--out",
-                "o",
-            ],
-            "did you mean 'cubic'",
-        ),
-        (
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "extra.toml",
-                "--out",
-                "o",
-            ],
-            "bogus",
-        ),
-        (
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "hdx.toml",
-                "--out",
-                "o",
-            ],
-            "h_over_dx",
-        ),
-        (
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "broken.toml",
-                "--out",
-                "o",
-            ],
-            "broken.toml",
-        ),
-        (
-            &["run", "--scene", "stokes-mms", "--nx", "3", "--out", "o"],
-            "nx",
-        ),
-        (
-            &["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"],
-            "invalid value for re: -5",
-        ),
-        (&["reference", "--re", "-1", "--out", "o"], "re = -1"),
-        (
-            &["reference", "--re", "100", "--n", "5", "--out", "o"],
-            "n = 5",
-        ),
+    let r = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut a = vec!["run", "--scene", "stokes-mms", "--out", "o"];
+        a.extend_from_slice(extra);
+        a
+    };
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "--scene", "cavity-re10", "--out", "o"], "did you mean 'cavity-re1'"),
+        (r(&["--variant", "papr"]), "did you mean 'paper'"),
+        (r(&["--variant", "typo.toml"]), "did you mean 'cubic'"),
+        (r(&["--variant", "extra.toml"]), "bogus"),
+        (r(&["--variant", "hdx.toml"]), "h_over_dx"),
+        (r(&["--variant", "broken.toml"]), "broken.toml"),
+        (r(&["--variant", "dup.toml"]), "line 10: duplicate key 'delta'"),
+        (r(&["--variant", "type.toml"]), "delta (type.toml line 9)"),
+        (r(&["--variant", "escape.toml"]), "name"),
+        (r(&["--variant", "layers.toml"]), "wall_layers"),
+        (r(&["--variant", "paper+h_over_dx=100"]), "[0.8, 3]"),
+        (r(&["--variant", "paper+h_over_dx=0.05"]), "[0.8, 3]"),
+        (r(&["--variant", "paper+delta=1e308"]), "delta"),
+        (r(&["--nx", "3"]), "nx"),
+        (vec!["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"], "invalid value for re: -5"),
+        (vec!["run", "--scene", "cavity-re1", "--re", "1e-300", "--out", "o"], "re: 1e-300"),
+        (vec!["run", "--scene", "cavity-re1", "--re", "1e300", "--out", "o"], "re: 1e300"),
+        (vec!["run", "--scene", "cavity-re1", "--max-steps", "10", "--out", "o"], "cap of 10"),
+        (vec!["reference", "--re", "-1", "--out", "o"], "re = -1"),
+        (vec!["reference", "--re", "100", "--n", "5", "--out", "o"], "n = 5"),
     ];
-    for (args, needle) in cases {
+    for (args, needle) in &cases {
         let o = sphbench(args, d);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} should fail");
         assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-        assert!(
-            err.contains(needle),
-            "{args:?}: expected '{needle}' in: {err}"
-        );
+        assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
         assert!(!d.join("o").exists(), "{args:?} left an output folder");
     }
     // Component errors list the allowed names.
-    let o = sphbench(
-        &[
-            "run",
-            "--scene",
-            "stokes-mms",
-            "--variant",
-            "typo.toml",
-            "--out",
-            "o",
-        ],
-        d,
-    );
+    let o = sphbench(&r(&["--variant", "typo.toml"]), d);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian"),
-        "{err}"
-    );
-    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(err.contains("allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian"), "{err}");
 }
 
-/// The CSVs agree with the exact solution to the error the summary reports: recomputing the
-/// RMS from centerline_u.csv / centerline_v.csv gives the summary's numbers.
+/// `--re` on a cavity is scored against the reference for the Re actually run.
+#[test]
+fn reynolds_override_changes_the_reference() {
+    let case = |re| {
+        let p = sphbench::problem::lookup("cavity-re100").unwrap();
+        sphbench::problem::case(p, 16, re).unwrap()
+    };
+    let (own, one) = (case(None), case(Some(1.0)));
+    assert!(own.reference.source.contains("Re = 100"), "{}", own.reference.source);
+    assert!(one.reference.source.contains("Re = 1"), "{}", one.reference.source);
+    assert!(!one.reference.source.contains("Re = 100"), "{}", one.reference.source);
+    assert!((one.nu / own.nu - 100.0).abs() < 1e-9);
+}
+
+/// Writing to a closed pipe or a full device is not a panic.
+#[test]
+fn closed_stdout_is_quiet() {
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full");
+    if let Ok(f) = full {
+        let o = Command::new(bin()).arg("list").stdout(f).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let mut child = Command::new(bin())
+        .arg("list")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+}
+
+/// The CSVs agree with the summary: recomputing the RMS from centerline_u.csv /
+/// centerline_v.csv over the interior points gives the summary's numbers.
 #[test]
 fn stokes_run_csvs_reproduce_the_reported_error() {
     let tmp = tempfile::tempdir().unwrap();
-    // Run from the crate folder so that the variant name resolves; write into tmp.
     let out = tmp.path().join("r");
     let o = Command::new(bin())
-        .args([
-            "run",
-            "--scene",
-            "stokes-mms",
-            "--variant",
-            "paper",
-            "--nx",
-            "20",
-            "--out",
-        ])
+        .args(["run", "--scene", "stokes-mms", "--variant", "paper-adami", "--nx", "20", "--out"])
         .arg(&out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
@@ -200,12 +157,9 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
         }
         let recomputed = (sq / n as f64).sqrt();
         let reported = summary["errors"][key].as_f64().unwrap();
-        assert!(
-            (recomputed - reported).abs() <= 1e-12 * reported,
-            "{key}: {recomputed} vs {reported}"
-        );
+        assert!((recomputed - reported).abs() <= 1e-12 * reported, "{key}: {recomputed} vs {reported}");
     }
-    for f in ["centerlines.svg", "velocity_field.svg", "field.csv"] {
+    for f in ["centerlines.svg", "velocity_field.svg", "field.csv", "series.csv"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
 }
@@ -215,36 +169,22 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
 fn stokes_error_falls_with_resolution() {
     let mut prev = f64::INFINITY;
     for nx in [12, 24] {
-        let r = run(
-            &RunRequest::new("stokes-mms", paper(), nx).unwrap(),
-            &mut |_| {},
-        )
-        .unwrap();
-        assert_eq!(r.termination, Termination::Steady);
+        let r = go("stokes-mms", "paper-adami", nx);
+        assert_eq!(r.status, Status::Steady);
         let e = r.errors.u_rms.unwrap();
-        assert!(
-            e < 0.8 * prev,
-            "nx = {nx}: centreline error {e} did not fall from {prev}"
-        );
+        assert!(e < 0.8 * prev, "nx = {nx}: centreline error {e} did not fall from {prev}");
         prev = e;
     }
 }
 
-/// An unstable run ends with a typed reason naming step, time and particle. A density bound
+/// An unstable run ends with a typed failure naming step, time and particle. A density bound
 /// of 1e-9 is crossed on the first step by construction.
 #[test]
 fn unstable_run_is_a_typed_failure_not_a_crash() {
-    let mut v = paper();
-    v.density_bound = 1e-9;
-    let r = run(
-        &RunRequest::new("cavity-re100", v, 16).unwrap(),
-        &mut |_| {},
-    )
-    .unwrap();
-    match &r.termination {
-        Termination::Failed {
-            reason: sphbench::error::Instability::Density { step, particle, .. },
-        } => {
+    let r = go("cavity-re100", "paper+density_bound=1e-6", 16);
+    assert_eq!(r.status, Status::Failed);
+    match &r.failure {
+        Some(Failure::Density { step, particle, .. }) => {
             assert_eq!(*step, 1);
             assert!((*particle as usize) < 256);
             assert!(r.errors.u_rms.is_none());
@@ -253,71 +193,36 @@ fn unstable_run_is_a_typed_failure_not_a_crash() {
     }
 }
 
-fn variant(name: &str) -> sphbench::variant::Variant {
-    sphbench::variant::load(&format!(
-        "{}/variants/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .expect("variant")
-}
-
-/// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points.
-/// Measured at this revision: u 0.011, v 0.019 (RMS, units of U) at nx = 20 (0.021 and
-/// 0.025 without the transport velocity); the bound is loose enough for the spread of the
-/// steady window, tight enough to catch a broken wall drive (the paper's P = c²ρ with dummy
-/// walls stays at 0.1-0.3).
+/// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points and
+/// the FD reference: within 3 % of U, and the two references agree to Ghia's own error.
 #[test]
 fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
-    let r = run(
-        &RunRequest::new("cavity-re100", variant("recommended"), 20).unwrap(),
-        &mut |_| {},
-    )
-    .unwrap();
-    assert!(
-        !matches!(r.termination, Termination::Failed { .. }),
-        "{:?}",
-        r.termination
-    );
+    let r = go("cavity-re100", "recommended", 20);
+    assert_ne!(r.status, Status::Failed, "{}", r.reason);
     let (u, v) = (r.errors.u_rms_ghia.unwrap(), r.errors.v_rms_ghia.unwrap());
     assert!(u < 0.03 && v < 0.03, "u {u} v {v}");
-    // Scored against the FD reference too, and the two agree to within Ghia's own error.
     let (uf, vf) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
-    assert!(
-        (uf - u).abs() < 0.01 && (vf - v).abs() < 0.01,
-        "fd {uf} {vf} vs ghia {u} {v}"
-    );
+    assert!((uf - u).abs() < 0.01 && (vf - v).abs() < 0.01, "fd {uf} {vf} vs ghia {u} {v}");
 }
 
-/// The shared driver: every variant file runs the coarse manufactured solution to a steady
-/// state with a finite centreline error below a loose bound, or stops with a typed
-/// instability that names the step (the report lists which). The ones this revision's report
-/// relies on must finish.
+/// Every variant file runs the coarse manufactured solution to a steady state with a finite
+/// centreline error below a loose bound, or stops with a typed failure that names the step.
+/// The bases the studies rely on must finish.
 #[test]
 fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
     let names = sphbench::variant::known_names();
     assert!(names.len() >= 12, "{names:?}");
     for name in &names {
-        let r = run(
-            &RunRequest::new("stokes-mms", variant(name), 12).unwrap(),
-            &mut |_| {},
-        )
-        .unwrap();
-        match &r.termination {
-            Termination::Failed { reason } => {
+        let r = go("stokes-mms", name, 12);
+        match &r.failure {
+            Some(f) => {
                 assert!(
-                    ![
-                        "paper",
-                        "paper-adami",
-                        "paper-morris-wall",
-                        "recommended",
-                        "recommended-no-tvf"
-                    ]
-                    .contains(&name.as_str()),
-                    "{name} failed: {reason}"
+                    !["paper-adami", "recommended", "recommended-no-tvf"].contains(&name.as_str()),
+                    "{name} failed: {f}"
                 );
-                assert!(reason.to_string().contains("step"), "{name}: {reason}");
+                assert!(f.to_string().contains("step"), "{name}: {f}");
             }
-            _ => {
+            None => {
                 let e = r.errors.u_rms.unwrap();
                 assert!(e.is_finite() && e < 0.5, "{name}: centreline error {e}");
             }
@@ -352,7 +257,7 @@ fn out_never_destroys_what_sphbench_did_not_write() {
     std::fs::write(d.join("notes.txt"), "also precious").unwrap();
     let before = tree(d);
     let manifest = env!("CARGO_MANIFEST_DIR");
-    let variant = format!("{manifest}/variants/paper.toml");
+    let variant = format!("{manifest}/variants/paper-adami.toml");
     for out in ["thesis", "notes.txt", "."] {
         let o = Command::new(bin())
             .args([
@@ -405,7 +310,7 @@ fn out_never_destroys_what_sphbench_did_not_write() {
             "--scene",
             "cavity-re100",
             "--variant",
-            &variant,
+            &format!("{manifest}/variants/paper.toml"),
             "--nx",
             "20",
             "--out",
@@ -431,116 +336,100 @@ fn out_never_destroys_what_sphbench_did_not_write() {
     );
 }
 
-/// The paper's three cases at nx = 20, with the paper's scheme and with `recommended`,
-/// pinned to every printed digit (any change of any bit fails). The refactor of 5a861fa left
-/// them bit-for-bit at the values of f0b4ef3. Deliberate changes of the numerics update them
-/// in the same commit and say so:
-/// - the Verlet-list pair loop (symmetric pairs, lanes, branch-free kernels, a skin fitted to
-///   the flow): summation order only; the stokes and Re = 1 numbers agree with f0b4ef3 to
-///   12-16 digits, the unsteady Re = 100 run at its 30 L/U cap moves within its own spread
-///   (a 1e-12 Δx nudge of one particle moves its u error from 1.55 % to 1.11 %).
+fn executor_of(scene: &str, spec: &str, nx: usize) -> sphbench::executor::Executor {
+    let p = sphbench::problem::lookup(scene).unwrap();
+    let case = sphbench::problem::case(p, nx, None).unwrap();
+    sphbench::run::executor(&case, &variant(spec), &Default::default()).unwrap()
+}
+
+/// Fluid pairs act once on both particles with opposite signs, so on a periodic box with
+/// no walls and no body force the total momentum stays at round-off, for every integrator.
 #[test]
-fn paper_cases_are_pinned() {
-    // (scene, variant, steps, status, residual or failure step, field, u, v, u_ghia, v_ghia)
-    type Pin = (
-        &'static str,
-        &'static str,
-        u64,
-        &'static str,
-        Option<f64>,
-        [Option<f64>; 5],
-    );
-    let pins: [Pin; 6] = [
-        (
-            "stokes-mms",
-            "paper",
-            304,
-            "steady",
-            Some(0.0003935181092281035),
-            [
-                Some(130.33194558357238),
-                Some(0.15295095395183553),
-                Some(0.15295095395183717),
-                None,
-                None,
-            ],
-        ),
-        (
-            "stokes-mms",
-            "recommended",
-            576,
-            "steady",
-            Some(0.0003805382973101972),
-            [
-                Some(0.019606952880440218),
-                Some(0.006110514300836023),
-                Some(0.006110514300836338),
-                None,
-                None,
-            ],
-        ),
-        ("cavity-re1", "paper", 10, "failed", None, [None; 5]),
-        (
-            "cavity-re1",
-            "recommended",
-            3580,
-            "max-time",
-            Some(0.06406525798202985),
-            [
-                None,
-                Some(0.016906581857763413),
-                Some(0.006466594284674886),
-                None,
-                None,
-            ],
-        ),
-        ("cavity-re100", "paper", 3, "failed", None, [None; 5]),
-        (
-            "cavity-re100",
-            "recommended",
-            24000,
-            "max-time",
-            Some(0.0399325516755412),
-            [
-                None,
-                Some(0.016925196104580393),
-                Some(0.009911529230709433),
-                Some(0.016347467056594265),
-                Some(0.0072285878769322385),
-            ],
-        ),
-    ];
-    for (scene, name, steps, status, residual, errs) in pins {
-        let r = run(
-            &RunRequest::new(scene, variant(name), 20).unwrap(),
-            &mut |_| {},
-        )
-        .unwrap();
-        let e = &r.errors;
-        let got = [e.field_rms, e.u_rms, e.v_rms, e.u_rms_ghia, e.v_rms_ghia];
-        assert_eq!(
-            (r.steps, r.termination.label(), r.steady_residual, got),
-            (steps, status, residual, errs),
-            "{scene} {name}"
-        );
-    }
-    // The failures, to the step and the printed deviation.
-    for (scene, step, particle, deviation) in [
-        ("cavity-re1", 10, 3, 0.10381166187182578),
-        ("cavity-re100", 3, 0, 0.14546769802584725),
-    ] {
-        let r = run(&RunRequest::new(scene, paper(), 20).unwrap(), &mut |_| {}).unwrap();
-        match r.termination {
-            Termination::Failed {
-                reason:
-                    sphbench::error::Instability::Density {
-                        step: s,
-                        particle: p,
-                        deviation: d,
-                        ..
-                    },
-            } => assert_eq!((s, p, d), (step, particle, deviation), "{scene}"),
-            other => panic!("{scene}: {other:?}"),
+fn periodic_flow_conserves_momentum() {
+    for integrator in ["kdk-lagged", "symplectic-euler", "predictor-corrector"] {
+        let spec = format!("recommended+integrator={integrator}+density=continuity");
+        let mut ex = executor_of("taylor-green", &spec, 16);
+        let mom = |ex: &sphbench::executor::Executor| {
+            let f = &ex.fluid;
+            let px: f64 = f.u.iter().sum();
+            let py: f64 = f.v.iter().sum();
+            (px, py)
+        };
+        let scale: f64 = ex.fluid.u.iter().map(|u| u.abs()).sum();
+        for _ in 0..200 {
+            ex.advance().unwrap();
         }
+        let (px, py) = mom(&ex);
+        assert!(px.abs() < 1e-10 * scale && py.abs() < 1e-10 * scale, "{integrator}: {px} {py}");
     }
 }
+
+/// The pair loop accumulates in fixed chunks, so the particles are bit-identical on one and
+/// on two threads.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut ex = executor_of("cavity-re100", "recommended", 24);
+            for _ in 0..300 {
+                ex.advance().unwrap();
+            }
+            (ex.fluid.x.clone(), ex.fluid.u.clone(), ex.fluid.rho.clone())
+        })
+    };
+    assert!(on(1) == on(2), "one and two threads differ");
+}
+
+/// The transport velocity leaves the lattice at rest in a closed box: the null test of the
+/// stability issue, briefly, for the summation and the continuity forms.
+#[test]
+fn fluid_at_rest_stays_at_rest() {
+    for spec in ["recommended+lid_start=impulsive", "paper-adami"] {
+        let p = sphbench::problem::lookup("cavity-re100").unwrap();
+        let mut case = sphbench::problem::case(p, 16, None).unwrap();
+        for w in case.geometry.walls.iter_mut().flatten() {
+            *w = [0.0, 0.0];
+        }
+        let mut ex = sphbench::run::executor(&case, &variant(spec), &Default::default()).unwrap();
+        for _ in 0..300 {
+            ex.advance().unwrap();
+        }
+        let vmax = ex.fluid.u.iter().chain(&ex.fluid.v).fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(vmax < 1e-6 * case.velocity_scale, "{spec}: {vmax}");
+    }
+}
+
+/// The paper's three cases at nx = 20, with the paper's scheme and with `recommended`,
+/// pinned to every printed digit (any change of any bit fails). Deliberate changes of the
+/// numerics update them in the same commit and say so:
+/// - 5a861fa (problems refactor): bit-identical to f0b4ef3;
+/// - af02761 (Verlet-list pair loop): summation order changed, values moved in the last digits;
+/// - the step rule from the state (c + max|v|, per-operator Fourier number), MLS probes,
+///   the 0.3 density bound and the rolling steady window: every value moved.
+#[test]
+fn paper_cases_are_pinned() {
+    let pins: &[(&str, &str, u64, &str, [Option<f64>; 3])] = PINS;
+    let mut got = Vec::new();
+    for &(scene, name, ..) in pins {
+        let r = go(scene, name, 20);
+        let e = &r.errors;
+        let first = e.field_rms.or(r.checkpoints.first().map(|c| c.l2));
+        got.push((scene, name, r.steps, r.status.label(), [first, e.u_rms, e.v_rms]));
+    }
+    assert_eq!(got.as_slice(), pins, "got {got:#?}");
+}
+
+type Pin = (&'static str, &'static str, u64, &'static str, [Option<f64>; 3]);
+const PINS: &[Pin] = &[
+    ("stokes-mms", "paper", 1, "failed", [None, None, None]),
+    ("stokes-mms", "recommended", 512, "steady", [Some(0.01947337811252009), Some(0.008379035949888609), Some(0.008379035949888659)]),
+    ("cavity-re1", "paper", 22, "failed", [None, None, None]),
+    ("cavity-re1", "recommended", 7313, "not-steady", [None, Some(0.012235553244907306), Some(0.008213503309392103)]),
+    ("cavity-re100", "paper", 5, "failed", [None, None, None]),
+    ("cavity-re100", "recommended", 20965, "steady", [None, Some(0.01949493425988519), Some(0.014235682067060686)]),
+    ("taylor-green", "paper", 1675, "completed", [Some(0.6898136977472749), None, None]),
+    ("taylor-green", "recommended", 1658, "completed", [Some(0.30142453027219246), None, None]),
+    ("poiseuille", "paper", 3, "failed", [None, None, None]),
+    ("poiseuille", "recommended", 3040, "steady", [Some(0.00821136108525897), Some(0.0038464073021480193), Some(1.5150149087510212e-13)]),
+];

@@ -7,7 +7,7 @@
 //! read at the same points), else the 129 nodes of the FD reference.
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Lines, Problem, Reference, SteadyRule};
+use super::{BodyForce, Case, Energy, Lines, Problem, Reference, SteadyRule, Termination};
 use crate::error::Result;
 use crate::reference::fd_cavity;
 use crate::reference::ghia::{self, RefPoint};
@@ -27,33 +27,52 @@ impl Cavity {
         name: "cavity-re100",
         re: 100.0,
     };
+    pub const RE400: Cavity = Cavity {
+        name: "cavity-re400",
+        re: 400.0,
+    };
+    pub const RE1000: Cavity = Cavity {
+        name: "cavity-re1000",
+        re: 1000.0,
+    };
 }
 
-/// When the flow is steady. Stokes-like (Re ≤ 10): transients decay on L²/ν (by 0.15 L²/ν
-/// in the FD limit); SPH probe means fluctuate by about 1 % between windows, hence the
-/// tolerance. Convective: the primary vortex settles over tens of L/U; SPH probe means keep
-/// fluctuating by 3-7 % between 2 L/U windows at nx = 20 (measured), so the window is 5 L/U
-/// and the tolerance 2 %.
+/// When the flow is steady: the window means of the probe velocities change by less than
+/// `STEADY_TOL` U (RMS over the scored points) from one window to the next. Stokes-like
+/// flows (Re ≤ 10) settle on L²/ν, with windows of 0.1 L²/ν (many acoustic periods, and
+/// long enough to average the particle-disorder noise near the lid corners); convective ones over tens of
+/// L/U, with windows of 2 L/U and a cap growing with Re. Returns the rule and the lid ramp.
 fn steady_rule(re: f64, length: f64, lid: f64, nu: f64) -> (SteadyRule, f64) {
     if re <= 10.0 {
         let td = length * length / nu;
         let rule = SteadyRule {
-            window: 0.05 * td,
-            tol: 1e-2,
-            t_max: 1.0 * td,
+            window: 0.1 * td,
+            // The slowest Stokes mode of the box decays as e^{-~50 t ν/L²}: 1e-4 by 0.2 L²/ν.
+            t_min: 0.5 * td,
+            tol: STEADY_TOL,
+            t_max: 2.0 * td,
         };
         // One acoustic crossing L/c at c = 10U.
         (rule, 0.1 * length / lid)
     } else {
         let tc = length / lid;
         let rule = SteadyRule {
-            window: 5.0 * tc,
-            tol: 2e-2,
-            t_max: 30.0 * tc,
+            window: 2.0 * tc,
+            // The primary vortex settles over 10-20 L/U at Re = 100 (FD transient) and longer
+            // as Re grows.
+            t_min: (20.0 + 0.03 * re) * tc,
+            tol: STEADY_TOL,
+            t_max: (30.0 + 0.07 * re) * tc,
         };
         (rule, 1.0 * tc)
     }
 }
+
+/// The steady tolerance, in units of U: the reports quote errors to 0.1 % of U, so a window
+/// mean that still moves by more than that is not an answer at the printed accuracy. 2e-4
+/// was tried first: at nx = 20-40 the window means of a statistically steady SPH flow wander
+/// by 0.5-1.6e-2 U at Re = 1 and 100 (particle-disorder noise, measured), so no run was steady.
+pub const STEADY_TOL: f64 = 1e-3;
 
 /// Reference values at the points of `at`, keeping their norm flags.
 fn at_points(at: &[RefPoint], f: impl Fn(f64) -> f64) -> Vec<RefPoint> {
@@ -91,7 +110,7 @@ fn reference(re: f64) -> Result<Reference> {
         label: "FD reference".into(),
         lines,
         secondary,
-        field: None,
+        exact: None,
     })
 }
 
@@ -141,8 +160,11 @@ impl Problem for Cavity {
             body_force: BodyForce::None,
             force_max: 0.0,
             wall_ramp,
-            steady,
+            termination: Termination::Steady(steady),
             reference: reference(re)?,
+            initial_velocity: None,
+            initial_pressure: None,
+            energy: Energy::Driven,
         })
     }
 }

@@ -26,6 +26,19 @@ pub struct BoxGeometry {
 }
 
 impl BoxGeometry {
+    /// A channel of `nx` particles across (along y) between a wall at y = 0 and one at
+    /// y = nx·Δx moving at `top`, periodic along x over max(nx/2, 12) particles (at least
+    /// the widest neighbourhood a variant may ask for: 3h at h = 3Δx, plus the skin).
+    pub fn channel(nx: usize, dx: f64, top: [f64; 2]) -> Self {
+        Self {
+            nx: (nx / 2).max(12),
+            ny: nx,
+            dx,
+            walls: [Some([0.0, 0.0]), None, Some(top), None],
+            periodic: [true, false],
+        }
+    }
+
     /// Upper corner of the fluid region (the lower one is the origin).
     pub fn hi(&self) -> [f64; 2] {
         [self.nx as f64 * self.dx, self.ny as f64 * self.dx]
@@ -73,13 +86,15 @@ impl BoxGeometry {
         }
     }
 
-    /// The paper's wall: one row of particles on each wall line at spacing Δx/2, walked
-    /// round the box side by side (Liu & Liu 2003 `virt_part`). A corner particle, on two
-    /// wall lines, stays at rest; the others move with their side.
-    pub fn wall_row(&self) -> Vec<([f64; 2], [f64; 2])> {
-        let s = 0.5 * self.dx;
+    /// The paper's wall: one row of particles on each wall line at spacing `spacing`·Δx
+    /// (Δx/2 in Liu & Liu 2003 `virt_part`; 1/spacing must be an integer), walked round the
+    /// box side by side. A corner particle, on two wall lines, stays at rest; the others move
+    /// with their side.
+    pub fn wall_row(&self, spacing: f64) -> Vec<([f64; 2], [f64; 2])> {
+        let per_dx = (1.0 / spacing).round() as usize;
+        let s = self.dx / per_dx as f64;
         let [lx, ly] = self.hi();
-        let per_side = 2 * self.nx.max(self.ny);
+        let per_side = per_dx * self.nx.max(self.ny);
         let mut out = Vec::new();
         for k in 0..per_side {
             let t = k as f64 * s;
@@ -151,8 +166,20 @@ impl BoxGeometry {
         pressure_of_rho0: f64,
         continuity_prescribed: bool,
     ) -> Walls {
+        self.walls_with_mass(layout, rho0, 1.0, pressure_of_rho0, continuity_prescribed)
+    }
+
+    /// The same with the particle mass `mass`·ρ₀Δx².
+    pub fn walls_with_mass(
+        &self,
+        layout: Vec<([f64; 2], [f64; 2])>,
+        rho0: f64,
+        mass: f64,
+        pressure_of_rho0: f64,
+        continuity_prescribed: bool,
+    ) -> Walls {
         let mut w = Walls {
-            mass: rho0 * self.dx * self.dx,
+            mass: mass * rho0 * self.dx * self.dx,
             ..Default::default()
         };
         for ([x, y], [u, v]) in layout {
@@ -192,7 +219,7 @@ mod tests {
 
     #[test]
     fn paper_row_has_320_particles_and_a_lid_of_79() {
-        let row = cavity(40).wall_row();
+        let row = cavity(40).wall_row(0.5);
         assert_eq!(row.len(), 320);
         assert_eq!(row.iter().filter(|(_, v)| v[0] > 0.0).count(), 79);
     }

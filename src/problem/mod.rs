@@ -7,7 +7,9 @@
 
 mod cavity;
 pub mod geometry;
+mod poiseuille;
 mod stokes_mms;
+mod taylor_green;
 
 use std::sync::Arc;
 
@@ -20,6 +22,12 @@ pub static PROBLEMS: &[&dyn Problem] = &[
     &stokes_mms::StokesMms,
     &cavity::Cavity::RE1,
     &cavity::Cavity::RE100,
+    &cavity::Cavity::RE400,
+    &cavity::Cavity::RE1000,
+    &taylor_green::TaylorGreen::RE100,
+    &taylor_green::TaylorGreen::RE1000,
+    &poiseuille::Poiseuille::MORRIS,
+    &poiseuille::Poiseuille::RE1,
 ];
 
 /// A case family with its physical parameters; `case` fixes the resolution.
@@ -92,6 +100,8 @@ pub fn case(problem: &dyn Problem, nx: usize, reynolds: Option<f64>) -> Result<C
 #[derive(Clone)]
 pub enum BodyForce {
     None,
+    /// The same acceleration everywhere (it also enters the Adami wall pressure, eq. 27).
+    Uniform([f64; 2]),
     Field(Arc<dyn Fn(f64, f64) -> [f64; 2] + Send + Sync>),
 }
 
@@ -100,24 +110,72 @@ impl BodyForce {
     pub fn at(&self, x: f64, y: f64) -> Option<[f64; 2]> {
         match self {
             BodyForce::None => None,
+            BodyForce::Uniform(g) => Some(*g),
             BodyForce::Field(f) => Some(f(x, y)),
+        }
+    }
+
+    /// The uniform part, for the Adami wall pressure.
+    pub fn uniform(&self) -> [f64; 2] {
+        match self {
+            BodyForce::Uniform(g) => *g,
+            _ => [0.0, 0.0],
         }
     }
 }
 
-/// When a steady run counts as steady: the relative change r = ‖s̄ₖ − s̄ₖ₋₁‖ / ‖s̄ₖ‖ between
-/// the means s̄ₖ of the probe velocities over consecutive windows of length `window` (10
-/// snapshots each) falls below `tol`, once the walls are up to speed; `t_max` caps the run.
-/// Times in seconds.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+/// When a steady run counts as steady: the change of the window means of the probe
+/// velocities between consecutive windows of length `window`, RMS over the scored probes
+/// and in units of the velocity scale, falls below `tol`, once the walls are up to speed;
+/// `t_max` caps the run (then it is not steady). Times in seconds.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SteadyRule {
     pub window: f64,
+    /// No steady verdict before this time (seconds): the transient must be over first, not
+    /// merely hidden in the sampling noise.
+    pub t_min: f64,
     pub tol: f64,
     pub t_max: f64,
 }
 
+/// How a run of the case ends.
+#[derive(Clone, Debug, serde::Serialize)]
+pub enum Termination {
+    /// At a steady state (or at the cap).
+    Steady(SteadyRule),
+    /// Scored at each of these times (seconds), then, if given, run on to a steady state.
+    Checkpoints {
+        times: Vec<f64>,
+        then: Option<SteadyRule>,
+    },
+}
+
 /// An exact velocity field (physical units) at a point.
 pub type ExactField = Arc<dyn Fn(f64, f64) -> [f64; 2] + Send + Sync>;
+
+/// An exact velocity field in space and time (physical units), and the scale its errors are
+/// divided by at time t (max |v_exact(t)|, or the case's velocity scale).
+#[derive(Clone)]
+pub struct Exact {
+    pub velocity: Arc<dyn Fn(f64, f64, f64) -> [f64; 2] + Send + Sync>,
+    pub scale: Arc<dyn Fn(f64) -> f64 + Send + Sync>,
+    /// What `scale` is, for summary.json.
+    pub scale_name: &'static str,
+    /// The exact decay rate of the kinetic energy (1/s), where there is one.
+    pub energy_decay_rate: Option<f64>,
+}
+
+/// What the kinetic energy should do (for the energy-growth soft failure).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Energy {
+    /// Driven by walls or a force: no expectation.
+    Driven,
+    /// Decays (Taylor–Green): growth is a failure.
+    Decays,
+    /// At rest: any growth is a failure.
+    AtRest,
+}
 
 /// Reference values on the two centrelines (u on x = ½L by y, v on y = ½L by x), in units
 /// of the velocity scale.
@@ -137,8 +195,9 @@ pub struct Reference {
     pub lines: Lines,
     /// Another reference at the same points (the FD solution beside Ghia's table).
     pub secondary: Option<Lines>,
-    /// The exact field, where one exists.
-    pub field: Option<ExactField>,
+    /// The exact field, where one exists. For a transient case the line values are taken
+    /// from it at the scored time.
+    pub exact: Option<Exact>,
 }
 
 /// One problem at one resolution: everything a run needs besides the variant.
@@ -165,8 +224,23 @@ pub struct Case {
     /// impulsive start sends Δρ/ρ ≈ U/c into the corners; the steady state does not depend
     /// on the ramp, and the steady rule waits for its end.
     pub wall_ramp: f64,
-    pub steady: SteadyRule,
+    pub termination: Termination,
     pub reference: Reference,
+    /// Initial velocity (physical units); at rest when `None`.
+    pub initial_velocity: Option<ExactField>,
+    /// Initial pressure, where the flow needs one from the start.
+    pub initial_pressure: Option<InitialPressure>,
+    pub energy: Energy,
+}
+
+/// An initial pressure field p(x, y), and the lattice displacement ξ(x, y) that realises it
+/// under summation density: −∇·ξ = p/(ρ₀c²) = δρ/ρ₀ (to first order, for every EOS here),
+/// given for p/(ρ₀c²) = 1, so a run with sound speed c displaces by ξ/c² · (1/ρ₀)·ρ₀.
+#[derive(Clone)]
+pub struct InitialPressure {
+    pub pressure: Arc<dyn Fn(f64, f64) -> f64 + Send + Sync>,
+    /// ξ for p measured in ρ₀ units: the displacement is ξ(x, y)/c².
+    pub displacement: ExactField,
 }
 
 impl Case {

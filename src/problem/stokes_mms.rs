@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Lines, Problem, Reference, SteadyRule};
+use super::{BodyForce, Case, Energy, Exact, Lines, Problem, Reference, SteadyRule, Termination};
 use crate::error::Result;
 use crate::reference::analytic::{mms_laplacian, mms_max_speed, mms_velocity};
 use crate::reference::ghia::RefPoint;
@@ -74,7 +74,7 @@ impl Problem for StokesMms {
             let lap = mms_laplacian(x / length, y / length);
             [k * lap[0], k * lap[1]]
         };
-        let exact = move |x: f64, y: f64| {
+        let exact = move |x: f64, y: f64, _t: f64| {
             let e = mms_velocity(x / length, y / length);
             [amplitude * e[0], amplitude * e[1]]
         };
@@ -102,18 +102,27 @@ impl Problem for StokesMms {
             wall_ramp: 0.0,
             // Transients decay on L²/ν; a window of 0.02 L²/ν and tol 1e-3 stop once the
             // remaining drift is far below the discretisation error.
-            steady: SteadyRule {
+            termination: Termination::Steady(SteadyRule {
                 window: 0.02 * td,
+                t_min: 0.1 * td,
                 tol: 1e-3,
                 t_max: 2.0 * td,
-            },
+            }),
             reference: Reference {
                 source: "exact manufactured solution".into(),
                 label: "exact".into(),
                 lines: lines(),
                 secondary: None,
-                field: Some(Arc::new(exact)),
+                exact: Some(Exact {
+                    velocity: Arc::new(exact),
+                    scale: Arc::new(move |_| umax),
+                    scale_name: "max |u| of the manufactured solution",
+                    energy_decay_rate: None,
+                }),
             },
+            initial_velocity: None,
+            initial_pressure: None,
+            energy: Energy::Driven,
         })
     }
 }

@@ -1,6 +1,5 @@
 //! Rendering: CSV, JSON, markdown and SVG made from results and tables, never physics.
 
-pub mod markdown;
 pub mod reference_md;
 pub mod run_output;
 pub mod svg;

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
-use crate::reference::fd_cavity::cache::write_cache_from;
+use crate::reference::fd_cavity::CachedReference;
 use crate::reference::ghia;
 use crate::study::reference::{compare_with_ghia, ReferenceCase};
 
@@ -78,12 +78,12 @@ fn grid_table(out: &mut String, cases: &[ReferenceCase]) {
     }
 }
 
-/// Runs nothing itself: renders the cases and writes the report and the caches of Re = 1, 100.
+/// Runs nothing itself: renders the cases and the list of caches into reference.md.
 pub fn write(
     dir: &Path,
     cases: &[ReferenceCase],
+    caches: &[CachedReference],
     command: &str,
-    revision: &str,
     env: &str,
 ) -> Result<()> {
     let mut out = String::new();
@@ -161,12 +161,11 @@ The estimated error of the finest grid is max |q₂₅₆ − q_R|, q_R the Rich
         let _ = write!(out, "\n## Stokes limit (Re = 0)\n\nOn n = 256 the primary vortex centre is at (x, y) = ({x:.4}, {y:.4}) with ψ_min = {psi:.6}.\n");
     }
     out.push_str("\n## Caches\n\n");
-    for c in cases.iter().filter(|c| c.re == 1.0 || c.re == 100.0) {
-        let cache = write_cache_from(&c.study, revision)?;
+    for cache in caches {
         let _ = writeln!(
             out,
             "- `reference_data/fd_cavity_re{}.csv`: {}",
-            c.re,
+            cache.re,
             cache.describe()
         );
     }

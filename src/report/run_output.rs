@@ -43,46 +43,76 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
     let summary =
         serde_json::to_string_pretty(res).map_err(|e| std::io::Error::other(e.to_string()))?;
     std::fs::write(p.join("summary.json"), summary + "\n")?;
-    std::fs::write(p.join("field.csv"), field_csv(&res.field))?;
-    if !res.u_line.is_empty() {
-        std::fs::write(
-            p.join("centerline_u.csv"),
-            profile_csv(&res.u_line, "y", "u"),
-        )?;
-        std::fs::write(
-            p.join("centerline_v.csv"),
-            profile_csv(&res.v_line, "x", "v"),
-        )?;
+    std::fs::write(p.join("field.csv"), field_csv(&res.fields))?;
+    std::fs::write(p.join("series.csv"), series_csv(&res.series))?;
+    let pr = &res.profiles;
+    if !pr.u_line.is_empty() {
+        std::fs::write(p.join("centerline_u.csv"), profile_csv(&pr.u_line, "y", "u"))?;
+        std::fs::write(p.join("centerline_v.csv"), profile_csv(&pr.v_line, "x", "v"))?;
         let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
         let ax = Axes::linear;
+        let with_dense = |rows: &[ProfileRow], dense: &[(f64, f64)]| {
+            let mut s = profile_series(rows, "SPH at the scored points", &res.reference_label);
+            s.push(Series::new("SPH (129 points)", dense.to_vec(), Style::Line));
+            s
+        };
         svg::line_chart_pair(
             &p.join("centerlines.svg"),
             (
                 &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
-                &profile_series(&res.u_line, "SPH", &res.reference_label),
+                &with_dense(&pr.u_line, &pr.u_dense),
             ),
             (
                 &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
-                &profile_series(&res.v_line, "SPH", &res.reference_label),
+                &with_dense(&pr.v_line, &pr.v_dense),
             ),
         )?;
     }
-    if !res.field.is_empty() {
+    if let Some((t, rows)) = res.fields.last() {
+        let arrows: Vec<[f64; 4]> = rows.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
         svg::quiver(
             &p.join("velocity_field.svg"),
-            &format!("velocity vectors, {} nx = {}", res.scene, res.nx),
-            &res.field,
-            0.6 / res.nx as f64 * 2.0,
+            &format!("velocity vectors, {} nx = {}, t = {t:.3}", res.scene, res.nx),
+            &arrows,
+            1.2 / res.nx as f64,
         )?;
     }
     Ok(())
 }
 
-/// field.csv: final particle positions and velocities (non-dimensional).
-pub fn field_csv(field: &[[f64; 4]]) -> String {
-    let mut out = String::from("x,y,u,v\n");
-    for f in field {
-        let _ = writeln!(out, "{},{},{},{}", f[0], f[1], f[2], f[3]);
+/// field.csv: t (time unit), x/L, y/L, u/U, v/U and the exact u_ref, v_ref (empty without
+/// an exact field), the fluid particles at every scored time (transient cases) or at the end.
+pub fn field_csv(fields: &[(f64, Vec<[f64; 6]>)]) -> String {
+    let mut out = String::from("t,x,y,u,v,u_ref,v_ref\n");
+    let num = |x: f64| if x.is_finite() { x.to_string() } else { String::new() };
+    for (t, rows) in fields {
+        for r in rows {
+            let _ = writeln!(
+                out,
+                "{t},{},{},{},{},{},{}",
+                r[0],
+                r[1],
+                r[2],
+                r[3],
+                num(r[4]),
+                num(r[5])
+            );
+        }
+    }
+    out
+}
+
+/// series.csv: the diagnostics series (time unit as in summary.json's simulated time).
+pub fn series_csv(series: &[crate::driver::Sample]) -> String {
+    let mut out = String::from(
+        "t,step,kinetic_energy,min_pair_over_dx,mean_nn_over_dx,close_fraction,kernel_sum_dev,density_dev,density_spread\n",
+    );
+    for s in series {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{}",
+            s.t, s.step, s.ke, s.min_pair, s.mean_nn, s.close, s.kernel_sum, s.density_dev, s.density_spread
+        );
     }
     out
 }

@@ -1,7 +1,7 @@
 //! Equations of state (PHYSICS.md §5). Evaluated once per particle, not per pair, so a data
 //! enum costs nothing measurable here.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 #[cfg(test)]
 mod tests {
@@ -23,7 +23,7 @@ mod tests {
 }
 
 /// P(ρ) with the sound speed c and reference density ρ₀.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Eos {
     /// Morris 1997, the paper's eq. (3): P = c² ρ (a built-in background c²ρ₀).
     Morris,

@@ -3,11 +3,14 @@
 //! pair loop evaluates: the per-particle factors m ν/ρ of the two particles summed into one
 //! pair coefficient, (μ_a + μ_b)/(ρ_a ρ_b) · m = m ν (1/ρ_a + 1/ρ_b).
 
+use crate::kernel::{Kernel, Scaled};
 use crate::simd::Real;
 
 /// One pair's contribution to dv_a/dt (the pair loop negates it for b).
 pub trait Viscosity: Copy + Send + Sync + 'static {
     const NAME: &'static str;
+    /// The force lies along r_ab (v_ab·r_ab r_ab) rather than along v_ab.
+    const PROJECTED: bool;
     /// `c` = m ν (1/ρ_a + 1/ρ_b); `v` = v_ab; `r` = r_ab; `fvis` = F r²/(r² + η²) and
     /// `d` = F/(r² + η²), with F = (1/r) dW/dr and η² = 0.01 h².
     fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, fvis: T, d: T) -> (T, T);
@@ -20,6 +23,7 @@ pub struct Morris;
 
 impl Viscosity for Morris {
     const NAME: &'static str = "morris";
+    const PROJECTED: bool = false;
     #[inline(always)]
     fn accel<T: Real>(c: T, vx: T, vy: T, _rx: T, _ry: T, fvis: T, _d: T) -> (T, T) {
         let k = c * fvis;
@@ -35,11 +39,65 @@ pub struct MonaghanLaminar;
 
 impl Viscosity for MonaghanLaminar {
     const NAME: &'static str = "monaghan";
+    const PROJECTED: bool = true;
     #[inline(always)]
     fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, _fvis: T, d: T) -> (T, T) {
         let k = T::splat(4.0) * c * (vx * rx + vy * ry) * d;
         (k * rx, k * ry)
     }
+}
+
+/// Λ = λ_max h²/ν: the fastest decay rate of an operator's lattice modes, on the square
+/// lattice at h/Δx, in units of ν/h².
+///
+/// Derivation. For a velocity mode v_b = v̂ e^{ik·x_b} on a lattice of spacing Δx (V_b = Δx²)
+/// both operators are linear in v, and with F_ab ≤ 0
+///   Morris:   dv_a/dt = −λ(k) v̂ e^{ik·x_a},  λ(k) = 2ν Σ_b V_b |F_ab| r²/(r² + η²) (1 − cos k·r_ab);
+///   Monaghan: dv_a/dt = −M(k) v̂ e^{ik·x_a},  M(k) = 8ν Σ_b V_b |F_ab| (r ⊗ r)/(r² + η²) (1 − cos k·r_ab),
+/// with the largest eigenvalue of M(k) as its rate. An explicit step of a decay at rate λ is
+/// stable for λΔt ≤ 2. Λ is the maximum over k of the Brillouin zone (a 33 × 33 grid of
+/// k ∈ [0, π/Δx]², the maximum sits at its corner or edges).
+///
+/// Measured with this function: Morris 5.67 and Monaghan 15.8 for the cubic at h = 1.3Δx, so
+/// Morris' Δt = 0.125h²/ν puts the Morris operator at λΔt = 0.71 and the Monaghan one at
+/// 1.97, at the stability edge; for the quintic at h = Δx, 3.81 and 10.4.
+pub fn lattice_rate<K: Kernel, V: Viscosity>(h_over_dx: f64) -> f64 {
+    let (dx, h) = (1.0, h_over_dx);
+    let k = Scaled::<K>::new(h);
+    let reach = (K::SUPPORT * h).ceil() as i32 + 1;
+    let eta2 = 0.01 * h * h;
+    let mut offsets = Vec::new();
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let r2 = (i * i + j * j) as f64 * dx * dx;
+            if (i, j) != (0, 0) && r2 < k.support2 {
+                offsets.push((i as f64 * dx, j as f64 * dx, r2, -k.f(r2.sqrt())));
+            }
+        }
+    }
+    let n = 33;
+    let mut best = 0.0f64;
+    for a in 0..n {
+        for b in 0..n {
+            let kx = std::f64::consts::PI * a as f64 / (n - 1) as f64;
+            let ky = std::f64::consts::PI * b as f64 / (n - 1) as f64;
+            let (mut s, mut mxx, mut mxy, mut myy) = (0.0, 0.0, 0.0, 0.0);
+            for &(x, y, r2, f) in &offsets {
+                let c = 1.0 - (kx * x + ky * y).cos();
+                s += 2.0 * f * r2 / (r2 + eta2) * c;
+                let g = 8.0 * f / (r2 + eta2) * c;
+                (mxx, mxy, myy) = (mxx + g * x * x, mxy + g * x * y, myy + g * y * y);
+            }
+            let rate = if V::PROJECTED {
+                // Largest eigenvalue of [[mxx, mxy], [mxy, myy]].
+                0.5 * (mxx + myy) + (0.25 * (mxx - myy).powi(2) + mxy * mxy).sqrt()
+            } else {
+                s
+            };
+            best = best.max(rate);
+        }
+    }
+    best * h * h
 }
 
 #[cfg(test)]
@@ -82,6 +140,20 @@ mod tests {
             }
         }
         [acc[0] / (2.0 * nu), acc[1] / (2.0 * nu)]
+    }
+
+    /// The rates this module's doc quotes, and Morris' step keeping the Morris operator well
+    /// inside the explicit limit λΔt ≤ 2 but not the projected one.
+    #[test]
+    fn lattice_rates_of_the_operators() {
+        let (m, p) = (
+            lattice_rate::<CubicSpline, Morris>(1.3),
+            lattice_rate::<CubicSpline, MonaghanLaminar>(1.3),
+        );
+        assert!((m - 5.67).abs() < 0.01 && (p - 15.76).abs() < 0.02, "{m} {p}");
+        assert!(0.125 * m < 1.0 && 0.125 * p > 1.9);
+        let q = lattice_rate::<QuinticSpline, Morris>(1.0);
+        assert!((q - 3.81).abs() < 0.01, "{q}");
     }
 
     #[test]

@@ -73,7 +73,7 @@ pub trait Physics: Send {
     /// into `fluid.rho` and the pressure into `fluid.p`. When the neighbour lists are stale,
     /// first wraps periodic positions and re-sorts the fluid by cell.
     fn rates(&mut self, fluid: &mut Fluid, wall_factor: f64);
-    /// Shepard-normalised velocity at points, from fluid (with periodic images) and walls.
+    /// Shepard-normalised velocity at points, from fluid particles (with periodic images).
     fn sample_velocity(&self, fluid: &Fluid, points: &[[f64; 2]]) -> Vec<[f64; 2]>;
     /// Neighbour pairs within the support at the current positions: each fluid pair counted
     /// for both particles, plus fluid–image and fluid–wall pairs.
@@ -84,6 +84,20 @@ pub trait Physics: Send {
     /// Lanes the pair loop evaluates per rate pass (list candidates and padding included),
     /// for the waste measurement beside `count_pairs`.
     fn lanes(&self) -> u64;
+    /// Disorder and kernel consistency of the fluid at the current state.
+    fn diagnostics(&self, fluid: &Fluid, dx: f64) -> Diagnostics;
+}
+
+/// Disorder and consistency of the particle distribution (issue 10).
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct Diagnostics {
+    /// Smallest fluid–fluid distance, and mean nearest-neighbour distance, over Δx.
+    pub min_pair: f64,
+    pub mean_nn: f64,
+    /// Share of fluid particles whose nearest fluid neighbour is closer than 0.7Δx.
+    pub close: f64,
+    /// max |Σ_b V_b W_ab − 1| over fluid particles (self, fluid, images and walls).
+    pub kernel_sum: f64,
 }
 
 /// Per-evaluation copies of the fields the passes read, for real fluid particles, their
@@ -336,6 +350,18 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         }
     }
 
+    /// Position of ext index b (a real particle or an image) and its real source.
+    fn fluid_at(&self, fluid: &Fluid, b: usize) -> (f64, f64, usize) {
+        let (l, n) = (&self.lists, self.lists.n);
+        if b < n {
+            (fluid.x[b], fluid.y[b], b)
+        } else {
+            let s = l.image_src[b - n] as usize;
+            let sh = l.image_shift[b - n];
+            (fluid.x[s] + sh[0], fluid.y[s] + sh[1], s)
+        }
+    }
+
     /// Sums the chunk buffers per particle in chunk order into `out` (one of 5 fields, or
     /// all of them).
     fn merge(&self, out: &mut [[f64; 5]]) {
@@ -418,51 +444,87 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> Physics for PairLoop<K, D, V> {
             .sum()
     }
 
+    /// From the fluid particles (and their periodic images) only, for every wall model the
+    /// same way: the walls' own velocities differ by model (Adami's dummy velocity
+    /// 2v_w − ṽ, Morris' prescribed v_w, the Lennard-Jones row), and none is the flow.
+    ///
+    /// First-order moving least squares: at point p, u ≈ a + g·(x − p) fitted with weights
+    /// V_b W(|x_b − p|), and a is the value. It reproduces linear fields exactly, next to a
+    /// wall too, where a Shepard average (zeroth order) is one-sided: measured on the cavity
+    /// at nx = 20, Shepard put Ghia's near-lid points 5 % of U low. Where the fit is singular
+    /// (fewer than three non-collinear neighbours) the Shepard average is used.
     fn sample_velocity(&self, fluid: &Fluid, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        use nalgebra::{Matrix3, Vector3};
         let k = self.kernel;
-        let (l, w) = (&self.lists, &self.walls);
-        let n = l.n;
-        // The ext index of the fluid grid maps to a real particle or to an image's source.
-        let fluid_at = |b: usize| -> (f64, f64, usize) {
-            if b < n {
-                (fluid.x[b], fluid.y[b], b)
-            } else {
-                let s = l.image_src[b - n] as usize;
-                let sh = l.image_shift[b - n];
-                (fluid.x[s] + sh[0], fluid.y[s] + sh[1], s)
-            }
-        };
+        let h = self.params.h;
         points
             .par_iter()
             .map(|&[px, py]| {
-                let (mut su, mut sv, mut sw) = (0.0, 0.0, 0.0);
-                for slot in l.grid.block_ranges(px, py).into_iter().flatten() {
-                    let (x, y, s) = fluid_at(l.grid.order()[slot] as usize);
+                let mut m = Matrix3::<f64>::zeros();
+                let (mut bu, mut bv) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
+                for slot in self.lists.grid.block_ranges(px, py).into_iter().flatten() {
+                    let (x, y, s) = self.fluid_at(fluid, self.lists.grid.order()[slot] as usize);
                     let r2 = (px - x).powi(2) + (py - y).powi(2);
                     if r2 < k.support2 {
                         let wv = fluid.mass / fluid.rho[s] * k.w(r2.sqrt());
-                        su += wv * fluid.u[s];
-                        sv += wv * fluid.v[s];
-                        sw += wv;
+                        // Offsets in units of h keep the matrix well scaled.
+                        let d = Vector3::new(1.0, (x - px) / h, (y - py) / h);
+                        m += wv * d * d.transpose();
+                        bu += wv * fluid.u[s] * d;
+                        bv += wv * fluid.v[s] * d;
                     }
                 }
-                for slot in self.wgrid.block_ranges(px, py).into_iter().flatten() {
-                    let b = self.wgrid.order()[slot] as usize;
-                    let r2 = (px - w.x[b]).powi(2) + (py - w.y[b]).powi(2);
-                    if r2 < k.support2 {
-                        let wv = w.mass / w.rho[b] * k.w(r2.sqrt());
-                        su += wv * w.u[b];
-                        sv += wv * w.v[b];
-                        sw += wv;
-                    }
+                if m[(0, 0)] <= 0.0 {
+                    return [f64::NAN, f64::NAN];
                 }
-                if sw > 0.0 {
-                    [su / sw, sv / sw]
-                } else {
-                    [f64::NAN, f64::NAN]
+                // A fit needs the moments to span two directions around p.
+                let well_posed = m.determinant() > 1e-6 * m[(0, 0)].powi(3);
+                match m.try_inverse().filter(|_| well_posed) {
+                    Some(inv) => [(inv * bu)[0], (inv * bv)[0]],
+                    None => [bu[0] / m[(0, 0)], bv[0] / m[(0, 0)]],
                 }
             })
             .collect()
+    }
+
+    fn diagnostics(&self, fluid: &Fluid, dx: f64) -> Diagnostics {
+        let k = self.kernel;
+        let (l, w) = (&self.lists, &self.walls);
+        let per: Vec<(f64, f64)> = (0..l.n)
+            .into_par_iter()
+            .map(|a| {
+                let (xa, ya) = (fluid.x[a], fluid.y[a]);
+                let mut nn2 = f64::INFINITY;
+                let mut sum = fluid.mass / fluid.rho[a] * k.w(0.0);
+                for slot in l.grid.block_ranges(xa, ya).into_iter().flatten() {
+                    let b = l.grid.order()[slot] as usize;
+                    if b == a {
+                        continue;
+                    }
+                    let (x, y, s) = self.fluid_at(fluid, b);
+                    let r2 = (xa - x).powi(2) + (ya - y).powi(2);
+                    nn2 = nn2.min(r2);
+                    if r2 < k.support2 {
+                        sum += fluid.mass / fluid.rho[s] * k.w(r2.sqrt());
+                    }
+                }
+                for slot in self.wgrid.block_ranges(xa, ya).into_iter().flatten() {
+                    let b = self.wgrid.order()[slot] as usize;
+                    let r2 = (xa - w.x[b]).powi(2) + (ya - w.y[b]).powi(2);
+                    if r2 < k.support2 {
+                        sum += w.mass / w.rho[b] * k.w(r2.sqrt());
+                    }
+                }
+                (nn2.sqrt() / dx, (sum - 1.0).abs())
+            })
+            .collect();
+        let nn: Vec<f64> = per.iter().map(|p| p.0).filter(|d| d.is_finite()).collect();
+        Diagnostics {
+            min_pair: nn.iter().copied().fold(f64::INFINITY, f64::min),
+            mean_nn: nn.iter().sum::<f64>() / nn.len().max(1) as f64,
+            close: nn.iter().filter(|&&d| d < 0.7).count() as f64 / l.n.max(1) as f64,
+            kernel_sum: per.iter().map(|p| p.1).fold(0.0, f64::max),
+        }
     }
 
     fn walls(&self) -> &Walls {

@@ -1,0 +1,125 @@
+//! The command line: one clap definition, one function per command. It lives in the
+//! library so that tests can run any argument list in-process (the fuzz test does).
+//! Errors are explained here (anyhow with context) and printed as one line.
+
+mod list;
+mod reference;
+mod run;
+
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(Parser)]
+#[command(
+    name = "sphbench",
+    version,
+    about = "Verification and benchmarking harness for weakly-compressible SPH"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one variant on one problem and write summary.json, CSVs and SVG figures.
+    Run(run::RunArgs),
+    /// Solve the cavity with the finite-difference reference solver.
+    Reference(reference::ReferenceArgs),
+    /// List every component, variant key, problem and variant, with citations and ranges.
+    List,
+}
+
+/// Where a command writes, with the rule of `output`: created, or replaced when sphbench
+/// wrote it, or `--force`.
+#[derive(Args, Clone, Debug)]
+pub struct OutArgs {
+    /// Output folder: created, or replaced whole if sphbench wrote it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Replace an existing output folder that sphbench did not write.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Writes to standard output; a closed pipe ends the program quietly.
+pub(crate) struct Stdout;
+
+impl Stdout {
+    pub fn line(&self, s: &str) -> anyhow::Result<()> {
+        let mut out = std::io::stdout().lock();
+        match writeln!(out, "{s}").and_then(|_| out.flush()) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Quiet.into()),
+            r => r.map_err(|e| anyhow::anyhow!("writing to standard output: {e}")),
+        }
+    }
+}
+
+/// A reader closed standard output: not an error to report.
+#[derive(Debug)]
+struct Quiet;
+
+impl std::fmt::Display for Quiet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output closed")
+    }
+}
+
+impl std::error::Error for Quiet {}
+
+/// A progress bar on standard error (hidden when it is not a terminal).
+pub(crate) fn progress_bar(label: String) -> ProgressBar {
+    let pb = ProgressBar::new(1000);
+    pb.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}%  {msg}  ({elapsed})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    pb.set_prefix(label);
+    pb
+}
+
+/// Runs the command line `args` (program name first); returns the exit code.
+pub fn main<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            // Help and version go to stdout; usage errors are one line on stderr.
+            let text = if e.use_stderr() {
+                e.render().to_string().lines().next().unwrap_or("").to_string()
+            } else {
+                e.render().to_string()
+            };
+            if e.use_stderr() {
+                eprintln!("{text}");
+            } else {
+                let _ = Stdout.line(text.trim_end());
+            }
+            return code;
+        }
+    };
+    let r = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Reference(a) => reference::run(a),
+        Command::List => list::run(),
+    };
+    match r {
+        Ok(()) => 0,
+        Err(e) if e.is::<Quiet>() => 0,
+        Err(e) => {
+            // One line, however deep the chain: causes joined by ": ", newlines folded.
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("error: {msg}");
+            1
+        }
+    }
+}

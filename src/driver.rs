@@ -1,0 +1,428 @@
+//! What a run does with the executor: advance to a steady state, to a fixed end time, or
+//! through scored checkpoints; sample the probes into a rolling window; every so often
+//! measure the particle distribution (soft failures and the disorder series); say why the
+//! run ended.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Failure, SoftFailure, SoftKind};
+use crate::executor::Executor;
+use crate::problem::{Case, Energy, SteadyRule, Termination};
+
+/// Progress report passed to the observer.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub step: u64,
+    pub time: f64,
+    /// The time the run ends at, at the latest.
+    pub t_max: f64,
+    pub residual: Option<f64>,
+}
+
+/// How the run ends, as asked.
+#[derive(Clone, Debug)]
+pub enum Mode {
+    /// The case's own termination.
+    Case,
+    /// A fixed end time (seconds); steady cases are scored over the last window before it,
+    /// transient ones at their checkpoints up to it and at it.
+    Until(f64),
+}
+
+/// One point of the diagnostics series.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct Sample {
+    pub t: f64,
+    pub step: u64,
+    /// Kinetic energy per unit mass.
+    pub ke: f64,
+    pub min_pair: f64,
+    pub mean_nn: f64,
+    pub close: f64,
+    pub kernel_sum: f64,
+    /// max |ρ/ρ₀ − 1| and max − min of ρ/ρ₀.
+    pub density_dev: f64,
+    pub density_spread: f64,
+}
+
+/// The probes over the last window: mean, last snapshot and the spread of the snapshots
+/// (standard deviation per probe).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Window {
+    pub start: f64,
+    pub samples: usize,
+    pub mean: Vec<[f64; 2]>,
+    pub last: Vec<[f64; 2]>,
+    pub spread: Vec<[f64; 2]>,
+    /// Standard error of the mean per probe, by batch means (`BATCHES` consecutive batches):
+    /// the snapshots are correlated in time, so spread/√n would understate it.
+    pub sem: Vec<[f64; 2]>,
+}
+
+/// Batches of the batch-means standard error (Flyvbjerg & Petersen 1989): few enough that
+/// each batch spans several correlation times of the probe noise, enough for a usable
+/// variance.
+const BATCHES: usize = 8;
+
+/// The state at a scored time (transient cases): the time and the particles.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    pub t: f64,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    /// Probe velocities at that instant.
+    pub probes: Vec<[f64; 2]>,
+}
+
+/// How a run ended and what it recorded.
+#[derive(Clone, Debug)]
+pub struct Driven {
+    /// `None` for a run that reached its end; the failure otherwise.
+    pub failure: Option<Failure>,
+    /// For steady termination: whether the rule was met (else the cap was reached).
+    pub steady: Option<bool>,
+    pub residual: Option<f64>,
+    /// The change the rule can resolve: max(tolerance, 2 × its noise), units of U.
+    pub resolution: Option<f64>,
+    pub soft: Option<SoftFailure>,
+    pub window: Option<Window>,
+    pub snapshots: Vec<Snapshot>,
+    pub series: Vec<Sample>,
+}
+
+/// Rolling probe samples over the last `span` seconds.
+struct Rolling {
+    span: f64,
+    buf: VecDeque<(f64, Vec<[f64; 2]>)>,
+}
+
+impl Rolling {
+    fn push(&mut self, t: f64, v: Vec<[f64; 2]>) {
+        self.buf.push_back((t, v));
+        while self.buf.front().is_some_and(|(t0, _)| *t0 < t - self.span) {
+            self.buf.pop_front();
+        }
+    }
+
+    fn window(&self) -> Option<Window> {
+        let n = self.buf.len();
+        let (t0, first) = self.buf.front()?;
+        let m = first.len();
+        let mut mean = vec![[0.0f64; 2]; m];
+        for (_, v) in &self.buf {
+            for (a, b) in mean.iter_mut().zip(v) {
+                a[0] += b[0];
+                a[1] += b[1];
+            }
+        }
+        for a in &mut mean {
+            a[0] /= n as f64;
+            a[1] /= n as f64;
+        }
+        let mut var = vec![[0.0f64; 2]; m];
+        for (_, v) in &self.buf {
+            for ((s, b), mu) in var.iter_mut().zip(v).zip(&mean) {
+                s[0] += (b[0] - mu[0]).powi(2);
+                s[1] += (b[1] - mu[1]).powi(2);
+            }
+        }
+        let spread = var
+            .iter()
+            .map(|s| [(s[0] / n as f64).sqrt(), (s[1] / n as f64).sqrt()])
+            .collect();
+        Some(Window {
+            start: *t0,
+            samples: n,
+            sem: self.batch_sem(&mean),
+            mean,
+            last: self.buf.back()?.1.clone(),
+            spread,
+        })
+    }
+
+    /// SE of the window mean: the sample deviation of the batch means over √BATCHES.
+    fn batch_sem(&self, mean: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        let n = self.buf.len();
+        let per = n / BATCHES;
+        let mut var = vec![[0.0f64; 2]; mean.len()];
+        if per == 0 {
+            return var;
+        }
+        for b in 0..BATCHES {
+            let mut bm = vec![[0.0f64; 2]; mean.len()];
+            for (_, v) in self.buf.iter().skip(b * per).take(per) {
+                for (a, x) in bm.iter_mut().zip(v) {
+                    a[0] += x[0] / per as f64;
+                    a[1] += x[1] / per as f64;
+                }
+            }
+            for ((s, a), mu) in var.iter_mut().zip(&bm).zip(mean) {
+                s[0] += (a[0] - mu[0]).powi(2);
+                s[1] += (a[1] - mu[1]).powi(2);
+            }
+        }
+        let k = (BATCHES * (BATCHES - 1)) as f64;
+        var.iter().map(|s| [(s[0] / k).sqrt(), (s[1] / k).sqrt()]).collect()
+    }
+}
+
+/// The soft-failure bounds of a case (issue 10).
+struct SoftBounds {
+    density: f64,
+    energy: Energy,
+    /// Kinetic energy per unit mass above which a fluid at rest counts as moving:
+    /// ½(0.01 U)², an RMS speed of 1 % of U.
+    rest_floor: f64,
+}
+
+/// The diagnostics sampler: every `every` seconds, one [`Sample`] and the soft checks.
+struct Monitor {
+    every: f64,
+    next: f64,
+    dx: f64,
+    rho0: f64,
+    bounds: SoftBounds,
+    series: Vec<Sample>,
+    soft: Option<SoftFailure>,
+    ke_min: f64,
+}
+
+impl Monitor {
+    fn observe(&mut self, ex: &Executor, force: bool) {
+        if !force && ex.time < self.next {
+            return;
+        }
+        self.next = ex.time + self.every;
+        let d = ex.physics.diagnostics(&ex.fluid, self.dx);
+        let (mut lo, mut hi, mut dev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+        for &r in &ex.fluid.rho {
+            let q = r / self.rho0;
+            (lo, hi, dev) = (lo.min(q), hi.max(q), dev.max((q - 1.0).abs()));
+        }
+        let s = Sample {
+            t: ex.time,
+            step: ex.step,
+            ke: ex.kinetic_energy(),
+            min_pair: d.min_pair,
+            mean_nn: d.mean_nn,
+            close: d.close,
+            kernel_sum: d.kernel_sum,
+            density_dev: dev,
+            density_spread: hi - lo,
+        };
+        if self.soft.is_none() {
+            self.soft = self.soft_check(&s).map(|(kind, value, bound)| SoftFailure {
+                kind,
+                step: ex.step,
+                time: ex.time,
+                value,
+                bound,
+            });
+        }
+        self.ke_min = self.ke_min.min(s.ke);
+        self.series.push(s);
+    }
+
+    /// The first soft failure this sample shows, with its value and bound.
+    fn soft_check(&self, s: &Sample) -> Option<(SoftKind, f64, f64)> {
+        if s.density_dev > self.bounds.density {
+            return Some((SoftKind::DensityFluctuation, s.density_dev, self.bounds.density));
+        }
+        if s.min_pair < 0.5 {
+            return Some((SoftKind::Clumping, s.min_pair, 0.5));
+        }
+        if s.close > 0.01 {
+            return Some((SoftKind::Clumping, s.close, 0.01));
+        }
+        if s.kernel_sum > 0.05 {
+            return Some((SoftKind::KernelConsistency, s.kernel_sum, 0.05));
+        }
+        let prev = self.series.last()?;
+        let grows = match self.bounds.energy {
+            Energy::Driven => false,
+            // Growth beyond round-off between two samples of a decaying flow.
+            Energy::Decays => s.ke > prev.ke * (1.0 + 1e-6) && s.ke > 1e-300,
+            // Ten times the quietest state seen, and above the floor.
+            Energy::AtRest => s.ke > 10.0 * self.ke_min && s.ke > self.bounds.rest_floor,
+        };
+        grows.then_some((SoftKind::EnergyGrowth, s.ke, prev.ke))
+    }
+}
+
+/// Probe samples per window and diagnostics per run, roughly.
+const SAMPLES_PER_WINDOW: f64 = 200.0;
+const DIAGNOSTICS_PER_RUN: f64 = 200.0;
+
+/// Runs `ex` on `case` as `mode` asks. `probes` are sampled into the window; `on_window`
+/// reports progress.
+pub fn drive(
+    ex: &mut Executor,
+    case: &Case,
+    mode: &Mode,
+    probes: &[[f64; 2]],
+    scored: &[bool],
+    observer: &mut dyn FnMut(Progress),
+) -> Driven {
+    let (rule, checkpoints, t_end) = plan(case, mode);
+    let u0 = case.velocity_scale;
+    let c = ex.settings.step.c;
+    let ma2 = (u0 / c).powi(2);
+    let mut monitor = Monitor {
+        every: t_end / DIAGNOSTICS_PER_RUN,
+        next: 0.0,
+        dx: case.dx(),
+        rho0: case.rho0,
+        bounds: SoftBounds {
+            density: (2.0 * ma2).max(0.01),
+            energy: case.energy,
+            rest_floor: 0.5 * (0.01 * u0).powi(2),
+        },
+        series: Vec::new(),
+        soft: None,
+        ke_min: f64::INFINITY,
+    };
+    let window_len = rule.map(|r| r.window).unwrap_or(t_end / 20.0);
+    let mut rolling = Rolling {
+        span: window_len,
+        buf: VecDeque::new(),
+    };
+    let sample_every = window_len / SAMPLES_PER_WINDOW;
+    let mut next_sample = 0.0;
+    let mut out = Driven {
+        failure: None,
+        steady: None,
+        residual: None,
+        resolution: None,
+        soft: None,
+        window: None,
+        snapshots: Vec::new(),
+        series: Vec::new(),
+    };
+    // The lists exist after the first rate evaluation; sample the initial state from them.
+    ex.compute_rates();
+    monitor.observe(ex, true);
+    let mut each = |ex: &mut Executor, rolling: &mut Rolling, monitor: &mut Monitor| {
+        if ex.time >= next_sample {
+            next_sample = ex.time + sample_every;
+            rolling.push(ex.time, ex.sample(probes));
+        }
+        monitor.observe(ex, false);
+    };
+    // Scored checkpoints first (transient cases).
+    for &t in &checkpoints {
+        let r = ex.advance_until(t, &mut |ex| each(ex, &mut rolling, &mut monitor));
+        observer(Progress {
+            step: ex.step,
+            time: ex.time,
+            t_max: t_end,
+            residual: None,
+        });
+        if let Err(f) = r {
+            return finish(out, Some(f), monitor, rolling);
+        }
+        monitor.observe(ex, true);
+        out.snapshots.push(Snapshot {
+            t: ex.time,
+            x: ex.fluid.x.clone(),
+            y: ex.fluid.y.clone(),
+            u: ex.fluid.u.clone(),
+            v: ex.fluid.v.clone(),
+            probes: ex.sample(probes),
+        });
+    }
+    let Some(rule) = rule else {
+        // A fixed end after the checkpoints (or none).
+        if let Err(f) = ex.advance_until(t_end, &mut |ex| each(ex, &mut rolling, &mut monitor)) {
+            return finish(out, Some(f), monitor, rolling);
+        }
+        return finish(out, None, monitor, rolling);
+    };
+    // Steady windows: stop when the window means change by less than the tolerance, or by
+    // less than twice the noise of that change (a drift the sampling cannot resolve).
+    let mut previous: Option<Window> = None;
+    let mut t_next = ex.time + rule.window;
+    loop {
+        let target = t_next.min(rule.t_max);
+        if let Err(f) = ex.advance_until(target, &mut |ex| each(ex, &mut rolling, &mut monitor))
+        {
+            return finish(out, Some(f), monitor, rolling);
+        }
+        t_next += rule.window;
+        let now = rolling.window().unwrap_or_default();
+        if let Some(prev) = &previous {
+            out.residual = Some(change(&now.mean, &prev.mean, scored) / u0);
+            let noise = 2.0 * noise(&now.sem, &prev.sem, scored) / u0;
+            out.resolution = Some(noise.max(rule.tol));
+        }
+        previous = Some(now);
+        observer(Progress {
+            step: ex.step,
+            time: ex.time,
+            t_max: rule.t_max,
+            residual: out.residual,
+        });
+        let settled = out.residual.zip(out.resolution).is_some_and(|(r, tol)| r < tol)
+            && ex.time >= rule.t_min.max(ex.settings.wall_ramp);
+        let fixed_end = matches!(mode, Mode::Until(_));
+        if (settled && !fixed_end) || ex.time >= rule.t_max * (1.0 - 1e-12) {
+            out.steady = Some(settled);
+            return finish(out, None, monitor, rolling);
+        }
+    }
+}
+
+/// The steady rule (if any), the checkpoint times and the latest end time of a mode.
+fn plan(case: &Case, mode: &Mode) -> (Option<SteadyRule>, Vec<f64>, f64) {
+    match (&case.termination, mode) {
+        (Termination::Steady(r), Mode::Case) => (Some(*r), vec![], r.t_max),
+        (Termination::Steady(r), Mode::Until(t)) => {
+            let rule = SteadyRule { t_max: *t, ..*r };
+            (Some(rule), vec![], *t)
+        }
+        (Termination::Checkpoints { times, then }, Mode::Case) => {
+            let end = then.map(|r| r.t_max).unwrap_or(*times.last().unwrap_or(&0.0));
+            (*then, times.clone(), end)
+        }
+        (Termination::Checkpoints { times, .. }, Mode::Until(t)) => {
+            let mut ts: Vec<f64> = times.iter().copied().filter(|&c| c < *t).collect();
+            ts.push(*t);
+            (None, ts, *t)
+        }
+    }
+}
+
+/// RMS over the scored probes of the change of the window means.
+fn change(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for ((a, b), &k) in now.iter().zip(prev).zip(scored) {
+        if k {
+            s += (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt()
+}
+
+/// RMS over the scored probes of the standard error of a change of window means.
+fn noise(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for ((a, b), &k) in now.iter().zip(prev).zip(scored) {
+        if k {
+            s += a[0] * a[0] + b[0] * b[0] + a[1] * a[1] + b[1] * b[1];
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt()
+}
+
+fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Rolling) -> Driven {
+    out.failure = failure;
+    out.soft = m.soft;
+    out.series = m.series;
+    out.window = r.window();
+    out
+}
