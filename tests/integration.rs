@@ -336,6 +336,55 @@ fn out_never_destroys_what_sphbench_did_not_write() {
     );
 }
 
+/// Runs a transient problem through the CLI and recomputes, from field.csv alone, the RMS
+/// and max of |v − v_ref| at every scored time; they must equal summary.json's checkpoints
+/// (to 1e-9) and the RMS must stay below `bound` (units of the problem's velocity scale).
+fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: f64) {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("r");
+    let o = Command::new(bin())
+        .args(["run", "--scene", scene, "--variant", spec, "--nx", nx, "--out"])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let text = std::fs::read_to_string(out.join("field.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,x,y,u,v,u_ref,v_ref"));
+    let mut by_t: Vec<(f64, f64, f64, usize)> = Vec::new();
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let e2 = (f[3] - f[5]).powi(2) + (f[4] - f[6]).powi(2);
+        match by_t.last_mut() {
+            Some(last) if last.0 == f[0] => {
+                last.1 += e2;
+                last.2 = last.2.max(e2.sqrt());
+                last.3 += 1;
+            }
+            _ => by_t.push((f[0], e2, e2.sqrt(), 1)),
+        }
+    }
+    let cps = summary["checkpoints"].as_array().unwrap();
+    assert_eq!(cps.len(), by_t.len(), "one block of field.csv per scored time");
+    for (cp, (t, sq, max, n)) in cps.iter().zip(&by_t) {
+        let l2 = (sq / *n as f64).sqrt();
+        let (want, want_max) = (cp["l2"].as_f64().unwrap(), cp["linf"].as_f64().unwrap());
+        assert!((l2 - want).abs() <= 1e-9 * want.max(1e-12), "t {t}: {l2} vs {want}");
+        assert!((max - want_max).abs() <= 1e-9 * want_max.max(1e-12), "t {t}: {max} vs {want_max}");
+        assert!(l2 < bound, "{scene} t {t}: L2 {l2} above {bound}");
+    }
+}
+
+/// Poiseuille from rest at Morris' Re, 20 particles across: measured L2 0.12 %, 0.21 %,
+/// 0.33 %, 0.55 % at t = 0.01-0.2 L²/ν and 0.82 % at the steady state (L∞ 1.00 %).
+#[test]
+fn poiseuille_is_within_1_percent_of_the_series() {
+    transient_csv_agrees_and_is_within("poiseuille", "recommended", "20", 0.01);
+}
+
 fn executor_of(scene: &str, spec: &str, nx: usize) -> sphbench::executor::Executor {
     let p = sphbench::problem::lookup(scene).unwrap();
     let case = sphbench::problem::case(p, nx, None).unwrap();
