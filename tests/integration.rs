@@ -385,6 +385,13 @@ fn poiseuille_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("poiseuille", "recommended", "20", 0.01);
 }
 
+/// Couette start-up, 20 particles across: measured L2 0.32 %, 0.18 %, 0.16 %, 0.11 % at
+/// t = 0.01-0.2 L²/ν and 0.06 % at the steady state (L∞ at most 0.86 %).
+#[test]
+fn couette_is_within_1_percent_of_the_series() {
+    transient_csv_agrees_and_is_within("couette", "recommended", "20", 0.01);
+}
+
 fn executor_of(scene: &str, spec: &str, nx: usize) -> sphbench::executor::Executor {
     let p = sphbench::problem::lookup(scene).unwrap();
     let case = sphbench::problem::case(p, nx, None).unwrap();

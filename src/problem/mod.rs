@@ -6,6 +6,7 @@
 //! Adding a problem is one file and one line in [`PROBLEMS`].
 
 mod cavity;
+mod couette;
 pub mod geometry;
 mod poiseuille;
 mod stokes_mms;
@@ -28,6 +29,7 @@ pub static PROBLEMS: &[&dyn Problem] = &[
     &taylor_green::TaylorGreen::RE1000,
     &poiseuille::Poiseuille::MORRIS,
     &poiseuille::Poiseuille::RE1,
+    &couette::Couette,
 ];
 
 /// A case family with its physical parameters; `case` fixes the resolution.
