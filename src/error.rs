@@ -145,6 +145,8 @@ pub enum Error {
     Table(#[from] polars::error::PolarsError),
     #[error("plot {path}: {message}")]
     Plot { path: PathBuf, message: String },
+    #[error("result store {path}: {message}")]
+    Store { path: PathBuf, message: String },
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

@@ -39,7 +39,7 @@ pub struct RunOptions {
 pub const MAX_STEPS: u64 = 20_000_000;
 
 /// How a run ended, in one word.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     /// The steady rule was met.
@@ -51,6 +51,7 @@ pub enum Status {
     /// A meaningless flow (a fluid at rest): listed with its reason, never ranked.
     Degenerate,
     /// A hard failure stopped it.
+    #[default]
     Failed,
 }
 
@@ -97,7 +98,7 @@ pub struct Profiles {
 }
 
 /// Everything a run produces (summary.json is this without the profiles and fields).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct RunResult {
     pub scene: String,
     pub variant: String,

@@ -5,6 +5,7 @@
 mod list;
 mod reference;
 mod run;
+mod study;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -32,6 +33,12 @@ enum Command {
     Reference(reference::ReferenceArgs),
     /// List every component, variant key, problem and variant, with citations and ranges.
     List,
+    /// The variant matrix and convergence study: runs what the store lacks, writes the report.
+    Convergence(study::StudyArgs),
+    /// Re-render the convergence report from its store, running nothing.
+    Report(study::StudyArgs),
+    /// Combine the stores of shard output folders and render the report.
+    Merge(study::MergeArgs),
 }
 
 /// Where a command writes, with the rule of `output`: created, or replaced when sphbench
@@ -111,6 +118,9 @@ where
         Command::Run(a) => run::run(a),
         Command::Reference(a) => reference::run(a),
         Command::List => list::run(),
+        Command::Convergence(a) => study::convergence(a),
+        Command::Report(a) => study::report(a),
+        Command::Merge(a) => study::merge(a),
     };
     match r {
         Ok(()) => 0,

@@ -1,5 +1,6 @@
 //! Rendering: CSV, JSON, markdown and SVG made from results and tables, never physics.
 
+pub mod convergence_md;
 pub mod reference_md;
 pub mod run_output;
 pub mod svg;

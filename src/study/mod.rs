@@ -1,3 +1,6 @@
-//! Studies: many runs, one table (a polars DataFrame, one row per run).
+//! Studies: many runs as data (a plan), a result store, and tables for the renderers.
 
+pub mod convergence;
+pub mod matrix;
 pub mod reference;
+pub mod store;

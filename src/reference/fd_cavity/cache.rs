@@ -202,15 +202,18 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
     let num = |k: &str| {
         meta(k)
             .and_then(|v| v.parse::<f64>().ok())
-            .ok_or_else(|| bad(&format!("missing {k}")))
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| bad(&format!("missing or non-finite {k}")))
     };
     let (mut u, mut v) = (Vec::new(), Vec::new());
     for l in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
         let f: Vec<&str> = l.split(',').collect();
+        // A NaN or an infinity is a corrupt cache, not a reference value.
         let val = f
             .get(2)
             .and_then(|x| x.parse::<f64>().ok())
-            .ok_or_else(|| bad(&format!("bad row '{l}'")))?;
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| bad(&format!("bad row '{l}' (a finite number is required)")))?;
         match f[0] {
             "u" => u.push(val),
             "v" => v.push(val),

@@ -1,0 +1,146 @@
+//! `convergence`, `report` and `merge`: the study over the result store.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::{progress_bar, Stdout};
+use crate::output::claim_dir;
+use crate::study::convergence::{execute, resolve, shard, stored, Execution};
+use crate::study::matrix::{plan, Size, FULL, QUICK};
+use crate::study::store::{self, Record};
+
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    /// The small plan (minutes): one base, two resolutions, two steady and two transient problems.
+    #[arg(long)]
+    pub quick: bool,
+    /// Report folder (default: reports, or out/convergence-quick with --quick). Its store/
+    /// subfolder holds one record per run; the same command resumes.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into an existing folder that sphbench did not create.
+    #[arg(long)]
+    pub force: bool,
+    /// Concurrent runs (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run everything again, ignoring stored records.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Run only shard I of N (0 ≤ I < N): the planned runs whose index is I modulo N.
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("invalid shard '{s}': expected I/N with 0 <= I < N, for example 0/4");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+impl StudyArgs {
+    fn size(&self) -> &'static Size {
+        if self.quick {
+            &QUICK
+        } else {
+            &FULL
+        }
+    }
+
+    fn dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| PathBuf::from(if self.quick { "out/convergence-quick" } else { "reports" }))
+    }
+
+    fn command(&self) -> String {
+        let mut c = "cargo run --release -- convergence".to_string();
+        if self.quick {
+            c.push_str(" --quick");
+        }
+        if let Some(o) = &self.out {
+            c.push_str(&format!(" --out {}", o.display()));
+        }
+        c
+    }
+}
+
+fn render(a: &StudyArgs, dir: &std::path::Path, records: &[Record], missing: usize, revision: &str) -> Result<()> {
+    let ctx = crate::report::convergence_md::Context {
+        command: &a.command(),
+        revision,
+        missing,
+        environment: crate::output::environment(),
+    };
+    crate::report::convergence_md::write(dir, records, a.size().bases, &ctx)
+        .with_context(|| format!("writing the report in {}", dir.display()))
+}
+
+/// Runs what the store lacks, then renders the report (unless sharded).
+pub fn convergence(a: StudyArgs) -> Result<()> {
+    let dir = a.dir();
+    claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let revision = store::revision();
+    let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
+    let runs = shard(&all, a.shard);
+    let st = store::in_folder(&dir);
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let jobs = a.jobs.unwrap_or(cores);
+    anyhow::ensure!((1..=256).contains(&jobs), "invalid value for jobs: {jobs} (allowed: 1..=256)");
+    let how = Execution { jobs, threads: cores, fresh: a.fresh, shard: a.shard };
+    let pb = progress_bar("convergence".into());
+    let done = |k: usize, n: usize, r: &Record| {
+        pb.set_length(n as u64);
+        pb.set_position(k as u64);
+        pb.set_message(format!("{} {} nx={}: {}", r.scene, r.variant, r.nx, r.status));
+    };
+    let records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
+    pb.finish_and_clear();
+    if a.shard.is_some() {
+        return Stdout.line(&format!("{} runs of this shard stored in {}; combine the shards with `sphbench merge`", records.len(), st.dir.display()));
+    }
+    render(&a, &dir, &records, 0, &revision)?;
+    Stdout.line(&format!("{} runs; report written to {}", records.len(), dir.join("convergence.md").display()))
+}
+
+/// Re-renders the report from the store alone.
+pub fn report(a: StudyArgs) -> Result<()> {
+    let dir = a.dir();
+    claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let revision = store::revision();
+    let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
+    let (records, missing) = stored(&shard(&all, None), &store::in_folder(&dir));
+    render(&a, &dir, &records, missing, &revision)?;
+    Stdout.line(&format!("{} records rendered ({missing} planned runs not in the store) to {}", records.len(), dir.join("convergence.md").display()))
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Output folders of shards.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub study: StudyArgs,
+}
+
+/// Copies the records of several stores into one and renders the report there.
+pub fn merge(a: MergeArgs) -> Result<()> {
+    let dir = a.study.dir();
+    claim_dir(&dir, a.study.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let target = store::in_folder(&dir);
+    let mut n = 0;
+    for d in &a.dirs {
+        for r in store::in_folder(d).all() {
+            if target.get(&r.key).is_none() {
+                target.put(&r).with_context(|| format!("merging {}", d.display()))?;
+                n += 1;
+            }
+        }
+    }
+    Stdout.line(&format!("{n} records merged into {}", target.dir.display()))?;
+    report(a.study)
+}

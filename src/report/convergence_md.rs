@@ -1,0 +1,413 @@
+//! reports/convergence.md, convergence.csv and the work-precision figures, rendered from the
+//! study's records alone (the store), never from a run.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use polars::prelude::{Column, DataFrame};
+
+use super::svg::{self, Axes, Series, Style};
+use crate::error::Result;
+use crate::study::store::Record;
+
+/// What the renderer is told beside the records.
+pub struct Context<'a> {
+    pub command: &'a str,
+    pub revision: &'a str,
+    pub missing: usize,
+    pub environment: String,
+}
+
+/// The rank of each record within its scene and nx: steady rows only, by error (equal keys
+/// share a rank); `None` for every other status.
+pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
+    let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.status == "steady") {
+        if let Some(e) = r.error() {
+            groups.entry((&r.scene, r.nx)).or_default().push((e, &r.key));
+        }
+    }
+    for g in groups.values_mut() {
+        g.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(b.1)));
+        g.dedup_by(|a, b| a.1 == b.1);
+    }
+    rows.iter()
+        .map(|r| {
+            if r.status != "steady" {
+                return None;
+            }
+            let g = groups.get(&(r.scene.as_str(), r.nx))?;
+            g.iter().position(|(_, k)| *k == r.key).map(|i| i + 1)
+        })
+        .collect()
+}
+
+/// The CSV table: one row per planned run, in plan order.
+pub fn table(rows: &[Record]) -> Result<DataFrame> {
+    let rank = ranks(rows);
+    let s = |f: fn(&Record) -> &str| rows.iter().map(f).collect::<Vec<_>>();
+    let o = |f: fn(&Record) -> Option<f64>| rows.iter().map(f).collect::<Vec<_>>();
+    let cols = vec![
+        Column::new("scene".into(), s(|r| &r.scene)),
+        Column::new("variant".into(), s(|r| &r.variant)),
+        Column::new("spec".into(), s(|r| &r.spec)),
+        Column::new("base".into(), s(|r| &r.base)),
+        Column::new("family".into(), s(|r| &r.family)),
+        Column::new("member".into(), s(|r| &r.member)),
+        Column::new("nx".into(), rows.iter().map(|r| r.nx as u64).collect::<Vec<_>>()),
+        Column::new("kernel".into(), s(|r| &r.kernel)),
+        Column::new("density".into(), s(|r| &r.density)),
+        Column::new("viscosity".into(), s(|r| &r.viscosity)),
+        Column::new("wall".into(), s(|r| &r.wall)),
+        Column::new("eos".into(), s(|r| &r.eos)),
+        Column::new("integrator".into(), s(|r| &r.integrator)),
+        Column::new("h_over_dx".into(), rows.iter().map(|r| r.h_over_dx).collect::<Vec<_>>()),
+        Column::new("status".into(), s(|r| &r.status)),
+        Column::new("reason".into(), s(|r| &r.reason)),
+        Column::new("soft_failure".into(), rows.iter().map(|r| r.soft_failure.as_deref()).collect::<Vec<_>>()),
+        Column::new("steps".into(), rows.iter().map(|r| r.steps).collect::<Vec<_>>()),
+        Column::new("wall_seconds".into(), rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>()),
+        Column::new("simulated_time".into(), rows.iter().map(|r| r.simulated_time).collect::<Vec<_>>()),
+        Column::new("field_rms".into(), o(|r| r.field_rms)),
+        Column::new("u_rms".into(), o(|r| r.u_rms)),
+        Column::new("v_rms".into(), o(|r| r.v_rms)),
+        Column::new("u_rms_ghia".into(), o(|r| r.u_rms_ghia)),
+        Column::new("v_rms_ghia".into(), o(|r| r.v_rms_ghia)),
+        Column::new("u_sem".into(), o(|r| r.u_sem)),
+        Column::new("v_sem".into(), o(|r| r.v_sem)),
+        Column::new("steady_resolution".into(), o(|r| r.steady_resolution)),
+        Column::new("l2".into(), o(|r| r.l2)),
+        Column::new("linf".into(), o(|r| r.linf)),
+        Column::new("decay_rate_error".into(), o(|r| r.decay_rate_error)),
+        Column::new("dt".into(), o(|r| r.dt)),
+        Column::new("t_end".into(), o(|r| r.t_end)),
+        Column::new("rank".into(), rank.iter().map(|r| r.map(|x| x as u64)).collect::<Vec<_>>()),
+        Column::new("key".into(), s(|r| &r.key)),
+    ];
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:.3} %", 100.0 * v)).unwrap_or_else(|| "–".into())
+}
+
+fn md_table(out: &mut String, head: &[String], rows: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", head.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(head.len()));
+    for r in rows {
+        let _ = writeln!(out, "| {} |", r.join(" | ").replace('\n', " "));
+    }
+    out.push('\n');
+}
+
+/// A short reason for a table cell.
+fn short_reason(r: &Record) -> String {
+    let why: String = r.reason.split(" at step").next().unwrap_or("").chars().take(60).collect();
+    format!("{} ({why})", r.status)
+}
+
+/// Status counts per scene.
+fn statuses(out: &mut String, rows: &[Record]) {
+    let mut by: BTreeMap<&str, BTreeMap<&str, usize>> = BTreeMap::new();
+    for r in rows {
+        *by.entry(&r.scene).or_default().entry(&r.status).or_default() += 1;
+    }
+    let names = ["steady", "completed", "not-steady", "degenerate", "failed"];
+    let head: Vec<String> = std::iter::once("scene".to_string()).chain(names.iter().map(|s| s.to_string())).collect();
+    let body: Vec<Vec<String>> = by
+        .iter()
+        .map(|(scene, c)| {
+            std::iter::once(scene.to_string())
+                .chain(names.iter().map(|n| c.get(n).copied().unwrap_or(0).to_string()))
+                .collect()
+        })
+        .collect();
+    md_table(out, &head, &body);
+}
+
+/// The ranking of the steady rows of each scene at its finest nx.
+fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
+    let mut scenes: Vec<&str> = rows.iter().filter(|r| r.status == "steady").map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    scenes.sort();
+    scenes.dedup();
+    for scene in scenes {
+        let Some(nx) = rows.iter().filter(|r| r.scene == scene && r.status == "steady").map(|r| r.nx).max() else {
+            continue;
+        };
+        let mut ranked: Vec<(usize, &Record)> = rows
+            .iter()
+            .zip(rank)
+            .filter(|(r, k)| r.scene == scene && r.nx == nx && k.is_some())
+            .map(|(r, k)| (k.unwrap_or(0), r))
+            .collect();
+        ranked.sort_by_key(|(k, r)| (*k, r.key.clone()));
+        ranked.dedup_by(|a, b| a.1.key == b.1.key);
+        let _ = writeln!(out, "### {scene}, nx = {nx} ({} steady variants)\n", ranked.len());
+        let head = ["rank", "variant", "u error", "v error", "± (SE)", "wall s"].map(String::from);
+        let body: Vec<Vec<String>> = ranked
+            .iter()
+            .take(12)
+            .map(|(k, r)| {
+                vec![
+                    k.to_string(),
+                    format!("`{}`", r.variant),
+                    pct(r.u_rms),
+                    pct(r.v_rms),
+                    pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b))),
+                    format!("{:.1}", r.wall_seconds),
+                ]
+            })
+            .collect();
+        md_table(out, &head, &body);
+        if let Some((_, best)) = ranked.first() {
+            let _ = writeln!(out, "Best on {scene} at nx = {nx}: `{}` ({} u, {} v).\n", best.variant, pct(best.u_rms), pct(best.v_rms));
+        }
+    }
+}
+
+/// One table per family around a base: error and wall-time ratios against the base per
+/// scene and nx, the status where a member did not finish, and a computed verdict.
+fn family_tables(out: &mut String, rows: &[Record], base: &str) {
+    let of_base: Vec<&Record> = rows.iter().filter(|r| r.base == base && r.dt.is_none()).collect();
+    let mut cells: Vec<(&str, usize)> = of_base.iter().map(|r| (r.scene.as_str(), r.nx)).collect();
+    cells.sort();
+    cells.dedup();
+    let base_row = |scene: &str, nx| of_base.iter().find(|r| r.family == "base" && r.scene == scene && r.nx == nx).copied();
+    let families = ["kernel", "density", "viscosity", "wall", "eos", "integrator", "h_over_dx"];
+    for family in families {
+        let mut members: Vec<&str> = Vec::new();
+        for r in of_base.iter().filter(|r| r.family == family) {
+            if !members.contains(&r.member.as_str()) {
+                members.push(&r.member);
+            }
+        }
+        if members.is_empty() {
+            continue;
+        }
+        let _ = writeln!(out, "#### {family} around `{base}`\n");
+        let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why.\n");
+        let head: Vec<String> = std::iter::once("member".to_string())
+            .chain(cells.iter().map(|(s, n)| format!("{s} {n}")))
+            .collect();
+        let mut body = Vec::new();
+        for m in &members {
+            let mut line = vec![format!("`{m}`")];
+            for &(scene, nx) in &cells {
+                let r = of_base.iter().find(|r| r.family == family && r.member == *m && r.scene == scene && r.nx == nx);
+                line.push(match (r, base_row(scene, nx)) {
+                    (None, _) => "–".into(),
+                    (Some(r), Some(b)) if counts(r) && counts(b) => match (r.error(), b.error()) {
+                        (Some(e), Some(eb)) => format!("{:.2}× / {:.2}×", e / eb, r.wall_seconds / b.wall_seconds.max(1e-9)),
+                        _ => "–".into(),
+                    },
+                    (Some(r), _) if counts(r) => format!("{} (base did not finish)", pct(r.error())),
+                    (Some(r), _) => short_reason(r),
+                });
+            }
+            body.push(line);
+        }
+        md_table(out, &head, &body);
+        let _ = writeln!(out, "{}\n", verdict(&of_base, family, &cells, &base_row));
+    }
+}
+
+fn counts(r: &Record) -> bool {
+    r.status == "steady" || r.status == "completed"
+}
+
+/// The verdict line of a family: at the finest nx of each scene, the member with the lowest
+/// error among those that finished, against the base, and the members that did not finish.
+fn verdict<'a>(
+    rows: &[&'a Record],
+    family: &str,
+    cells: &[(&str, usize)],
+    base_row: &dyn Fn(&str, usize) -> Option<&'a Record>,
+) -> String {
+    let mut parts = Vec::new();
+    let mut scenes: Vec<&str> = cells.iter().map(|c| c.0).collect();
+    scenes.dedup();
+    for scene in scenes {
+        let Some(nx) = cells.iter().filter(|c| c.0 == scene).map(|c| c.1).max() else { continue };
+        let here: Vec<&&Record> = rows.iter().filter(|r| r.family == family && r.scene == scene && r.nx == nx).collect();
+        let best = here.iter().filter(|r| counts(r)).min_by(|a, b| a.error().unwrap_or(f64::INFINITY).total_cmp(&b.error().unwrap_or(f64::INFINITY)));
+        let failed: Vec<String> = here.iter().filter(|r| !counts(r)).map(|r| format!("{} {}", r.member, r.status)).collect();
+        let text = match (best, base_row(scene, nx)) {
+            (Some(b), Some(base)) if counts(base) => format!(
+                "{scene} nx={nx}: best `{}` at {:.2}× the base's error and {:.2}× its time",
+                b.member,
+                b.error().unwrap_or(f64::NAN) / base.error().unwrap_or(f64::NAN),
+                b.wall_seconds / base.wall_seconds.max(1e-9)
+            ),
+            (Some(b), _) => format!("{scene} nx={nx}: best `{}` ({}; the base did not finish)", b.member, pct(b.error())),
+            (None, _) => format!("{scene} nx={nx}: no member finished"),
+        };
+        let fails = if failed.is_empty() { String::new() } else { format!(" (not finished: {})", failed.join(", ")) };
+        parts.push(format!("{text}{fails}"));
+    }
+    format!("**Verdict ({family}).** {}.", parts.join("; "))
+}
+
+/// Observed orders of the base on each scene (least-squares slope of log error on log nx).
+fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
+    let head = ["base", "scene", "errors by nx", "observed order"].map(String::from);
+    let mut body = Vec::new();
+    for base in bases {
+        let mut scenes: Vec<&str> = rows.iter().filter(|r| r.base == *base && r.family == "base").map(|r| r.scene.as_str()).collect();
+        scenes.sort();
+        scenes.dedup();
+        for scene in scenes {
+            let mut pts: Vec<(usize, f64)> = rows
+                .iter()
+                .filter(|r| r.base == *base && r.family == "base" && r.scene == scene && counts(r))
+                .filter_map(|r| r.error().map(|e| (r.nx, e)))
+                .collect();
+            pts.sort_by_key(|p| p.0);
+            let fit: Vec<(f64, f64)> = pts.iter().map(|(n, e)| ((*n as f64).ln(), e.ln())).collect();
+            let order = crate::metrics::slope(&fit).map(|s| format!("{:.2}", -s)).unwrap_or_else(|| "–".into());
+            let list = pts.iter().map(|(n, e)| format!("{n}: {}", pct(Some(*e)))).collect::<Vec<_>>().join(", ");
+            body.push(vec![format!("`{base}`"), scene.to_string(), list, order]);
+        }
+    }
+    md_table(out, &head, &body);
+}
+
+/// The departure search: every set tried, its statuses, and the smallest that runs all
+/// three cases.
+fn departures(out: &mut String, rows: &[Record]) {
+    let dep: Vec<&Record> = rows.iter().filter(|r| r.family == "departure").collect();
+    if dep.is_empty() {
+        return;
+    }
+    let mut sets: Vec<&str> = Vec::new();
+    for r in &dep {
+        if !sets.contains(&r.member.as_str()) {
+            sets.push(&r.member);
+        }
+    }
+    let scenes = ["cavity-re1", "cavity-re100", "stokes-mms"];
+    let cell = |set: &str, scene: &str| dep.iter().find(|r| r.member == set && r.scene == scene).copied();
+    let ok = |r: Option<&Record>, strict: bool| r.is_some_and(|r| if strict { counts(r) } else { r.status != "failed" && r.status != "degenerate" });
+    let found = |strict: bool| sets.iter().copied().filter(|s| scenes.iter().all(|sc| ok(cell(s, sc), strict))).min_by_key(|s| (s.split(' ').count(), *s));
+    let _ = writeln!(out, "{} sets of departures from `paper` were tried at nx = 20 on {} ({} runs).\n", sets.len(), scenes.join(", "), dep.len());
+    for (strict, what) in [(true, "finishes all three (steady or completed, not degenerate)"), (false, "runs all three without a failure or a degenerate flow (a not-steady run counts)")] {
+        match found(strict) {
+            Some(s) => {
+                let errs: Vec<String> = scenes.iter().filter_map(|sc| cell(s, sc).map(|r| format!("{sc} {} ({})", pct(r.error()), r.status))).collect();
+                let _ = writeln!(out, "- Smallest set that {what}: **`paper+{}`** ({} departures): {}.", s.replace(' ', "+"), s.split(' ').count(), errs.join(", "));
+            }
+            None => {
+                let _ = writeln!(out, "- No set tried {what}.");
+            }
+        }
+    }
+    out.push('\n');
+    let head: Vec<String> = std::iter::once("departures".to_string()).chain(scenes.iter().map(|s| s.to_string())).collect();
+    let body: Vec<Vec<String>> = sets
+        .iter()
+        .filter(|s| scenes.iter().any(|sc| ok(cell(s, sc), false)))
+        .map(|s| {
+            std::iter::once(format!("`{s}`"))
+                .chain(scenes.iter().map(|sc| cell(s, sc).map(|r| if counts(r) { format!("{} {}", r.status, pct(r.error())) } else { short_reason(r) }).unwrap_or_default()))
+                .collect()
+        })
+        .collect();
+    let _ = writeln!(out, "Sets with at least one scene that ran (the others failed on all three):\n");
+    md_table(out, &head, &body);
+}
+
+/// Temporal order per integrator from the Δt-halving runs: p = log2((E₁ − E₂)/(E₂ − E₃)).
+fn temporal(out: &mut String, rows: &[Record]) {
+    let t: Vec<&Record> = rows.iter().filter(|r| r.family == "temporal").collect();
+    if t.is_empty() {
+        return;
+    }
+    let mut integ: Vec<&str> = t.iter().map(|r| r.integrator.as_str()).collect();
+    integ.dedup();
+    let head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"].map(String::from);
+    let mut body = Vec::new();
+    for i in integ {
+        let mut e: Vec<(f64, Option<f64>, &str)> = t.iter().filter(|r| r.integrator == i).map(|r| (r.dt.unwrap_or(0.0), r.l2.filter(|_| counts(r)), r.status.as_str())).collect();
+        e.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let nx = t.iter().find(|r| r.integrator == i).map(|r| r.nx).unwrap_or(0);
+        let list = e.iter().map(|(_, l, s)| l.map(|x| format!("{x:.6e}")).unwrap_or_else(|| s.to_string())).collect::<Vec<_>>().join(", ");
+        let order = match e.as_slice() {
+            [(_, Some(a), _), (_, Some(b), _), (_, Some(c), _)] if (b - c).abs() > 0.0 => format!("{:.2}", ((a - b) / (b - c)).abs().log2()),
+            _ => "–".into(),
+        };
+        body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
+    }
+    let _ = writeln!(out, "taylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt = 2e-3 L/U, halved twice. The order is read from the differences of the L2 errors, so it holds where the time error dominates those differences; the spatial error cancels in them.\n");
+    md_table(out, &head, &body);
+}
+
+/// The work-precision figure of a scene: wall time against error for each variant of the
+/// base's matrix, one line per variant over nx.
+fn work_precision(dir: &Path, rows: &[Record], scene: &str, base: &str) -> Result<Option<String>> {
+    let mut lines: BTreeMap<&str, Vec<(f64, f64)>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.scene == scene && r.base == base && r.dt.is_none() && counts(r)) {
+        if let Some(e) = r.error() {
+            lines.entry(&r.variant).or_default().push((r.wall_seconds.max(1e-3), e.max(1e-6)));
+        }
+    }
+    if lines.is_empty() {
+        return Ok(None);
+    }
+    let series: Vec<Series> = lines
+        .into_iter()
+        .map(|(v, mut p)| {
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let label: String = v.strip_prefix(base).unwrap_or(v).trim_start_matches('+').chars().take(40).collect();
+            Series::new(if label.is_empty() { "base".into() } else { label }, p, Style::LinePoints)
+        })
+        .collect();
+    let name = format!("work_precision_{scene}_{base}.svg");
+    let mut axes = Axes::linear(format!("{scene}: wall time vs error, variants of {base}"), "wall time (s)", "error (units of U)");
+    axes.log_x = true;
+    axes.log_y = true;
+    svg::line_chart(&dir.join(&name), &axes, &series)?;
+    Ok(Some(name))
+}
+
+/// Writes convergence.md, convergence.csv and the figures into `dir`.
+pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Result<()> {
+    crate::table::write_csv(&table(rows)?, &dir.join("convergence.csv"))?;
+    let rank = ranks(rows);
+    let mut out = String::new();
+    let _ = writeln!(out, "# Convergence and variant matrix\n");
+    let _ = writeln!(out, "{} runs (code revision `{}`){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the window mean.\n", rows.len(), ctx.revision, if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
+    let _ = writeln!(out, "## Statuses\n");
+    statuses(&mut out, rows);
+    let _ = writeln!(out, "## Rankings\n");
+    rankings(&mut out, rows, &rank);
+    let _ = writeln!(out, "## Observed orders of the bases\n");
+    orders(&mut out, rows, bases);
+    let _ = writeln!(out, "## One factor at a time\n");
+    for base in bases {
+        let _ = writeln!(out, "### Around `{base}`\n");
+        family_tables(&mut out, rows, base);
+        let mut scenes: Vec<&str> = rows.iter().filter(|r| r.base == *base).map(|r| r.scene.as_str()).collect();
+        scenes.sort();
+        scenes.dedup();
+        for scene in scenes {
+            if let Some(f) = work_precision(dir, rows, scene, base)? {
+                let _ = writeln!(out, "![{scene}]({f})\n");
+            }
+        }
+    }
+    let fact: Vec<Record> = rows.iter().filter(|r| r.family == "factorial").cloned().collect();
+    if !fact.is_empty() {
+        let _ = writeln!(out, "## Full factorial at the coarsest nx (cavity-re100)\n");
+        let head = ["kernel/density/viscosity/wall", "status", "u error", "v error"].map(String::from);
+        let body: Vec<Vec<String>> = fact.iter().map(|r| vec![format!("`{}`", r.member), r.status.clone(), pct(r.u_rms), pct(r.v_rms)]).collect();
+        md_table(&mut out, &head, &body);
+    }
+    let _ = writeln!(out, "## The smallest departure from the paper\n");
+    departures(&mut out, rows);
+    let _ = writeln!(out, "## Temporal order\n");
+    temporal(&mut out, rows);
+    let _ = writeln!(out, "## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);
+    crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,266 @@
+//! The convergence study's runs, as data: bases, one factor at a time around each, an h/Δx
+//! sweep per kernel, a small full factorial, the search for the smallest working departure
+//! from the paper, and the time-step halving of the temporal-order table. Every run is named
+//! by a variant spec (`base+key=value…`), so a table row says exactly what ran.
+
+use crate::registry::{self, Family};
+
+/// One planned run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Planned {
+    pub scene: &'static str,
+    /// Variant spec: a name and overrides.
+    pub spec: String,
+    pub nx: usize,
+    /// The base it varies, the factor and its value ("base" for the base itself).
+    pub base: String,
+    pub family: String,
+    pub member: String,
+    /// Fixed time step and end time in the scene's time unit (temporal-order runs only).
+    pub dt: Option<f64>,
+    pub t_end: Option<f64>,
+}
+
+/// The scenes and resolutions of a study size.
+pub struct Size {
+    pub scenes: &'static [&'static str],
+    pub nx: &'static [usize],
+    /// Transient problems, at their own resolutions.
+    pub transient: &'static [&'static str],
+    pub transient_nx: &'static [usize],
+    pub bases: &'static [&'static str],
+    /// Resolutions of the bases after the first (the first has `nx`).
+    pub other_nx: &'static [usize],
+    /// The h/Δx sweep per kernel (first base only).
+    pub h_over_dx: &'static [f64],
+    pub factorial: bool,
+    /// Largest number of departures combined in the paper search.
+    pub departures: usize,
+}
+
+pub const FULL: Size = Size {
+    scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
+    nx: &[20, 30, 40],
+    transient: &["taylor-green", "poiseuille", "couette"],
+    transient_nx: &[20, 40],
+    bases: &["recommended", "paper-nearest"],
+    other_nx: &[20, 40],
+    h_over_dx: &[1.0, 1.3, 1.6, 2.0],
+    factorial: true,
+    departures: 4,
+};
+
+pub const QUICK: Size = Size {
+    scenes: &["cavity-re100", "stokes-mms"],
+    nx: &[16, 24],
+    transient: &["taylor-green", "poiseuille"],
+    transient_nx: &[16],
+    bases: &["recommended"],
+    other_nx: &[],
+    h_over_dx: &[1.3],
+    factorial: false,
+    departures: 1,
+};
+
+/// The single departures from the paper's printed scheme the search combines: the choices
+/// the paper leaves open (wall mass and spacing, r₀ and D, lid start, wall velocity in the
+/// continuity sum, the time-step constants) and single component changes.
+pub const DEPARTURES: &[&str] = &[
+    "wall=adami",
+    "eos=linear",
+    "density=summation",
+    "sound_speed=morris-local",
+    "density=continuity-delta",
+    "wall_mass=0.5",
+    "wall_spacing=1",
+    "lennard_jones.r0_over_dx=1",
+    "lennard_jones.d_over_umax2=10",
+    "lid_start=impulsive",
+    "wall_continuity=prescribed",
+    "cfl=0.1",
+];
+
+/// Departures worth combining beyond pairs (the component changes; the rest are tried in
+/// ones and twos).
+const COMBINED: usize = 5;
+
+fn planned(scene: &'static str, spec: String, nx: usize, base: &str, family: &str, member: &str) -> Planned {
+    Planned {
+        scene,
+        spec,
+        nx,
+        base: base.into(),
+        family: family.into(),
+        member: member.into(),
+        dt: None,
+        t_end: None,
+    }
+}
+
+/// Every member of every family, and h/Δx per kernel, around `base`: (family, member, spec).
+pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)> {
+    let mut out = vec![("base".to_string(), "base".to_string(), base.to_string())];
+    for family in Family::ALL {
+        for name in registry::names(family) {
+            out.push((family.key().into(), name.into(), format!("{base}+{}={name}", family.key())));
+        }
+    }
+    for kernel in registry::names(Family::Kernel) {
+        for h in h_over_dx {
+            out.push((
+                "h_over_dx".into(),
+                format!("{kernel}@{h}"),
+                format!("{base}+kernel={kernel}+h_over_dx={h}"),
+            ));
+        }
+    }
+    out
+}
+
+/// The small full factorial (kernel × density × viscosity × wall) at the coarsest nx.
+fn factorial(base: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for k in ["cubic", "quintic", "wendland-c2"] {
+        for d in ["summation-tvf", "continuity-delta"] {
+            for v in ["morris", "monaghan"] {
+                for w in ["adami", "morris-fictitious"] {
+                    out.push((
+                        format!("{k}/{d}/{v}/{w}"),
+                        format!("{base}+kernel={k}+density={d}+viscosity={v}+wall={w}"),
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Subsets of `DEPARTURES` of size `k` (pairs and more only among the first `COMBINED` for
+/// k > 2), in lexicographic order.
+pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
+    let pool = if k > 2 { &DEPARTURES[..COMBINED] } else { DEPARTURES };
+    let mut out = Vec::new();
+    let mut idx: Vec<usize> = (0..k).collect();
+    if k == 0 || k > pool.len() {
+        return out;
+    }
+    loop {
+        out.push(idx.iter().map(|&i| pool[i]).collect());
+        let mut i = k;
+        while i > 0 && idx[i - 1] == pool.len() - k + i - 1 {
+            i -= 1;
+        }
+        if i == 0 {
+            return out;
+        }
+        idx[i - 1] += 1;
+        for j in i..k {
+            idx[j] = idx[j - 1] + 1;
+        }
+    }
+}
+
+/// The temporal-order runs: taylor-green at `nx` to t = 0.2 L/U with a fixed Δt₀, Δt₀/2,
+/// Δt₀/4, where Δt₀ = 0.2 h/(c + U) at h = Δx, c = 10U: inside every integrator's acoustic
+/// limit (0.25 h/(c + U) is the adaptive rule's).
+pub fn temporal(nx: usize) -> Vec<Planned> {
+    let dt0 = 0.2 / (nx as f64 * 11.0);
+    let mut out = Vec::new();
+    for integ in registry::names(Family::Integrator) {
+        for k in 0..3 {
+            let mut p = planned(
+                "taylor-green",
+                format!("recommended+integrator={integ}"),
+                nx,
+                "recommended",
+                "temporal",
+                &format!("{integ}@dt/{}", 1u32 << k),
+            );
+            p.dt = Some(dt0 / f64::from(1u32 << k));
+            p.t_end = Some(0.2);
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// The matrix of one base on the steady scenes (finest first) and on the transient ones.
+fn base_matrix(size: &Size, base: &str, first: bool) -> Vec<Planned> {
+    let hdx: &[f64] = if first { size.h_over_dx } else { &[] };
+    let members = one_factor(base, hdx);
+    let nxs = if first { size.nx } else { size.other_nx };
+    let mut out = Vec::new();
+    for &scene in size.scenes {
+        for &nx in nxs.iter().rev() {
+            for (family, member, spec) in &members {
+                out.push(planned(scene, spec.clone(), nx, base, family, member));
+            }
+        }
+    }
+    for &scene in size.transient {
+        for &nx in size.transient_nx {
+            for (family, member, spec) in members.iter().filter(|m| m.0 != "h_over_dx") {
+                out.push(planned(scene, spec.clone(), nx, base, family, member));
+            }
+        }
+    }
+    out
+}
+
+/// The whole plan of a study size, in the order it runs: the first base's matrix (the
+/// figures the report leads with), the departure search, the temporal order, the other
+/// bases, the factorial.
+pub fn plan(size: &Size) -> Vec<Planned> {
+    let mut out = Vec::new();
+    if let Some(first) = size.bases.first() {
+        out.extend(base_matrix(size, first, true));
+    }
+    for k in 1..=size.departures {
+        for set in departure_sets(k) {
+            let spec = format!("paper+{}", set.join("+"));
+            for scene in ["cavity-re1", "cavity-re100", "stokes-mms"] {
+                out.push(planned(scene, spec.clone(), 20, "paper", "departure", &set.join(" ")));
+            }
+        }
+    }
+    out.extend(temporal(if size.factorial { 32 } else { 16 }));
+    for base in size.bases.iter().skip(1) {
+        out.extend(base_matrix(size, base, false));
+    }
+    if size.factorial {
+        let nx = size.nx[0];
+        for (member, spec) in factorial(size.bases[0]) {
+            out.push(planned("cavity-re100", spec, nx, size.bases[0], "factorial", &member));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_factor_covers_every_member_and_every_spec_loads() {
+        let m = one_factor("recommended", &[1.0, 2.0]);
+        for family in Family::ALL {
+            for name in registry::names(family) {
+                assert!(m.iter().any(|(f, n, _)| f == family.key() && n == name), "{name}");
+            }
+        }
+        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        for (_, _, spec) in &m {
+            crate::variant::load(spec).unwrap_or_else(|e| panic!("{spec}: {e}"));
+        }
+    }
+
+    #[test]
+    fn departure_sets_are_the_subsets() {
+        assert_eq!(departure_sets(1).len(), DEPARTURES.len());
+        let n = DEPARTURES.len();
+        assert_eq!(departure_sets(2).len(), n * (n - 1) / 2);
+        assert_eq!(departure_sets(3).len(), 10);
+        assert_eq!(departure_sets(4).len(), 5);
+        assert!(departure_sets(3).iter().all(|s| s.len() == 3));
+    }
+}

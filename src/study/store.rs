@@ -1,0 +1,230 @@
+//! The result store: one JSON record per finished run (whatever its status), written by
+//! temp file + rename the moment the run ends, so a kill at any instant leaves either the
+//! whole record or none. A directory of small files rather than an embedded database: it
+//! needs no dependency, two machines' stores merge by copying files, and a record can be
+//! read with any tool. The file name is the key: a hash of everything that decides the
+//! result (resolved variant, problem, nx, options, code revision).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::matrix::Planned;
+use crate::error::Result;
+use crate::run::RunResult;
+
+/// One stored run: what was planned, what the variant resolved to, and the result's
+/// numbers (the table columns).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Record {
+    pub key: String,
+    pub revision: String,
+    pub scene: String,
+    pub spec: String,
+    /// The variant's canonical name (overrides in key-table order).
+    pub variant: String,
+    pub nx: usize,
+    pub base: String,
+    pub family: String,
+    pub member: String,
+    pub kernel: String,
+    pub density: String,
+    pub viscosity: String,
+    pub wall: String,
+    pub eos: String,
+    pub integrator: String,
+    pub h_over_dx: f64,
+    pub dt: Option<f64>,
+    pub t_end: Option<f64>,
+    pub status: String,
+    pub reason: String,
+    pub soft_failure: Option<String>,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub simulated_time: f64,
+    pub field_rms: Option<f64>,
+    pub u_rms: Option<f64>,
+    pub v_rms: Option<f64>,
+    pub u_rms_ghia: Option<f64>,
+    pub v_rms_ghia: Option<f64>,
+    pub u_sem: Option<f64>,
+    pub v_sem: Option<f64>,
+    pub steady_resolution: Option<f64>,
+    /// The last scored time of a transient problem: L2, L∞ and the decay-rate error.
+    pub l2: Option<f64>,
+    pub linf: Option<f64>,
+    pub decay_rate_error: Option<f64>,
+}
+
+impl Record {
+    /// The record of a finished run.
+    pub fn of(p: &Planned, key: &str, revision: &str, v: &crate::variant::Variant, r: &RunResult) -> Self {
+        use crate::registry::Family;
+        let last = r.checkpoints.last();
+        Record {
+            key: key.into(),
+            revision: revision.into(),
+            scene: p.scene.into(),
+            spec: p.spec.clone(),
+            variant: v.name.clone(),
+            nx: p.nx,
+            base: p.base.clone(),
+            family: p.family.clone(),
+            member: p.member.clone(),
+            kernel: v.component(Family::Kernel).into(),
+            density: v.component(Family::Density).into(),
+            viscosity: v.component(Family::Viscosity).into(),
+            wall: v.component(Family::Wall).into(),
+            eos: v.component(Family::Eos).into(),
+            integrator: v.component(Family::Integrator).into(),
+            h_over_dx: r.h_over_dx,
+            dt: p.dt,
+            t_end: p.t_end,
+            status: r.status.label().into(),
+            reason: r.reason.clone(),
+            soft_failure: r.soft_failure.map(|s| s.kind.name().to_string()),
+            steps: r.steps,
+            wall_seconds: r.wall_seconds,
+            simulated_time: r.simulated_time_scaled,
+            field_rms: r.errors.field_rms,
+            u_rms: r.errors.u_rms,
+            v_rms: r.errors.v_rms,
+            u_rms_ghia: r.errors.u_rms_ghia,
+            v_rms_ghia: r.errors.v_rms_ghia,
+            u_sem: r.errors.u_sem,
+            v_sem: r.errors.v_sem,
+            steady_resolution: r.steady_resolution,
+            l2: last.map(|c| c.l2),
+            linf: last.map(|c| c.linf),
+            decay_rate_error: last.and_then(|c| c.decay_rate_error),
+        }
+    }
+
+    /// The record of a run the harness refused before it started (its step cap, say).
+    pub fn refused(p: &Planned, key: &str, revision: &str, v: &crate::variant::Variant, why: &str) -> Self {
+        let mut r = Record::of(p, key, revision, v, &RunResult::default());
+        r.status = "failed".into();
+        r.reason = format!("refused: {why}");
+        r.h_over_dx = v.h_over_dx.unwrap_or(f64::NAN);
+        r
+    }
+
+    /// The figure of merit: for a problem scored in time (taylor-green, the channels) the
+    /// particle L2 error at its last scored time (the steady state of a channel); otherwise
+    /// the mean of the centreline RMS errors against the primary reference (the FD solution
+    /// for the cavities, the exact one for stokes-mms).
+    pub fn error(&self) -> Option<f64> {
+        match (self.l2, self.u_rms, self.v_rms) {
+            (Some(l2), _, _) => Some(l2),
+            (None, Some(u), Some(v)) => Some(0.5 * (u + v)),
+            _ => None,
+        }
+    }
+}
+
+/// FNV-1a, 64 bit: a stable hash (std's `DefaultHasher` may change between releases).
+pub fn fnv1a(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The key of a planned run: everything that decides its numbers.
+pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
+    let settings: Vec<String> = v.settings.iter().map(|(k, x)| format!("{k}={x}")).collect();
+    fnv1a(&format!(
+        "{revision}|{}|{}|{:?}|{:?}|{}",
+        p.scene,
+        p.nx,
+        p.dt,
+        p.t_end,
+        settings.join(";")
+    ))
+}
+
+/// The code revision of the numbers: a hash of the source files that can change a result
+/// (everything under `src/` but the renderers, the command line and the study drivers) and
+/// of Cargo.lock, read from the build tree. A commit that touches only reports, tables or
+/// flags keeps the store valid; any change to the numerics invalidates it. Without the
+/// build tree (an installed binary), the package version.
+pub fn revision() -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    collect(&root.join("src"), &mut files);
+    if files.is_empty() {
+        return format!("v{}", env!("CARGO_PKG_VERSION"));
+    }
+    files.push(root.join("Cargo.lock"));
+    files.sort();
+    let mut text = String::new();
+    for f in &files {
+        let rel = f.strip_prefix(root).unwrap_or(f);
+        text.push_str(&format!("{}\n{}\n", rel.display(), std::fs::read_to_string(f).unwrap_or_default()));
+    }
+    format!("src-{}", fnv1a(&text))
+}
+
+/// The numerics sources under `dir` (skipping the folders that cannot change a number).
+fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        let name = e.file_name();
+        if p.is_dir() {
+            if !["report", "cli", "study"].contains(&name.to_string_lossy().as_ref()) {
+                collect(&p, out);
+            }
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// A store folder.
+pub struct Store {
+    pub dir: PathBuf,
+}
+
+impl Store {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+
+    fn path(&self, key: &str) -> PathBuf {
+        self.dir.join(format!("{key}.json"))
+    }
+
+    /// The record of a key, if stored. A file that does not parse is not a result (it
+    /// cannot be half-written; it may come from another version) and reads as missing.
+    pub fn get(&self, key: &str) -> Option<Record> {
+        let text = std::fs::read_to_string(self.path(key)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// Writes a record atomically.
+    pub fn put(&self, r: &Record) -> Result<()> {
+        let fail = |message: String| crate::error::Error::Store { path: self.path(&r.key), message };
+        let text = serde_json::to_string_pretty(r).map_err(|e| fail(e.to_string()))?;
+        crate::output::write_atomic(&self.path(&r.key), text.as_bytes()).map_err(|e| fail(e.to_string()))
+    }
+
+    /// Every record in the folder (for `merge` and `report`), sorted by key.
+    pub fn all(&self) -> Vec<Record> {
+        let mut out: Vec<Record> = std::fs::read_dir(&self.dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+            .filter_map(|e| serde_json::from_str(&std::fs::read_to_string(e.path()).ok()?).ok())
+            .collect();
+        out.sort_by(|a: &Record, b| a.key.cmp(&b.key));
+        out
+    }
+}
+
+/// The store folder of a study output folder.
+pub fn in_folder(out: &Path) -> Store {
+    Store::new(out.join("store"))
+}
