@@ -27,15 +27,15 @@ fn go(scene: &str, spec: &str, nx: usize) -> RunResult {
     run(&RunRequest::new(scene, variant(spec), nx).unwrap(), &mut |_| {}).unwrap()
 }
 
-/// Bad input: one-line error naming the bad value (and the allowed ones), non-zero exit, no
-/// panic, and no output folder left behind.
-#[test]
-fn bad_input_gives_one_line_errors_and_writes_nothing() {
+/// Runs `args` in a fresh folder holding variant files derived from paper.toml and a
+/// corrupt FD cache; the command must fail with one line containing `needle`, without a
+/// panic, and leave no output folder.
+fn refuses(args: &[&str], needle: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let paper =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
-            .unwrap();
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap();
+    let adami = "wall = \"adami\"";
     for (file, text) in [
         ("typo.toml", paper.replace("kernel = \"cubic\"", "kernel = \"cubik\"")),
         ("extra.toml", paper.clone() + "\nbogus = 1\n"),
@@ -43,51 +43,66 @@ fn bad_input_gives_one_line_errors_and_writes_nothing() {
         ("dup.toml", paper.replace("delta = 0.01", "delta = 0.01\ndelta = 0.02")),
         ("type.toml", paper.replace("delta = 0.01", "delta = \"small\"")),
         ("escape.toml", paper.replace("name = \"paper\"", "name = \"../../evil\"")),
-        ("layers.toml", paper.replace("wall = \"lennard-jones\"", "wall = \"adami\"\nwall_layers = 100000")),
+        ("layers.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 100000"))),
+        ("layers63.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 9223372036854775808"))),
+        ("layers1.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 1"))),
+        ("broken.toml", "name = \"x\"\nkernel = [".to_string()),
     ] {
         std::fs::write(d.join(file), text).unwrap();
     }
-    std::fs::write(d.join("broken.toml"), "name = \"x\"\nkernel = [").unwrap();
-    let r = |extra: &[&'static str]| -> Vec<&'static str> {
-        let mut a = vec!["run", "--scene", "stokes-mms", "--out", "o"];
-        a.extend_from_slice(extra);
-        a
-    };
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["run", "--scene", "cavity-re10", "--out", "o"], "did you mean 'cavity-re1'"),
-        (r(&["--variant", "papr"]), "did you mean 'paper'"),
-        (r(&["--variant", "typo.toml"]), "did you mean 'cubic'"),
-        (r(&["--variant", "extra.toml"]), "bogus"),
-        (r(&["--variant", "hdx.toml"]), "h_over_dx"),
-        (r(&["--variant", "broken.toml"]), "broken.toml"),
-        (r(&["--variant", "dup.toml"]), "line 10: duplicate key 'delta'"),
-        (r(&["--variant", "type.toml"]), "delta (type.toml line 9)"),
-        (r(&["--variant", "escape.toml"]), "name"),
-        (r(&["--variant", "layers.toml"]), "wall_layers"),
-        (r(&["--variant", "paper+h_over_dx=100"]), "[0.8, 3]"),
-        (r(&["--variant", "paper+h_over_dx=0.05"]), "[0.8, 3]"),
-        (r(&["--variant", "paper+delta=1e308"]), "delta"),
-        (r(&["--nx", "3"]), "nx"),
-        (vec!["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"], "invalid value for re: -5"),
-        (vec!["run", "--scene", "cavity-re1", "--re", "1e-300", "--out", "o"], "re: 1e-300"),
-        (vec!["run", "--scene", "cavity-re1", "--re", "1e300", "--out", "o"], "re: 1e300"),
-        (vec!["run", "--scene", "cavity-re1", "--max-steps", "10", "--out", "o"], "cap of 10"),
-        (vec!["reference", "--re", "-1", "--out", "o"], "re = -1"),
-        (vec!["reference", "--re", "100", "--n", "5", "--out", "o"], "n = 5"),
-    ];
-    for (args, needle) in &cases {
-        let o = sphbench(args, d);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success(), "{args:?} should fail");
-        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-        assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
-        assert!(!d.join("o").exists(), "{args:?} left an output folder");
-    }
-    // Component errors list the allowed names.
-    let o = sphbench(&r(&["--variant", "typo.toml"]), d);
+    std::fs::create_dir(d.join("reference_data")).unwrap();
+    let cache = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reference_data/fd_cavity_re100.csv")).unwrap();
+    let mut lines: Vec<String> = cache.lines().map(String::from).collect();
+    let k = lines.iter().position(|l| l.starts_with("u,")).unwrap() + 3;
+    let f: Vec<&str> = lines[k].split(',').collect();
+    lines[k] = format!("{},{},NaN", f[0], f[1]);
+    std::fs::write(d.join("reference_data/fd_cavity_re100.csv"), lines.join("\n") + "\n").unwrap();
+    let o = sphbench(args, d);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian"), "{err}");
+    assert!(!o.status.success(), "{args:?} should fail");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
+    assert!(!d.join("o").exists(), "{args:?} left an output folder");
+}
+
+/// One named test per case of the bad-input issue: `name: [args] => "what the error says"`.
+macro_rules! refusals {
+    ($($name:ident: [$($a:expr),*] => $needle:expr;)*) => {
+        $(#[test] fn $name() { refuses(&[$($a),*], $needle); })*
+    };
+}
+
+refusals! {
+    unknown_scene_suggests_the_nearest: ["run", "--scene", "cavity-re10", "--out", "o"] => "did you mean 'cavity-re1'";
+    unknown_variant_suggests_the_nearest: ["run", "--scene", "stokes-mms", "--variant", "papr", "--out", "o"] => "did you mean 'paper'";
+    unknown_component_lists_the_allowed: ["run", "--scene", "stokes-mms", "--variant", "typo.toml", "--out", "o"] => "allowed: cubic, quintic, wendland-c2, wendland-c4, gaussian (did you mean 'cubic'?)";
+    unknown_key_is_named: ["run", "--scene", "stokes-mms", "--variant", "extra.toml", "--out", "o"] => "bogus";
+    negative_h_over_dx_is_refused: ["run", "--scene", "stokes-mms", "--variant", "hdx.toml", "--out", "o"] => "h_over_dx";
+    malformed_file_names_the_file: ["run", "--scene", "stokes-mms", "--variant", "broken.toml", "--out", "o"] => "broken.toml";
+    duplicate_key_names_key_and_line: ["run", "--scene", "stokes-mms", "--variant", "dup.toml", "--out", "o"] => "line 10: duplicate key 'delta'";
+    type_error_names_key_and_line: ["run", "--scene", "stokes-mms", "--variant", "type.toml", "--out", "o"] => "delta (type.toml line 9)";
+    name_with_a_path_is_refused: ["run", "--scene", "stokes-mms", "--variant", "escape.toml", "--out", "o"] => "name";
+    huge_wall_layers_is_refused_before_allocating: ["run", "--scene", "stokes-mms", "--variant", "layers.toml", "--out", "o"] => "wall_layers";
+    wall_layers_2_pow_63_does_not_wrap: ["run", "--scene", "stokes-mms", "--variant", "layers63.toml", "--out", "o"] => "wall_layers";
+    wall_layers_short_of_the_support_is_refused: ["run", "--scene", "stokes-mms", "--variant", "layers1.toml", "--out", "o"] => "wall_layers";
+    h_over_dx_100_is_refused: ["run", "--scene", "stokes-mms", "--variant", "paper+h_over_dx=100", "--out", "o"] => "[0.8, 3]";
+    h_over_dx_0_05_is_refused: ["run", "--scene", "stokes-mms", "--variant", "paper+h_over_dx=0.05", "--out", "o"] => "[0.8, 3]";
+    h_over_dx_1e_minus_9_is_refused: ["run", "--scene", "stokes-mms", "--variant", "paper+h_over_dx=1e-9", "--out", "o"] => "[0.8, 3]";
+    h_over_dx_denormal_is_refused: ["run", "--scene", "stokes-mms", "--variant", "paper+h_over_dx=5e-324", "--out", "o"] => "5e-324";
+    delta_1e308_is_refused: ["run", "--scene", "stokes-mms", "--variant", "paper+delta=1e308", "--out", "o"] => "delta";
+    extreme_floats_print_short: ["run", "--scene", "stokes-mms", "--variant", "paper+delta=1e300", "--out", "o"] => "1e300";
+    nx_below_the_minimum_is_refused: ["run", "--scene", "stokes-mms", "--nx", "3", "--out", "o"] => "nx";
+    negative_re_is_refused: ["run", "--scene", "cavity-re100", "--re", "-5", "--out", "o"] => "invalid value for re: -5";
+    minus_inf_re_is_a_value_not_a_flag: ["run", "--scene", "cavity-re100", "--re", "-inf", "--out", "o"] => "re: -inf";
+    tiny_re_is_refused_not_hung: ["run", "--scene", "cavity-re1", "--re", "1e-300", "--out", "o"] => "re: 1e-300";
+    huge_re_is_refused: ["run", "--scene", "cavity-re1", "--re", "1e300", "--out", "o"] => "re: 1e300";
+    step_cap_is_said_before_work: ["run", "--scene", "cavity-re1", "--max-steps", "10", "--out", "o"] => "cap of 10";
+    out_in_proc_fails_before_work: ["run", "--scene", "stokes-mms", "--out", "/proc/xyz"] => "/proc/xyz";
+    nan_in_a_cache_row_rejects_the_cache: ["run", "--scene", "cavity-re100", "--nx", "8", "--out", "o"] => "finite number";
+    reference_negative_re_is_refused: ["reference", "--re", "-1", "--out", "o"] => "re = -1";
+    reference_odd_grid_is_refused: ["reference", "--re", "100", "--n", "5", "--out", "o"] => "n = 5";
+    missing_variant_file_prints_its_cause_once: ["run", "--scene", "stokes-mms", "--variant", "nothere.toml", "--out", "o"] => "nothere.toml";
 }
 
 /// `--re` on a cavity is scored against the reference for the Re actually run.

@@ -14,7 +14,7 @@ use crate::reference::fd_cavity::{self, cache};
 #[derive(Args, Clone, Debug)]
 pub struct ReferenceArgs {
     /// Reynolds number U L / ν (0 ≤ Re ≤ 5000; 0 is Stokes flow).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub re: Option<f64>,
     /// Cells per side (even, 8 ≤ n ≤ 1024).
     #[arg(long, default_value_t = 128)]

@@ -23,32 +23,32 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 40)]
     pub nx: usize,
     /// The problem's Reynolds number, within its range.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub re: Option<f64>,
     /// A fixed end time, in the problem's time unit (L/U, or L²/ν for the Stokes and channel
     /// problems).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Acoustic CFL number cΔt/h (the variant key `cfl`).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub cfl: Option<f64>,
     /// Fourier number νΔt/h² (the variant key `fourier`).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub fourier: Option<f64>,
     /// Sound speed as c/U (the variant key `c_over_u`).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub c_over_u: Option<f64>,
     /// h/Δx (the variant key `h_over_dx`).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub h_over_dx: Option<f64>,
     /// Random initial displacement of ε·Δx along each axis (0 ≤ ε ≤ 0.5).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub perturb: f64,
     /// Seed of the perturbation.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// A fixed time step in the problem's time unit, overriding the step rule.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// The most steps the run may take.
     #[arg(long)]

@@ -31,8 +31,9 @@ pub struct Size {
     pub bases: &'static [&'static str],
     /// Resolutions of the bases after the first (the first has `nx`).
     pub other_nx: &'static [usize],
-    /// The h/Δx sweep per kernel (first base only).
+    /// The h/Δx sweep per kernel (first base only), and its resolutions.
     pub h_over_dx: &'static [f64],
+    pub h_over_dx_nx: &'static [usize],
     pub factorial: bool,
     /// Largest number of departures combined in the paper search.
     pub departures: usize,
@@ -44,8 +45,9 @@ pub const FULL: Size = Size {
     transient: &["taylor-green", "poiseuille", "couette"],
     transient_nx: &[20, 40],
     bases: &["recommended", "paper-nearest"],
-    other_nx: &[20, 40],
+    other_nx: &[20, 30],
     h_over_dx: &[1.0, 1.3, 1.6, 2.0],
+    h_over_dx_nx: &[20],
     factorial: true,
     departures: 4,
 };
@@ -58,6 +60,7 @@ pub const QUICK: Size = Size {
     bases: &["recommended"],
     other_nx: &[],
     h_over_dx: &[1.3],
+    h_over_dx_nx: &[16],
     factorial: false,
     departures: 1,
 };
@@ -192,7 +195,7 @@ fn base_matrix(size: &Size, base: &str, first: bool) -> Vec<Planned> {
     let mut out = Vec::new();
     for &scene in size.scenes {
         for &nx in nxs.iter().rev() {
-            for (family, member, spec) in &members {
+            for (family, member, spec) in members.iter().filter(|m| m.0 != "h_over_dx" || size.h_over_dx_nx.contains(&nx)) {
                 out.push(planned(scene, spec.clone(), nx, base, family, member));
             }
         }
