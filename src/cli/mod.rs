@@ -5,6 +5,7 @@
 mod list;
 mod reference;
 mod run;
+mod stability;
 mod study;
 
 use std::ffi::OsString;
@@ -37,6 +38,8 @@ enum Command {
     Convergence(study::StudyArgs),
     /// Re-render the convergence report from its store, running nothing.
     Report(study::StudyArgs),
+    /// Stability maps: CFL and Fourier limits by bisection, disorder, c/U, h/Δx, Re.
+    Stability(stability::StabilityArgs),
     /// Combine the stores of shard output folders and render the report.
     Merge(study::MergeArgs),
 }
@@ -121,6 +124,7 @@ where
         Command::Convergence(a) => study::convergence(a),
         Command::Report(a) => study::report(a),
         Command::Merge(a) => study::merge(a),
+        Command::Stability(a) => stability::run(a),
     };
     match r {
         Ok(()) => 0,

@@ -50,6 +50,9 @@ pub struct RunArgs {
     /// A fixed time step in the problem's time unit, overriding the step rule.
     #[arg(long, allow_hyphen_values = true)]
     pub dt: Option<f64>,
+    /// The null test: stop every moving wall (the fluid must stay at rest).
+    #[arg(long)]
+    pub at_rest: bool,
     /// The most steps the run may take.
     #[arg(long)]
     pub max_steps: Option<u64>,
@@ -127,7 +130,14 @@ pub fn run(a: RunArgs) -> Result<()> {
         .build()
         .context("starting the thread pool")?;
     let res = pool
-        .install(|| run_one(&req, &mut observer))
+        .install(|| -> crate::Result<crate::run::RunResult> {
+            if !a.at_rest {
+                return run_one(&req, &mut observer);
+            }
+            let mut case = crate::problem::case(req.problem, req.nx, req.options.reynolds)?;
+            crate::study::stability::make_null(&mut case);
+            crate::run::run_case(&case, &req.variant, &req.options, &mut observer)
+        })
         .with_context(|| format!("running {} with variant '{spec}'", a.scene))?;
     pb.finish_and_clear();
     crate::report::run_output::write_run(stage.path(), &res)

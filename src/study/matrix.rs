@@ -43,7 +43,7 @@ pub const FULL: Size = Size {
     scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
     nx: &[20, 30, 40],
     transient: &["taylor-green", "poiseuille", "couette"],
-    transient_nx: &[20, 40],
+    transient_nx: &[20],
     bases: &["recommended", "paper-nearest"],
     other_nx: &[20, 30],
     h_over_dx: &[1.0, 1.3, 1.6, 2.0],
@@ -83,8 +83,7 @@ pub const DEPARTURES: &[&str] = &[
     "cfl=0.1",
 ];
 
-/// Departures worth combining beyond pairs (the component changes; the rest are tried in
-/// ones and twos).
+/// Departures worth combining (the component changes; the rest are tried one at a time).
 const COMBINED: usize = 5;
 
 fn planned(scene: &'static str, spec: String, nx: usize, base: &str, family: &str, member: &str) -> Planned {
@@ -138,10 +137,11 @@ fn factorial(base: &str) -> Vec<(String, String)> {
     out
 }
 
-/// Subsets of `DEPARTURES` of size `k` (pairs and more only among the first `COMBINED` for
-/// k > 2), in lexicographic order.
+/// Subsets of `DEPARTURES` of size `k` (for k > 1 only among the first `COMBINED`: the
+/// open choices fail alone with the Lennard-Jones wall and are tried one at a time), in
+/// lexicographic order.
 pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
-    let pool = if k > 2 { &DEPARTURES[..COMBINED] } else { DEPARTURES };
+    let pool = if k > 1 { &DEPARTURES[..COMBINED] } else { DEPARTURES };
     let mut out = Vec::new();
     let mut idx: Vec<usize> = (0..k).collect();
     if k == 0 || k > pool.len() {
@@ -260,8 +260,7 @@ mod tests {
     #[test]
     fn departure_sets_are_the_subsets() {
         assert_eq!(departure_sets(1).len(), DEPARTURES.len());
-        let n = DEPARTURES.len();
-        assert_eq!(departure_sets(2).len(), n * (n - 1) / 2);
+        assert_eq!(departure_sets(2).len(), 10);
         assert_eq!(departure_sets(3).len(), 10);
         assert_eq!(departure_sets(4).len(), 5);
         assert!(departure_sets(3).iter().all(|s| s.len() == 3));

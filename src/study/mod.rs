@@ -3,4 +3,5 @@
 pub mod convergence;
 pub mod matrix;
 pub mod reference;
+pub mod stability;
 pub mod store;

@@ -1,0 +1,215 @@
+//! reports/stability.md, stability.csv and the stability figures, from the study's rows.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use polars::prelude::{Column, DataFrame};
+
+use super::svg::{self, Axes, Series, Style};
+use crate::error::Result;
+use crate::study::stability::{survives, Limit, Row};
+
+/// The CSV table: one row per run.
+pub fn table(rows: &[Row]) -> Result<DataFrame> {
+    let s = |f: fn(&Row) -> String| rows.iter().map(f).collect::<Vec<_>>();
+    let o = |f: fn(&Row) -> Option<f64>| rows.iter().map(f).collect::<Vec<_>>();
+    let cols = vec![
+        Column::new("variant".into(), s(|r| r.variant.clone())),
+        Column::new("case".into(), s(|r| r.case.clone())),
+        Column::new("axis".into(), s(|r| r.axis.clone())),
+        Column::new("cfl".into(), o(|r| r.point.cfl)),
+        Column::new("fourier".into(), o(|r| r.point.fourier)),
+        Column::new("c_over_u".into(), o(|r| r.point.c_over_u)),
+        Column::new("h_over_dx".into(), o(|r| r.point.h_over_dx)),
+        Column::new("perturbation".into(), rows.iter().map(|r| r.point.eps).collect::<Vec<_>>()),
+        Column::new("seed".into(), rows.iter().map(|r| r.point.seed).collect::<Vec<_>>()),
+        Column::new("re".into(), o(|r| r.point.re)),
+        Column::new("nx".into(), rows.iter().map(|r| r.point.nx as u64).collect::<Vec<_>>()),
+        Column::new("outcome".into(), s(|r| r.outcome.clone())),
+        Column::new("failure_step".into(), rows.iter().map(|r| r.step).collect::<Vec<_>>()),
+        Column::new("failure_time".into(), o(|r| r.time)),
+        Column::new("particle".into(), rows.iter().map(|r| r.particle).collect::<Vec<_>>()),
+        Column::new("steps".into(), rows.iter().map(|r| r.steps).collect::<Vec<_>>()),
+        Column::new("wall_seconds".into(), rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>()),
+        Column::new("binding".into(), s(|r| r.binding.clone())),
+        Column::new("density_growth".into(), o(|r| r.density_growth)),
+        Column::new("kernel_growth".into(), o(|r| r.kernel_growth)),
+        Column::new("min_pair".into(), o(|r| r.min_pair)),
+        Column::new("command".into(), s(|r| r.command.clone())),
+    ];
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+fn md_table(out: &mut String, head: &[String], body: &[Vec<String>]) {
+    let _ = writeln!(out, "| {} |", head.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(head.len()));
+    for r in body {
+        let _ = writeln!(out, "| {} |", r.join(" | "));
+    }
+    out.push('\n');
+}
+
+fn uniq<'a>(xs: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut v: Vec<&str> = Vec::new();
+    for x in xs {
+        if !v.contains(&x) {
+            v.push(x);
+        }
+    }
+    v
+}
+
+/// The limits of one axis: variants × (case, nx), "survives up to a, fails at b (why)".
+fn limits(out: &mut String, lims: &[Limit], axis: &str) {
+    let here: Vec<&Limit> = lims.iter().filter(|l| l.axis == axis).collect();
+    let variants = uniq(here.iter().map(|l| l.variant.as_str()));
+    let mut cells: Vec<(&str, usize)> = Vec::new();
+    for l in &here {
+        if !cells.contains(&(l.case.as_str(), l.nx)) {
+            cells.push((&l.case, l.nx));
+        }
+    }
+    let head: Vec<String> = std::iter::once("variant".to_string()).chain(cells.iter().map(|(c, n)| format!("{c} nx={n}"))).collect();
+    let body: Vec<Vec<String>> = variants
+        .iter()
+        .map(|v| {
+            std::iter::once(format!("`{v}`"))
+                .chain(cells.iter().map(|(c, n)| match here.iter().find(|l| l.variant == *v && l.case == *c && l.nx == *n) {
+                    Some(l) => match (l.survived, l.failed) {
+                        (Some(a), None) => format!("≥ {a}"),
+                        (None, Some(b)) => format!("< {b} ({})", l.failure),
+                        (Some(a), Some(b)) => format!("{a:.3}–{b:.3} ({})", l.failure),
+                        (None, None) => "–".into(),
+                    },
+                    None => "–".into(),
+                }))
+                .collect()
+        })
+        .collect();
+    md_table(out, &head, &body);
+}
+
+/// stability_limits.csv: variant, case, nx and the largest surviving CFL and Fourier number.
+fn limits_table(lims: &[Limit]) -> Result<DataFrame> {
+    let mut keys: Vec<(&str, &str, usize)> = Vec::new();
+    for l in lims {
+        if !keys.contains(&(l.variant.as_str(), l.case.as_str(), l.nx)) {
+            keys.push((&l.variant, &l.case, l.nx));
+        }
+    }
+    let get = |k: &(&str, &str, usize), axis: &str| {
+        lims.iter().find(|l| l.variant == k.0 && l.case == k.1 && l.nx == k.2 && l.axis == axis).and_then(|l| l.survived)
+    };
+    let cols = vec![
+        Column::new("variant".into(), keys.iter().map(|k| k.0).collect::<Vec<_>>()),
+        Column::new("case".into(), keys.iter().map(|k| k.1).collect::<Vec<_>>()),
+        Column::new("nx".into(), keys.iter().map(|k| k.2 as u64).collect::<Vec<_>>()),
+        Column::new("cfl_limit".into(), keys.iter().map(|k| get(k, "cfl")).collect::<Vec<_>>()),
+        Column::new("fourier_limit".into(), keys.iter().map(|k| get(k, "fourier")).collect::<Vec<_>>()),
+    ];
+    Ok(DataFrame::new(keys.len(), cols)?)
+}
+
+/// Outcomes along a point axis: variants × axis values, the outcomes of its seeds.
+fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&Row) -> String) {
+    let here: Vec<&Row> = rows.iter().filter(|r| r.axis == axis && r.case == case).collect();
+    if here.is_empty() {
+        return;
+    }
+    let variants = uniq(here.iter().map(|r| r.variant.as_str()));
+    let values: Vec<String> = {
+        let mut v: Vec<String> = Vec::new();
+        for r in &here {
+            let x = value(r);
+            if !v.contains(&x) {
+                v.push(x);
+            }
+        }
+        v
+    };
+    let _ = writeln!(out, "**{axis} on {case}** (each cell: the outcome of every seed; `stable` means no hard and no soft failure)\n");
+    let head: Vec<String> = std::iter::once("variant".to_string()).chain(values.iter().map(|x| format!("{axis} = {x}"))).collect();
+    let body: Vec<Vec<String>> = variants
+        .iter()
+        .map(|v| {
+            std::iter::once(format!("`{v}`"))
+                .chain(values.iter().map(|x| {
+                    here.iter()
+                        .filter(|r| r.variant == *v && value(r) == *x)
+                        .map(|r| match r.time {
+                            Some(t) if r.outcome != "stable" => format!("{} @ t={t:.2}", r.outcome),
+                            _ => r.outcome.clone(),
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }))
+                .collect()
+        })
+        .collect();
+    md_table(out, &head, &body);
+}
+
+/// Fraction of seeds that survive, against ε, per variant (on one case).
+fn eps_figure(dir: &Path, rows: &[Row], case: &str) -> Result<String> {
+    let here: Vec<&Row> = rows.iter().filter(|r| r.axis == "eps" && r.case == case).collect();
+    let series: Vec<Series> = uniq(here.iter().map(|r| r.variant.as_str()))
+        .into_iter()
+        .map(|v| {
+            let mut pts: Vec<(f64, f64)> = Vec::new();
+            for eps in uniq_f(here.iter().filter(|r| r.variant == v).map(|r| r.point.eps)) {
+                let of: Vec<&&Row> = here.iter().filter(|r| r.variant == v && r.point.eps == eps).collect();
+                let ok = of.iter().filter(|r| survives(r) && r.outcome == "stable").count();
+                pts.push((eps, ok as f64 / of.len().max(1) as f64));
+            }
+            Series::new(v, pts, Style::LinePoints)
+        })
+        .collect();
+    let name = format!("stability_eps_{case}.svg");
+    let axes = Axes::linear(format!("{case}: fraction of seeds with no failure"), "initial disorder ε (Δx)", "stable fraction");
+    svg::line_chart(&dir.join(&name), &axes, &series)?;
+    Ok(name)
+}
+
+fn uniq_f(xs: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut v: Vec<f64> = Vec::new();
+    for x in xs {
+        if !v.contains(&x) {
+            v.push(x);
+        }
+    }
+    v
+}
+
+/// Writes stability.md, stability.csv and the figures.
+pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command: &str, env: &str) -> Result<()> {
+    crate::table::write_csv(&table(rows)?, &dir.join("stability.csv"))?;
+    crate::table::write_csv(&limits_table(lims)?, &dir.join("stability_limits.csv"))?;
+    let mut out = String::new();
+    let _ = writeln!(out, "# Stability\n");
+    let _ = writeln!(out, "{} runs of the {plan_name} plan. Hard failures stop a run: a non-finite value, a particle out of the domain or more than Δx/2 past a wall face, |ρ/ρ₀ − 1| > 0.3, |v| > 10U. Soft failures are recorded at their first occurrence: density fluctuation above max(1 %, 2 Ma²), clumping (a pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx), kernel-consistency loss (max |Σ V_b W_ab − 1| > 0.05), kinetic-energy growth where the flow should decay or stay at rest. `null-box` is the closed cavity with the lid stopped.\n", rows.len());
+    let _ = writeln!(out, "## Limits in the acoustic CFL number C (Δt = C h/(c + max|v|)), bisected to ±2 % in [0.05, 1]\n");
+    let _ = writeln!(out, "A run survives when no hard failure stopped it within its end time (soft failures do not count against it here; they are in stability.csv). Every row of stability.csv carries the `sphbench run` command that reproduces it; `stability_limits.csv` lists the largest surviving numbers.\n");
+    let _ = writeln!(out, "Each cell: the largest C that survived and the smallest that failed (with the failure). Other step limits stay at their defaults, so where the viscous limit binds the acoustic number stops mattering (the `binding` column of stability.csv says which limit set most steps).\n");
+    limits(&mut out, lims, "cfl");
+    let _ = writeln!(out, "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 1]\n");
+    limits(&mut out, lims, "fourier");
+    let _ = writeln!(out, "## Initial disorder, sound speed, h/Δx, Re and resolution\n");
+    for case in ["cavity-re100", "null-box", "taylor-green"] {
+        outcomes(&mut out, rows, "eps", case, |r| format!("{}", r.point.eps));
+        if rows.iter().any(|r| r.axis == "eps" && r.case == case) {
+            let f = eps_figure(dir, rows, case)?;
+            let _ = writeln!(out, "![{case}]({f})\n");
+        }
+    }
+    outcomes(&mut out, rows, "c_over_u", "cavity-re100", |r| format!("{}", r.point.c_over_u.unwrap_or(f64::NAN)));
+    outcomes(&mut out, rows, "h_over_dx", "null-box", |r| format!("{}", r.point.h_over_dx.unwrap_or(f64::NAN)));
+    outcomes(&mut out, rows, "re", "cavity-re100", |r| format!("{}", r.point.re.unwrap_or(f64::NAN)));
+    outcomes(&mut out, rows, "nx", "cavity-re100", |r| format!("{}", r.point.nx));
+    for case in ["cavity-re1", "stokes-mms", "poiseuille"] {
+        outcomes(&mut out, rows, "default", case, |_| "default".into());
+    }
+    let _ = writeln!(out, "## Disorder growth\n\nstability.csv holds, per run, the fitted growth rate (per time unit, over the second half of the run) of ln(density spread) and of ln(max kernel-sum deviation), and the minimum pair distance (in Δx) reached.\n");
+    let _ = writeln!(out, "## How to rerun\n\n```\n{command}\n```\n\nMachine: {env}.");
+    crate::output::write_atomic(&dir.join("stability.md"), out.as_bytes())?;
+    Ok(())
+}
