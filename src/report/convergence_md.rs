@@ -145,7 +145,7 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
         ranked.sort_by_key(|(k, r)| (*k, r.key.clone()));
         ranked.dedup_by(|a, b| a.1.key == b.1.key);
         let _ = writeln!(out, "### {scene}, nx = {nx} ({} steady variants)\n", ranked.len());
-        let head = ["rank", "variant", "u error", "v error", "± (SE)", "wall s"].map(String::from);
+        let head = ["rank", "variant", "error", "u error", "v error", "± (SE)", "wall s"].map(String::from);
         let body: Vec<Vec<String>> = ranked
             .iter()
             .take(12)
@@ -153,6 +153,7 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
                 vec![
                     k.to_string(),
                     format!("`{}`", r.variant),
+                    pct(r.error()),
                     pct(r.u_rms),
                     pct(r.v_rms),
                     pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b))),
@@ -338,8 +339,58 @@ fn temporal(out: &mut String, rows: &[Record]) {
         };
         body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
     }
-    let _ = writeln!(out, "taylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt = 2e-3 L/U, halved twice. The order is read from the differences of the L2 errors, so it holds where the time error dominates those differences; the spatial error cancels in them.\n");
+    let _ = writeln!(out, "taylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls.\n");
     md_table(out, &head, &body);
+    let falls = t.iter().all(|r| r.l2.is_some());
+    let grows: Vec<&str> = integ_growing(&t);
+    let _ = writeln!(out, "{}\n", if !falls {
+        "Some runs did not complete; see the table.".to_string()
+    } else if grows.is_empty() {
+        "Every integrator's error falls as Δt is halved.".to_string()
+    } else {
+        format!("The L2 error grows as Δt is halved for {}: the error at this resolution is set by something that accumulates per step or per unit time (particle disorder at the stagnation points), not by the time-integration error, so these numbers are not a temporal order.", grows.join(", "))
+    });
+}
+
+/// Integrators whose L2 error grows from Δt to Δt/4.
+fn integ_growing<'a>(t: &[&'a Record]) -> Vec<&'a str> {
+    let mut out: Vec<&str> = Vec::new();
+    for r in t {
+        let mut e: Vec<(f64, f64)> = t.iter().filter(|x| x.integrator == r.integrator).filter_map(|x| Some((x.dt?, x.l2?))).collect();
+        e.sort_by(|a, b| b.0.total_cmp(&a.0));
+        if e.len() == 3 && e[2].1 > e[0].1 && !out.contains(&r.integrator.as_str()) {
+            out.push(&r.integrator);
+        }
+    }
+    out
+}
+
+/// Whether the best level of each factor of the factorial is the same at every combination
+/// of the other factors (no interaction in the ranking), from the steady rows.
+fn interactions(fact: &[Record]) -> String {
+    let level = |r: &Record, k: usize| r.member.split('/').nth(k).unwrap_or("").to_string();
+    let names = ["kernel", "density", "viscosity", "wall"];
+    let mut lines = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let mut best: Vec<(String, String)> = Vec::new();
+        let mut others: Vec<String> = fact.iter().map(|r| (0..4).filter(|&j| j != k).map(|j| level(r, j)).collect::<Vec<_>>().join("/")).collect();
+        others.sort();
+        others.dedup();
+        for o in &others {
+            let cand = fact.iter().filter(|r| r.status == "steady" && (0..4).filter(|&j| j != k).map(|j| level(r, j)).collect::<Vec<_>>().join("/") == *o);
+            if let Some(b) = cand.min_by(|a, b| a.error().unwrap_or(f64::INFINITY).total_cmp(&b.error().unwrap_or(f64::INFINITY))) {
+                best.push((o.clone(), level(b, k)));
+            }
+        }
+        let mut winners: Vec<&str> = best.iter().map(|b| b.1.as_str()).collect();
+        winners.sort();
+        winners.dedup();
+        lines.push(match winners.as_slice() {
+            [w] => format!("- {name}: `{w}` is best at every combination of the other factors ({} combinations with a steady member): no interaction in the ranking.", best.len()),
+            _ => format!("- {name}: the best level depends on the other factors ({}): the factors interact.", best.iter().map(|(o, w)| format!("{w} at {o}")).collect::<Vec<_>>().join("; ")),
+        });
+    }
+    lines.join("\n")
 }
 
 /// The work-precision figure of a scene: wall time against error for each variant of the
@@ -402,6 +453,7 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
         let head = ["kernel/density/viscosity/wall", "status", "u error", "v error"].map(String::from);
         let body: Vec<Vec<String>> = fact.iter().map(|r| vec![format!("`{}`", r.member), r.status.clone(), pct(r.u_rms), pct(r.v_rms)]).collect();
         md_table(&mut out, &head, &body);
+        let _ = writeln!(out, "{}\n", interactions(&fact));
     }
     let _ = writeln!(out, "## The smallest departure from the paper\n");
     departures(&mut out, rows);

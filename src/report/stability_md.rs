@@ -187,11 +187,11 @@ pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command:
     let mut out = String::new();
     let _ = writeln!(out, "# Stability\n");
     let _ = writeln!(out, "{} runs of the {plan_name} plan. Hard failures stop a run: a non-finite value, a particle out of the domain or more than Δx/2 past a wall face, |ρ/ρ₀ − 1| > 0.3, |v| > 10U. Soft failures are recorded at their first occurrence: density fluctuation above max(1 %, 2 Ma²), clumping (a pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx), kernel-consistency loss (max |Σ V_b W_ab − 1| > 0.05), kinetic-energy growth where the flow should decay or stay at rest. `null-box` is the closed cavity with the lid stopped.\n", rows.len());
-    let _ = writeln!(out, "## Limits in the acoustic CFL number C (Δt = C h/(c + max|v|)), bisected to ±2 % in [0.05, 1]\n");
+    let _ = writeln!(out, "## Limits in the acoustic CFL number C (Δt = C h/(c + max|v|)), bisected to ±2 % in [0.05, 2] (2 is the top of the key's range)\n");
     let _ = writeln!(out, "A run survives when no hard failure stopped it within its end time (soft failures do not count against it here; they are in stability.csv). Every row of stability.csv carries the `sphbench run` command that reproduces it; `stability_limits.csv` lists the largest surviving numbers.\n");
     let _ = writeln!(out, "Each cell: the largest C that survived and the smallest that failed (with the failure). Other step limits stay at their defaults, so where the viscous limit binds the acoustic number stops mattering (the `binding` column of stability.csv says which limit set most steps).\n");
     limits(&mut out, lims, "cfl");
-    let _ = writeln!(out, "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 1]\n");
+    let _ = writeln!(out, "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 2]\n");
     limits(&mut out, lims, "fourier");
     let _ = writeln!(out, "## Initial disorder, sound speed, h/Δx, Re and resolution\n");
     for case in ["cavity-re100", "null-box", "taylor-green"] {

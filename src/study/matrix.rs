@@ -47,7 +47,7 @@ pub const FULL: Size = Size {
     bases: &["recommended", "paper-nearest"],
     other_nx: &[20, 30],
     h_over_dx: &[1.0, 1.3, 1.6, 2.0],
-    h_over_dx_nx: &[20],
+    h_over_dx_nx: &[20, 40],
     factorial: true,
     departures: 4,
 };

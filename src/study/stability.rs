@@ -285,8 +285,8 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             if plan.bisected.contains(&c.name) {
                 let nxs: &[usize] = if plan.bisected[..2].contains(&c.name) { plan.resolutions } else { std::slice::from_ref(&plan.nx) };
                 for &nx in nxs {
-                    out.push(Task::Bisect { variant, case: *c, axis: "cfl", lo: 0.05, hi: 1.0, nx });
-                    out.push(Task::Bisect { variant, case: *c, axis: "fourier", lo: 0.01, hi: 1.0, nx });
+                    out.push(Task::Bisect { variant, case: *c, axis: "cfl", lo: 0.05, hi: 2.0, nx });
+                    out.push(Task::Bisect { variant, case: *c, axis: "fourier", lo: 0.01, hi: 2.0, nx });
                 }
             } else {
                 out.push(Task::Points { variant, case: *c, axis: "default", points: vec![base] });
