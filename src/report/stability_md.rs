@@ -7,7 +7,7 @@ use polars::prelude::{Column, DataFrame};
 
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
-use crate::study::stability::{survives, Limit, Row};
+use crate::study::stability::{survives, Limit, Row, INFLECTIONS};
 
 /// The CSV table: one row per run.
 pub fn table(rows: &[Row]) -> Result<DataFrame> {
@@ -180,6 +180,67 @@ fn uniq_f(xs: impl Iterator<Item = f64>) -> Vec<f64> {
     v
 }
 
+/// Variants ranked by their stability margin: the smallest surviving CFL number over every
+/// bisected case (a limit at the top of the range counts as the top), and the same for Fo.
+fn margins(out: &mut String, lims: &[Limit]) {
+    let variants = uniq(lims.iter().map(|l| l.variant.as_str()));
+    let worst = |v: &str, axis: &str| {
+        lims.iter()
+            .filter(|l| l.variant == v && l.axis == axis)
+            .map(|l| (l.survived.unwrap_or(0.0), format!("{} nx={}", l.case, l.nx)))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    let mut rows: Vec<(f64, Vec<String>)> = variants
+        .iter()
+        .map(|v| {
+            let c = worst(v, "cfl");
+            let f = worst(v, "fourier");
+            let cell = |x: &Option<(f64, String)>| x.as_ref().map(|(a, w)| format!("{a:.3} ({w})")).unwrap_or_else(|| "–".into());
+            (c.as_ref().map(|x| x.0).unwrap_or(0.0), vec![format!("`{v}`"), cell(&c), cell(&f)])
+        })
+        .collect();
+    rows.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let body: Vec<Vec<String>> = rows.into_iter().enumerate().map(|(i, (_, mut r))| { r.insert(0, (i + 1).to_string()); r }).collect();
+    let _ = writeln!(out, "## Ranking by stability margin\n\nThe smallest surviving CFL number and Fourier number of each variant over every bisected case, and where it occurs (largest margin first).\n");
+    md_table(out, &["rank", "variant", "smallest CFL limit", "smallest Fourier limit"].map(String::from), &body);
+    let fo = |v: &str| lims.iter().filter(|l| l.variant.starts_with(v) && l.axis == "fourier" && l.case == "stokes-mms").filter_map(|l| l.survived).next();
+    if let (Some(m), Some(g)) = (fo("recommended"), lims.iter().filter(|l| l.variant.contains("viscosity=monaghan") && l.axis == "fourier" && l.case == "stokes-mms").filter_map(|l| l.survived).next()) {
+        let _ = writeln!(out, "On stokes-mms, where the viscous limit sets the step, Monaghan's operator survives up to Fo = {g:.3} against {m:.3} for Morris' ({:.2}× smaller). The lattice-mode estimate behind the default step rule (`scheme::viscosity::lattice_rate`) predicts 2.78×. The default rule therefore gives Monaghan Fo = 0.125/2.78 = 0.045, the same margin to its limit as Morris' 0.125.\n", m / g);
+    }
+}
+
+/// The pairing map: minimum pair distance reached (in Δx) against h/Δx per kernel on the
+/// null test, and where clumping first appears beside the inflection-point prediction.
+fn pairing(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
+    let here: Vec<&Row> = rows.iter().filter(|r| r.axis == "pairing").collect();
+    if here.is_empty() {
+        return Ok(());
+    }
+    let mut series = Vec::new();
+    let mut body = Vec::new();
+    for (kernel, inflection) in INFLECTIONS {
+        let of: Vec<&&Row> = here.iter().filter(|r| r.variant.ends_with(&format!("kernel={kernel}"))).collect();
+        let pts: Vec<(f64, f64)> = of.iter().filter_map(|r| Some((r.point.h_over_dx?, r.min_pair?))).collect();
+        series.push(Series::new(*kernel, pts, Style::LinePoints));
+        let first = of.iter().find(|r| r.outcome == "clumping").and_then(|r| r.point.h_over_dx);
+        let cells: Vec<String> = of.iter().map(|r| format!("{}: {} (min pair {:.2})", r.point.h_over_dx.unwrap_or(f64::NAN), r.outcome, r.min_pair.unwrap_or(f64::NAN))).collect();
+        body.push(vec![
+            format!("`{kernel}`"),
+            format!("{inflection}"),
+            first.map(|h| format!("{h}")).unwrap_or_else(|| "none in the range".into()),
+            cells.join("; "),
+        ]);
+    }
+    let name = "stability_pairing.svg";
+    let axes = Axes::linear("null test, ε = 0.05: smallest pair distance reached", "h/Δx", "min pair distance (Δx)");
+    svg::line_chart(&dir.join(name), &axes, &series)?;
+    let _ = writeln!(out, "## Pairing: kernels over h/Δx on the null test\n");
+    let _ = writeln!(out, "Each kernel on the closed box at rest, started from a disorder of ε = 0.05Δx (seed 1). Clumping is the soft failure \"a pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx\". The inflection point is where the nearest neighbours enter the kernel's flat core.\n");
+    md_table(out, &["kernel", "inflection h/Δx", "first h/Δx with clumping", "outcomes"].map(String::from), &body);
+    let _ = writeln!(out, "![pairing]({name})\n");
+    Ok(())
+}
+
 /// Writes stability.md, stability.csv and the figures.
 pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command: &str, env: &str) -> Result<()> {
     crate::table::write_csv(&table(rows)?, &dir.join("stability.csv"))?;
@@ -193,6 +254,7 @@ pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command:
     limits(&mut out, lims, "cfl");
     let _ = writeln!(out, "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 2]\n");
     limits(&mut out, lims, "fourier");
+    margins(&mut out, lims);
     let _ = writeln!(out, "## Initial disorder, sound speed, h/Δx, Re and resolution\n");
     for case in ["cavity-re100", "null-box", "taylor-green"] {
         outcomes(&mut out, rows, "eps", case, |r| format!("{}", r.point.eps));
@@ -208,6 +270,7 @@ pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command:
     for case in ["cavity-re1", "stokes-mms", "poiseuille"] {
         outcomes(&mut out, rows, "default", case, |_| "default".into());
     }
+    pairing(&mut out, dir, rows)?;
     let _ = writeln!(out, "## Disorder growth\n\nstability.csv holds, per run, the fitted growth rate (per time unit, over the second half of the run) of ln(density spread) and of ln(max kernel-sum deviation), and the minimum pair distance (in Δx) reached.\n");
     let _ = writeln!(out, "## How to rerun\n\n```\n{command}\n```\n\nMachine: {env}.");
     crate::output::write_atomic(&dir.join("stability.md"), out.as_bytes())?;

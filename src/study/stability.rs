@@ -224,7 +224,21 @@ pub struct Plan {
     pub h_over_dx: &'static [f64],
     pub re: &'static [f64],
     pub resolutions: &'static [usize],
+    /// The pairing map: every kernel over this h/Δx grid on the null test, started with a
+    /// small disorder so that a pairing mode has something to grow from.
+    pub pairing_h: &'static [f64],
 }
+
+/// The kernels' inflection points in h/Δx: beyond them the nearest neighbours sit inside
+/// the kernel's flat core, where the gradient weakens (the pairing instability's onset
+/// argument of Dehnen & Aly 2012 for 2-D lattices).
+pub const INFLECTIONS: &[(&str, f64)] = &[
+    ("cubic", 1.50),
+    ("quintic", 1.32),
+    ("gaussian", 1.41),
+    ("wendland-c2", 2.00),
+    ("wendland-c4", 2.12),
+];
 
 const fn case(name: &'static str, problem: &'static str, t_end: f64, at_rest: bool) -> StressCase {
     StressCase { name, problem, t_end, at_rest }
@@ -248,6 +262,7 @@ pub const FULL: Plan = Plan {
     h_over_dx: &[1.0, 1.3, 1.6, 2.0, 2.5],
     re: &[1.0, 100.0, 400.0, 1000.0],
     resolutions: &[16, 24, 32],
+    pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
 };
 
 pub const QUICK: Plan = Plan {
@@ -268,6 +283,7 @@ pub const QUICK: Plan = Plan {
     h_over_dx: &[1.0, 2.0],
     re: &[1.0, 100.0],
     resolutions: &[12, 16, 24],
+    pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
 };
 
 /// One unit of work: a bisection or a list of points, run in order on one worker.
@@ -311,6 +327,20 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
         out.push(Task::Points { variant, case: cav, axis: "re", points: pts });
         let pts = plan.resolutions.iter().map(|&nx| Point { nx, ..base }).collect();
         out.push(Task::Points { variant, case: cav, axis: "nx", points: pts });
+    }
+    let null = plan.cases.iter().find(|c| c.name == "null-box").copied();
+    for (kernel, _) in INFLECTIONS.iter().filter(|_| null.is_some()) {
+        let variant: &'static str = match *kernel {
+            "cubic" => "recommended+kernel=cubic",
+            "quintic" => "recommended+kernel=quintic",
+            "gaussian" => "recommended+kernel=gaussian",
+            "wendland-c2" => "recommended+kernel=wendland-c2",
+            _ => "recommended+kernel=wendland-c4",
+        };
+        let pts = plan.pairing_h.iter().map(|&h| Point { h_over_dx: Some(h), eps: 0.05, seed: 1, ..base }).collect();
+        if let Some(c) = null {
+            out.push(Task::Points { variant, case: c, axis: "pairing", points: pts });
+        }
     }
     out
 }
