@@ -463,3 +463,31 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Only steady rows get a rank; equal keys share one.
+    #[test]
+    fn only_steady_rows_are_ranked() {
+        let base: Record = serde_json::from_str(&serde_json::json!({
+            "key": "k", "revision": "r", "scene": "cavity-re100", "spec": "s", "variant": "v", "nx": 20,
+            "base": "b", "family": "f", "member": "m", "kernel": "quintic", "density": "d", "viscosity": "v",
+            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": null, "t_end": null,
+            "status": "steady", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
+            "simulated_time": 1.0, "field_rms": null, "u_rms": 0.02, "v_rms": 0.02, "u_rms_ghia": null,
+            "v_rms_ghia": null, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": null,
+            "linf": null, "decay_rate_error": null
+        }).to_string()).unwrap();
+        let with = |key: &str, status: &str, e: f64| Record { key: key.into(), status: status.into(), u_rms: Some(e), v_rms: Some(e), ..base.clone() };
+        let rows = vec![
+            with("a", "steady", 0.03),
+            with("b", "not-steady", 0.001),
+            with("c", "steady", 0.01),
+            with("a", "steady", 0.03),
+            with("d", "degenerate", 0.0),
+        ];
+        assert_eq!(ranks(&rows), vec![Some(2), None, Some(1), Some(2), None]);
+    }
+}

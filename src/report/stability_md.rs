@@ -222,7 +222,9 @@ fn pairing(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
         let of: Vec<&&Row> = here.iter().filter(|r| r.variant.ends_with(&format!("kernel={kernel}"))).collect();
         let pts: Vec<(f64, f64)> = of.iter().filter_map(|r| Some((r.point.h_over_dx?, r.min_pair?))).collect();
         series.push(Series::new(*kernel, pts, Style::LinePoints));
-        let first = of.iter().find(|r| r.outcome == "clumping").and_then(|r| r.point.h_over_dx);
+        // The pair distance itself, not the first soft failure: a density fluctuation is
+        // usually recorded first and would hide the clumping that follows.
+        let first = of.iter().find(|r| r.min_pair.is_some_and(|m| m < 0.5)).and_then(|r| r.point.h_over_dx);
         let cells: Vec<String> = of.iter().map(|r| format!("{}: {} (min pair {:.2})", r.point.h_over_dx.unwrap_or(f64::NAN), r.outcome, r.min_pair.unwrap_or(f64::NAN))).collect();
         body.push(vec![
             format!("`{kernel}`"),
@@ -235,8 +237,8 @@ fn pairing(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
     let axes = Axes::linear("null test, ε = 0.05: smallest pair distance reached", "h/Δx", "min pair distance (Δx)");
     svg::line_chart(&dir.join(name), &axes, &series)?;
     let _ = writeln!(out, "## Pairing: kernels over h/Δx on the null test\n");
-    let _ = writeln!(out, "Each kernel on the closed box at rest, started from a disorder of ε = 0.05Δx (seed 1). Clumping is the soft failure \"a pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx\". The inflection point is where the nearest neighbours enter the kernel's flat core.\n");
-    md_table(out, &["kernel", "inflection h/Δx", "first h/Δx with clumping", "outcomes"].map(String::from), &body);
+    let _ = writeln!(out, "Each kernel on the closed box at rest, started from a disorder of ε = 0.05Δx (seed 1). The third column reads the smallest pair distance reached over the run (the first soft failure recorded is usually the density fluctuation of the disordered start, which would hide the clumping that follows). The inflection point is where the nearest neighbours enter the kernel's flat core.\n");
+    md_table(out, &["kernel", "inflection h/Δx", "first h/Δx with a pair closer than 0.5Δx", "first soft failure at each h/Δx (smallest pair distance reached)"].map(String::from), &body);
     let _ = writeln!(out, "![pairing]({name})\n");
     Ok(())
 }

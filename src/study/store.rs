@@ -228,3 +228,64 @@ impl Store {
 pub fn in_folder(out: &Path) -> Store {
     Store::new(out.join("store"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(key: &str, status: &str) -> Record {
+        let p = Planned {
+            scene: "stokes-mms",
+            spec: "recommended".into(),
+            nx: 12,
+            base: "recommended".into(),
+            family: "base".into(),
+            member: "base".into(),
+            dt: None,
+            t_end: None,
+        };
+        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        let v = crate::variant::load("recommended").unwrap();
+        let mut r = Record::refused(&p, key, "rev", &v, "test");
+        r.status = status.into();
+        r
+    }
+
+    /// A stored record reads back equal; a half-written or foreign file reads as missing.
+    #[test]
+    fn records_round_trip_and_junk_is_not_a_result() {
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path().join("store"));
+        let r = record("abc", "steady");
+        st.put(&r).unwrap();
+        assert_eq!(st.get("abc"), Some(r));
+        std::fs::write(st.dir.join("bad.json"), "{\"key\": \"bad\", \"scene\"").unwrap();
+        assert_eq!(st.get("bad"), None);
+        assert_eq!(st.all().len(), 1);
+        assert_eq!(fnv1a("a"), "af63dc4c8601ec8c");
+    }
+
+    /// The key changes with the numerics revision and with the resolved variant, not with
+    /// the family label.
+    #[test]
+    fn keys_follow_what_decides_the_numbers() {
+        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        let v = crate::variant::load("recommended").unwrap();
+        let w = crate::variant::load("recommended+cfl=0.2").unwrap();
+        let mut p = Planned {
+            scene: "stokes-mms",
+            spec: "recommended".into(),
+            nx: 12,
+            base: "b".into(),
+            family: "f".into(),
+            member: "m".into(),
+            dt: None,
+            t_end: None,
+        };
+        let k = key(&p, &v, "r1");
+        assert_ne!(k, key(&p, &v, "r2"));
+        assert_ne!(k, key(&p, &w, "r1"));
+        p.family = "other".into();
+        assert_eq!(k, key(&p, &v, "r1"));
+    }
+}
