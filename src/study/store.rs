@@ -58,7 +58,13 @@ pub struct Record {
 
 impl Record {
     /// The record of a finished run.
-    pub fn of(p: &Planned, key: &str, revision: &str, v: &crate::variant::Variant, r: &RunResult) -> Self {
+    pub fn of(
+        p: &Planned,
+        key: &str,
+        revision: &str,
+        v: &crate::variant::Variant,
+        r: &RunResult,
+    ) -> Self {
         use crate::registry::Family;
         let last = r.checkpoints.last();
         Record {
@@ -101,7 +107,13 @@ impl Record {
     }
 
     /// The record of a run the harness refused before it started (its step cap, say).
-    pub fn refused(p: &Planned, key: &str, revision: &str, v: &crate::variant::Variant, why: &str) -> Self {
+    pub fn refused(
+        p: &Planned,
+        key: &str,
+        revision: &str,
+        v: &crate::variant::Variant,
+        why: &str,
+    ) -> Self {
         let mut r = Record::of(p, key, revision, v, &RunResult::default());
         r.status = "failed".into();
         r.reason = format!("refused: {why}");
@@ -162,9 +174,80 @@ pub fn revision() -> String {
     let mut text = String::new();
     for f in &files {
         let rel = f.strip_prefix(root).unwrap_or(f);
-        text.push_str(&format!("{}\n{}\n", rel.display(), std::fs::read_to_string(f).unwrap_or_default()));
+        text.push_str(&format!(
+            "{}\n{}\n",
+            rel.display(),
+            canonical(&std::fs::read_to_string(f).unwrap_or_default())
+        ));
     }
     format!("src-{}", fnv1a(&text))
+}
+
+/// Source text without what a formatter may change: whitespace, commas (trailing ones come
+/// and go), `use` and `mod x;` declarations (reordered) and the braces of match-arm and
+/// closure bodies. A `cargo fmt` keeps the store valid; any
+/// change to a token that matters does not.
+fn canonical(src: &str) -> String {
+    let mut out = String::with_capacity(src.len());
+    let mut rest = src;
+    while let Some(i) = find_use(rest) {
+        out.push_str(&rest[..i]);
+        rest = rest[i..].find(';').map_or("", |j| &rest[i + j + 1..]);
+    }
+    out.push_str(rest);
+    let flat: Vec<char> = out
+        .chars()
+        .filter(|c| !c.is_whitespace() && *c != ',')
+        .collect();
+    drop_arm_braces(&flat)
+}
+
+/// `=>{…}` becomes `=>…` and `|x|{…}` becomes `|x|…`: a formatter adds and removes the
+/// block around a match arm's or a closure's single expression.
+fn drop_arm_braces(s: &[char]) -> String {
+    let mut drop = vec![false; s.len()];
+    for i in 2..s.len() {
+        let after_arm = s[i - 1] == '>' && s[i - 2] == '=';
+        if s[i] == '{' && (after_arm || s[i - 1] == '|') {
+            let mut depth = 0usize;
+            for (j, &c) in s.iter().enumerate().skip(i) {
+                match c {
+                    '{' => depth += 1,
+                    '}' => {
+                        depth -= 1;
+                        if depth == 0 {
+                            drop[i] = true;
+                            drop[j] = true;
+                            break;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    s.iter()
+        .zip(&drop)
+        .filter(|(_, d)| !**d)
+        .map(|(c, _)| c)
+        .collect()
+}
+
+/// The start of the next `use` declaration (at a line start, optionally `pub`).
+fn find_use(s: &str) -> Option<usize> {
+    let mut at = 0;
+    for line in s.split_inclusive('\n') {
+        let t = line.trim_start();
+        let module = t.starts_with("mod ") || t.starts_with("pub mod ");
+        // `mod x;` lines too (a formatter sorts them), but not inline `mod x { … }`.
+        let decl =
+            t.starts_with("use ") || t.starts_with("pub use ") || t.starts_with("pub(crate) use ");
+        if decl || (module && t.trim_end().ends_with(';')) {
+            return Some(at + (line.len() - t.len()));
+        }
+        at += line.len();
+    }
+    None
 }
 
 /// The numerics sources under `dir` (skipping the folders that cannot change a number).
@@ -205,9 +288,13 @@ impl Store {
 
     /// Writes a record atomically.
     pub fn put(&self, r: &Record) -> Result<()> {
-        let fail = |message: String| crate::error::Error::Store { path: self.path(&r.key), message };
+        let fail = |message: String| crate::error::Error::Store {
+            path: self.path(&r.key),
+            message,
+        };
         let text = serde_json::to_string_pretty(r).map_err(|e| fail(e.to_string()))?;
-        crate::output::write_atomic(&self.path(&r.key), text.as_bytes()).map_err(|e| fail(e.to_string()))
+        crate::output::write_atomic(&self.path(&r.key), text.as_bytes())
+            .map_err(|e| fail(e.to_string()))
     }
 
     /// Every record in the folder (for `merge` and `report`), sorted by key.
@@ -244,7 +331,10 @@ mod tests {
             dt: None,
             t_end: None,
         };
-        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
         let v = crate::variant::load("recommended").unwrap();
         let mut r = Record::refused(&p, key, "rev", &v, "test");
         r.status = status.into();
@@ -269,7 +359,10 @@ mod tests {
     /// the family label.
     #[test]
     fn keys_follow_what_decides_the_numbers() {
-        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
         let v = crate::variant::load("recommended").unwrap();
         let w = crate::variant::load("recommended+cfl=0.2").unwrap();
         let mut p = Planned {
@@ -287,5 +380,14 @@ mod tests {
         assert_ne!(k, key(&p, &w, "r1"));
         p.family = "other".into();
         assert_eq!(k, key(&p, &v, "r1"));
+    }
+    /// A reformat keeps the revision; a changed token does not.
+    #[test]
+    fn revision_ignores_formatting_only() {
+        let a = "use a::b;\nuse c::d;\nmod m;\nfn f(x: u8) -> u8 { match x { 1 => { 2 } _ => 3, } }\nlet g = move |r| { r + 1 };";
+        let b = "use c::d;\nuse a::b;\nmod m;\n\nfn f(x: u8) -> u8 {\n    match x {\n        1 => 2,\n        _ => 3,\n    }\n}\nlet g = move |r| r + 1;";
+        assert_eq!(canonical(a), canonical(b));
+        assert_ne!(canonical(a), canonical(&b.replace("=> 3", "=> 4")));
+        assert_ne!(canonical(a), canonical(&b.replace("r + 1", "r - 1")));
     }
 }
