@@ -9,8 +9,16 @@ use sphbench::problem;
 use sphbench::run::executor;
 
 /// The executor of a variant on a problem after `warm` steps (off the perfect lattice).
-fn warm_executor(variant: &str, scene: &str, nx: usize, warm: usize) -> sphbench::executor::Executor {
-    std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+fn warm_executor(
+    variant: &str,
+    scene: &str,
+    nx: usize,
+    warm: usize,
+) -> sphbench::executor::Executor {
+    std::env::set_var(
+        "SPHBENCH_VARIANTS",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+    );
     let v = sphbench::variant::load(variant).expect("variant");
     let case = problem::case(problem::lookup(scene).expect("scene"), nx, None).expect("case");
     let mut ex = executor(&case, &v, &Default::default()).expect("executor");

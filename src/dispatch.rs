@@ -5,12 +5,12 @@
 
 use crate::kernel::{CubicSpline, Gaussian, Kernel, QuinticSpline, WendlandC2, WendlandC4};
 use crate::particles::Walls;
+use crate::registry::{DensityKind, KernelKind, ViscosityKind};
 use crate::scheme::density::{
     Continuity, ContinuityDeltaSph, DensityForm, Summation, SummationTvf,
 };
 use crate::scheme::viscosity::{MonaghanLaminar, Morris};
 use crate::solver::{PairLoop, Params, Physics, WallModel};
-use crate::registry::{DensityKind, KernelKind, ViscosityKind};
 use crate::variant::Variant;
 
 pub fn physics(v: &Variant, params: Params, walls: Walls, wall: WallModel) -> Box<dyn Physics> {

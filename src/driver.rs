@@ -166,7 +166,9 @@ impl Rolling {
             }
         }
         let k = (BATCHES * (BATCHES - 1)) as f64;
-        var.iter().map(|s| [(s[0] / k).sqrt(), (s[1] / k).sqrt()]).collect()
+        var.iter()
+            .map(|s| [(s[0] / k).sqrt(), (s[1] / k).sqrt()])
+            .collect()
     }
 }
 
@@ -230,7 +232,11 @@ impl Monitor {
     /// The first soft failure this sample shows, with its value and bound.
     fn soft_check(&self, s: &Sample) -> Option<(SoftKind, f64, f64)> {
         if s.density_dev > self.bounds.density {
-            return Some((SoftKind::DensityFluctuation, s.density_dev, self.bounds.density));
+            return Some((
+                SoftKind::DensityFluctuation,
+                s.density_dev,
+                self.bounds.density,
+            ));
         }
         if s.min_pair < 0.5 {
             return Some((SoftKind::Clumping, s.min_pair, 0.5));
@@ -347,8 +353,7 @@ pub fn drive(
     let mut t_next = ex.time + rule.window;
     loop {
         let target = t_next.min(rule.t_max);
-        if let Err(f) = ex.advance_until(target, &mut |ex| each(ex, &mut rolling, &mut monitor))
-        {
+        if let Err(f) = ex.advance_until(target, &mut |ex| each(ex, &mut rolling, &mut monitor)) {
             return finish(out, Some(f), monitor, rolling);
         }
         t_next += rule.window;
@@ -365,7 +370,10 @@ pub fn drive(
             t_max: rule.t_max,
             residual: out.residual,
         });
-        let settled = out.residual.zip(out.resolution).is_some_and(|(r, tol)| r < tol)
+        let settled = out
+            .residual
+            .zip(out.resolution)
+            .is_some_and(|(r, tol)| r < tol)
             && ex.time >= rule.t_min.max(ex.settings.wall_ramp);
         let fixed_end = matches!(mode, Mode::Until(_));
         if (settled && !fixed_end) || ex.time >= rule.t_max * (1.0 - 1e-12) {
@@ -384,7 +392,9 @@ fn plan(case: &Case, mode: &Mode) -> (Option<SteadyRule>, Vec<f64>, f64) {
             (Some(rule), vec![], *t)
         }
         (Termination::Checkpoints { times, then }, Mode::Case) => {
-            let end = then.map(|r| r.t_max).unwrap_or(*times.last().unwrap_or(&0.0));
+            let end = then
+                .map(|r| r.t_max)
+                .unwrap_or(*times.last().unwrap_or(&0.0));
             (*then, times.clone(), end)
         }
         (Termination::Checkpoints { times, .. }, Mode::Until(t)) => {

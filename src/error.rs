@@ -33,7 +33,9 @@ pub enum Failure {
         deviation: f64,
         bound: f64,
     },
-    #[error("speed {speed:.3} U > {bound} U at step {step} (t = {time:.4e} s), particle {particle}")]
+    #[error(
+        "speed {speed:.3} U > {bound} U at step {step} (t = {time:.4e} s), particle {particle}"
+    )]
     Velocity {
         step: u64,
         time: f64,

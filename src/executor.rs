@@ -198,7 +198,10 @@ impl Executor {
             .iter()
             .copied()
             .enumerate()
-            .fold((0, f64::INFINITY), |m, (k, d)| if d < m.1 { (k, d) } else { m });
+            .fold(
+                (0, f64::INFINITY),
+                |m, (k, d)| if d < m.1 { (k, d) } else { m },
+            );
         (dt, k)
     }
 
@@ -256,7 +259,13 @@ impl Executor {
             }
             out
         };
-        let y0 = [by_id(&f.x), by_id(&f.y), by_id(&f.u), by_id(&f.v), by_id(&f.rho)];
+        let y0 = [
+            by_id(&f.x),
+            by_id(&f.y),
+            by_id(&f.u),
+            by_id(&f.v),
+            by_id(&f.rho),
+        ];
         // Predictor: y½ = yⁿ + ½Δt f(yⁿ).
         self.set_transport(0.5 * dt);
         self.drift(0.5 * dt);

@@ -96,7 +96,9 @@ mod tests {
 
     #[test]
     fn fits_a_line_and_refuses_a_point() {
-        let pts: Vec<(f64, f64)> = (0..5).map(|i| (1e3 + i as f64, 2.0 - 0.5 * (1e3 + i as f64))).collect();
+        let pts: Vec<(f64, f64)> = (0..5)
+            .map(|i| (1e3 + i as f64, 2.0 - 0.5 * (1e3 + i as f64)))
+            .collect();
         let (a, b) = fit_line(&pts).unwrap();
         assert!((b + 0.5).abs() < 1e-12 && (a - 2.0).abs() < 1e-9, "{a} {b}");
         assert_eq!(slope(&[(1.0, 2.0)]), None);

@@ -245,15 +245,15 @@ fn walls(case: &Case, v: &Variant, hdx: f64, p0: f64) -> (Walls, WallModel) {
     match &v.wall {
         WallKind::LennardJones(lj) => {
             let u2 = case.velocity_scale * case.velocity_scale;
-            let model =
-                LennardJones::new(lj.d_over_umax2 * u2, lj.r0_over_dx * g.dx, lj.n1, lj.n2);
+            let model = LennardJones::new(lj.d_over_umax2 * u2, lj.r0_over_dx * g.dx, lj.n1, lj.n2);
             let w = g.walls_with_mass(g.wall_row(lj.spacing), case.rho0, lj.mass, p0, prescribed);
             (w, WallModel::LennardJones(model))
         }
         WallKind::Adami { .. } => (lattice(v.wall.layers(v.kernel, hdx)), WallModel::Adami),
-        WallKind::MorrisFictitious { .. } => {
-            (lattice(v.wall.layers(v.kernel, hdx)), WallModel::MorrisGhost)
-        }
+        WallKind::MorrisFictitious { .. } => (
+            lattice(v.wall.layers(v.kernel, hdx)),
+            WallModel::MorrisGhost,
+        ),
     }
 }
 
@@ -268,7 +268,12 @@ fn splitmix(state: &mut u64) -> f64 {
 
 /// The initial fluid: the lattice, displaced by the perturbation and by the case's initial
 /// pressure (summation density) or with its density (continuity), with the case's velocity.
-fn initial_fluid(case: &Case, v: &Variant, options: &RunOptions, c2: f64) -> crate::particles::Fluid {
+fn initial_fluid(
+    case: &Case,
+    v: &Variant,
+    options: &RunOptions,
+    c2: f64,
+) -> crate::particles::Fluid {
     let mut f = case.geometry.fluid(case.rho0);
     if let Some(p0) = &case.initial_pressure {
         let (summation, _) = crate::dispatch::density_flags(v);
@@ -344,9 +349,12 @@ pub fn executor(case: &Case, v: &Variant, options: &RunOptions) -> Result<Execut
     let eos = v.eos;
     let physics = crate::dispatch::physics(v, params, walls, model);
     let rho0 = case.rho0;
-    Ok(Executor::new(physics, initial_fluid(case, v, options, c2), settings, move |r| {
-        eos.pressure(r, rho0, c2)
-    }))
+    Ok(Executor::new(
+        physics,
+        initial_fluid(case, v, options, c2),
+        settings,
+        move |r| eos.pressure(r, rho0, c2),
+    ))
 }
 
 /// The ramp of the moving walls: the problem's, or none for an impulsive start.
@@ -362,18 +370,18 @@ fn end_time(case: &Case, options: &RunOptions) -> f64 {
     match (options.t_end, &case.termination) {
         (Some(t), _) => t * case.time_unit,
         (None, Termination::Steady(r)) => r.t_max,
-        (None, Termination::Checkpoints { times, then }) => {
-            then.map(|r| r.t_max).unwrap_or(*times.last().unwrap_or(&0.0))
-        }
+        (None, Termination::Checkpoints { times, then }) => then
+            .map(|r| r.t_max)
+            .unwrap_or(*times.last().unwrap_or(&0.0)),
     }
 }
 
 /// Refuses a run that cannot end within the step cap, before any work.
 fn check_cost(case: &Case, ex: &Executor, options: &RunOptions) -> Result<()> {
     let r = ex.settings.step;
-    let dt = r.fixed.unwrap_or(
-        (r.cfl * r.h / (r.c + case.velocity_scale)).min(r.fourier * r.h * r.h / r.nu),
-    );
+    let dt = r
+        .fixed
+        .unwrap_or((r.cfl * r.h / (r.c + case.velocity_scale)).min(r.fourier * r.h * r.h / r.nu));
     let steps = (end_time(case, options) / dt).ceil();
     let cap = ex.settings.max_steps;
     if !(steps <= cap as f64) {
@@ -452,7 +460,14 @@ fn field_rows(case: &Case, s: &Snapshot) -> (f64, Vec<[f64; 6]>) {
                 .exact
                 .as_ref()
                 .map_or([f64::NAN; 2], |ex| (ex.velocity)(s.x[i], s.y[i], s.t));
-            [s.x[i] / l, s.y[i] / l, s.u[i] / u0, s.v[i] / u0, e[0] / u0, e[1] / u0]
+            [
+                s.x[i] / l,
+                s.y[i] / l,
+                s.u[i] / u0,
+                s.v[i] / u0,
+                e[0] / u0,
+                e[1] / u0,
+            ]
         })
         .collect();
     (s.t / case.time_unit, rows)
@@ -477,13 +492,18 @@ fn result(
     let mut fields: Vec<(f64, Vec<[f64; 6]>)> =
         d.snapshots.iter().map(|s| field_rows(case, s)).collect();
     let (mut errors, mut profiles) = (Errors::default(), Profiles::default());
-    let failed = d.failure.as_ref().is_some_and(|f| !matches!(f, Failure::StepCap { .. }));
+    let failed = d
+        .failure
+        .as_ref()
+        .is_some_and(|f| !matches!(f, Failure::StepCap { .. }));
     if let (Some(w), false) = (&d.window, failed) {
         if d.steady.is_some() {
             let (e, ul, vl) = score::steady(case, w, &last, n_lines);
             errors = e;
             let dense = |k0: usize, c: usize| -> Vec<(f64, f64)> {
-                (0..=128).map(|k| (k as f64 / 128.0, w.mean[k0 + k][c] / u0)).collect()
+                (0..=128)
+                    .map(|k| (k as f64 / 128.0, w.mean[k0 + k][c] / u0))
+                    .collect()
             };
             profiles = Profiles {
                 u_line: ul,
@@ -549,7 +569,10 @@ fn result(
         steady_residual: d.residual,
         steady_tol: steady_tol(case),
         steady_resolution: d.resolution,
-        window: d.window.as_ref().map(|w| [w.start / case.time_unit, ex.time / case.time_unit]),
+        window: d
+            .window
+            .as_ref()
+            .map(|w| [w.start / case.time_unit, ex.time / case.time_unit]),
         step_report: step_report(&st, ex.step, &r),
         reference: case.reference.source.clone(),
         reference_label: case.reference.label.clone(),
@@ -594,7 +617,10 @@ fn status(d: &Driven, p: &Profiles) -> (Status, String) {
     match d.steady {
         Some(false) => {
             let r = d.residual.map(crate::error::short).unwrap_or_default();
-            return (Status::NotSteady, format!("reached the time cap with a window change of {r} U"));
+            return (
+                Status::NotSteady,
+                format!("reached the time cap with a window change of {r} U"),
+            );
         }
         Some(true) => {
             if let Some(why) = score::degenerate(&p.u_line, &p.v_line) {

@@ -103,7 +103,12 @@ pub fn lines_at(case: &Case, t: f64) -> Lines {
 }
 
 /// Steady-state scores from the probe window and the final particles.
-pub fn steady(case: &Case, window: &Window, snap: &Snapshot, n_lines: usize) -> (Errors, Vec<ProfileRow>, Vec<ProfileRow>) {
+pub fn steady(
+    case: &Case,
+    window: &Window,
+    snap: &Snapshot,
+    n_lines: usize,
+) -> (Errors, Vec<ProfileRow>, Vec<ProfileRow>) {
     let u0 = case.velocity_scale;
     let lines = lines_at(case, snap.t);
     let cut = |v: &[[f64; 2]]| v[..n_lines].to_vec();
@@ -185,7 +190,11 @@ pub fn checkpoint(case: &Case, s: &Snapshot, n_lines: usize, series: &[Sample]) 
     // Lines in units of U, then divided by max |v_exact(t)| / U like the field errors.
     let (ul, vl) = line_rows(&lines, &s.probes[..n_lines], case.velocity_scale);
     let rel = scale / case.velocity_scale;
-    let ke = 0.5 * (0..s.x.len()).map(|i| s.u[i] * s.u[i] + s.v[i] * s.v[i]).sum::<f64>() / s.x.len() as f64;
+    let ke = 0.5
+        * (0..s.x.len())
+            .map(|i| s.u[i] * s.u[i] + s.v[i] * s.v[i])
+            .sum::<f64>()
+        / s.x.len() as f64;
     let ke_exact = case.reference.exact.as_ref().map_or(f64::NAN, |ex| {
         0.5 * (0..s.x.len())
             .map(|i| {
@@ -195,7 +204,11 @@ pub fn checkpoint(case: &Case, s: &Snapshot, n_lines: usize, series: &[Sample]) 
             .sum::<f64>()
             / s.x.len() as f64
     });
-    let exact_rate = case.reference.exact.as_ref().and_then(|e| e.energy_decay_rate);
+    let exact_rate = case
+        .reference
+        .exact
+        .as_ref()
+        .and_then(|e| e.energy_decay_rate);
     let rate = exact_rate.and(decay_rate(series, s.t)).map(|r| r * tu);
     let exact = exact_rate.map(|r| r * tu);
     Checkpoint {
@@ -221,7 +234,10 @@ pub fn degenerate(u_line: &[ProfileRow], v_line: &[ProfileRow]) -> Option<String
         (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
     };
     for (name, rows) in [("u", u_line), ("v", v_line)] {
-        let (sph, reference) = (rms(rows, &|r| r.value), rms(rows, &|r| r.reference.unwrap_or(0.0)));
+        let (sph, reference) = (
+            rms(rows, &|r| r.value),
+            rms(rows, &|r| r.reference.unwrap_or(0.0)),
+        );
         if reference > 0.0 && sph < 0.25 * reference {
             return Some(format!(
                 "the {name} centreline carries {:.0} % of the reference's RMS velocity (a fluid at rest)",

@@ -27,21 +27,75 @@ impl Rng {
 }
 
 const NASTY: &[&str] = &[
-    "-1", "0", "1", "3", "8", "12", "1e308", "-1e308", "inf", "-inf", "nan", "NaN", "1e-300",
-    "5e-324", "abc", "", " ", "18446744073709551616", "9223372036854775807", "-0", "0.5",
-    "1.3", "2", "100", "1e9", "../x", "/proc/xyz", "\"q\"", "[", "{}", "true", "ü",
-    "cubic", "quintic", "adami", "paper", "recommended", "monaghan", "summation-tvf",
+    "-1",
+    "0",
+    "1",
+    "3",
+    "8",
+    "12",
+    "1e308",
+    "-1e308",
+    "inf",
+    "-inf",
+    "nan",
+    "NaN",
+    "1e-300",
+    "5e-324",
+    "abc",
+    "",
+    " ",
+    "18446744073709551616",
+    "9223372036854775807",
+    "-0",
+    "0.5",
+    "1.3",
+    "2",
+    "100",
+    "1e9",
+    "../x",
+    "/proc/xyz",
+    "\"q\"",
+    "[",
+    "{}",
+    "true",
+    "ü",
+    "cubic",
+    "quintic",
+    "adami",
+    "paper",
+    "recommended",
+    "monaghan",
+    "summation-tvf",
 ];
 
 const FLAGS: &[&str] = &[
-    "--scene", "--variant", "--nx", "--re", "--t-end", "--cfl", "--fourier", "--c-over-u",
-    "--h-over-dx", "--perturb", "--seed", "--dt", "--max-steps", "--threads", "--force",
-    "--n", "--bogus",
+    "--scene",
+    "--variant",
+    "--nx",
+    "--re",
+    "--t-end",
+    "--cfl",
+    "--fourier",
+    "--c-over-u",
+    "--h-over-dx",
+    "--perturb",
+    "--seed",
+    "--dt",
+    "--max-steps",
+    "--threads",
+    "--force",
+    "--n",
+    "--bogus",
 ];
 
 fn base_args(rng: &mut Rng, variants: &[String]) -> Vec<String> {
     let scenes = [
-        "stokes-mms", "cavity-re1", "cavity-re100", "taylor-green", "poiseuille", "couette",
+        "stokes-mms",
+        "cavity-re1",
+        "cavity-re100",
+        "taylor-green",
+        "poiseuille",
+        "couette",
     ];
     let mut a: Vec<String> = vec![
         "run".into(),
@@ -56,7 +110,13 @@ fn base_args(rng: &mut Rng, variants: &[String]) -> Vec<String> {
         rng.pick(&["0.001", "0.002", "0.01"]).into(),
     ];
     if rng.below(4) == 0 {
-        a = vec!["reference".into(), "--re".into(), rng.pick(NASTY).into(), "--n".into(), rng.pick(&["4", "5", "-2", "abc"]).into()];
+        a = vec![
+            "reference".into(),
+            "--re".into(),
+            rng.pick(NASTY).into(),
+            "--n".into(),
+            rng.pick(&["4", "5", "-2", "abc"]).into(),
+        ];
     }
     a
 }
@@ -106,12 +166,27 @@ fn mutate_file(rng: &mut Rng, text: &str) -> String {
                 lines.insert(i, l);
             }
             3 => {
-                let key = rng.pick(&["h_over_dx", "wall_layers", "delta", "base", "name", "cfl", "bogus"]);
+                let key = rng.pick(&[
+                    "h_over_dx",
+                    "wall_layers",
+                    "delta",
+                    "base",
+                    "name",
+                    "cfl",
+                    "bogus",
+                ]);
                 let line = format!("{key} = {}", rng.pick(NASTY));
                 lines.insert(i.min(lines.len()), line);
             }
             _ => {
-                let line = rng.pick(&["[", "[lennard_jones]", "x = [1,", "= 3", "\"", "name = \"../../evil\""]);
+                let line = rng.pick(&[
+                    "[",
+                    "[lennard_jones]",
+                    "x = [1,",
+                    "= 3",
+                    "\"",
+                    "name = \"../../evil\"",
+                ]);
                 lines.insert(i.min(lines.len()), line.into());
             }
         }
@@ -134,7 +209,11 @@ fn snapshot(dir: &Path) -> Vec<String> {
 fn ten_thousand_mutations_never_panic_or_write_outside_their_folder() {
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
     std::env::set_var("SPHBENCH_VARIANTS", manifest.join("variants"));
-    let before = (snapshot(manifest), snapshot(&manifest.join("variants")), snapshot(&manifest.join("reference_data")));
+    let before = (
+        snapshot(manifest),
+        snapshot(&manifest.join("variants")),
+        snapshot(&manifest.join("reference_data")),
+    );
     let tmp = tempfile::tempdir().unwrap();
     let texts: Vec<String> = std::fs::read_dir(manifest.join("variants"))
         .unwrap()
@@ -152,12 +231,21 @@ fn ten_thousand_mutations_never_panic_or_write_outside_their_folder() {
         let file = dir.join("v.toml");
         let pick = rng.below(texts.len());
         std::fs::write(&file, mutate_file(&mut rng, &texts[pick])).unwrap();
-        let variants = vec![file.to_string_lossy().into_owned(), "recommended".into(), "paper+h_over_dx=1.6".into()];
+        let variants = vec![
+            file.to_string_lossy().into_owned(),
+            "recommended".into(),
+            "paper+h_over_dx=1.6".into(),
+        ];
         let mut args = base_args(&mut rng, &variants);
         mutate_args(&mut rng, &mut args);
         let mut full = vec!["sphbench".to_string()];
         full.extend(args.iter().cloned());
-        full.extend(["--max-steps".into(), "40".into(), "--out".into(), dir.join("o").to_string_lossy().into_owned()]);
+        full.extend([
+            "--max-steps".into(),
+            "40".into(),
+            "--out".into(),
+            dir.join("o").to_string_lossy().into_owned(),
+        ]);
         match catch_unwind(AssertUnwindSafe(|| sphbench::cli::main(full.clone()))) {
             Ok(0) => ran += 1,
             Ok(_) => {}
@@ -166,8 +254,20 @@ fn ten_thousand_mutations_never_panic_or_write_outside_their_folder() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     std::panic::set_hook(hook);
-    assert!(panics.is_empty(), "{} panics, first: {:?}", panics.len(), panics.first());
-    assert!(ran > 0, "no case ran: the fuzz test would not see a panic inside a run");
-    let after = (snapshot(manifest), snapshot(&manifest.join("variants")), snapshot(&manifest.join("reference_data")));
+    assert!(
+        panics.is_empty(),
+        "{} panics, first: {:?}",
+        panics.len(),
+        panics.first()
+    );
+    assert!(
+        ran > 0,
+        "no case ran: the fuzz test would not see a panic inside a run"
+    );
+    let after = (
+        snapshot(manifest),
+        snapshot(&manifest.join("variants")),
+        snapshot(&manifest.join("reference_data")),
+    );
     assert_eq!(before, after, "a case wrote outside its folder");
 }

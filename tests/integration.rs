@@ -19,12 +19,19 @@ fn sphbench(args: &[&str], cwd: &Path) -> std::process::Output {
 }
 
 fn variant(spec: &str) -> sphbench::variant::Variant {
-    std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+    std::env::set_var(
+        "SPHBENCH_VARIANTS",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+    );
     sphbench::variant::load(spec).expect("variant")
 }
 
 fn go(scene: &str, spec: &str, nx: usize) -> RunResult {
-    run(&RunRequest::new(scene, variant(spec), nx).unwrap(), &mut |_| {}).unwrap()
+    run(
+        &RunRequest::new(scene, variant(spec), nx).unwrap(),
+        &mut |_| {},
+    )
+    .unwrap()
 }
 
 /// Runs `args` in a fresh folder holding variant files derived from paper.toml and a
@@ -34,34 +41,79 @@ fn refuses(args: &[&str], needle: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let paper =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap();
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml"))
+            .unwrap();
     let adami = "wall = \"adami\"";
     for (file, text) in [
-        ("typo.toml", paper.replace("kernel = \"cubic\"", "kernel = \"cubik\"")),
+        (
+            "typo.toml",
+            paper.replace("kernel = \"cubic\"", "kernel = \"cubik\""),
+        ),
         ("extra.toml", paper.clone() + "\nbogus = 1\n"),
-        ("hdx.toml", paper.replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3")),
-        ("dup.toml", paper.replace("delta = 0.01", "delta = 0.01\ndelta = 0.02")),
-        ("type.toml", paper.replace("delta = 0.01", "delta = \"small\"")),
-        ("escape.toml", paper.replace("name = \"paper\"", "name = \"../../evil\"")),
-        ("layers.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 100000"))),
-        ("layers63.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 9223372036854775808"))),
-        ("layers1.toml", paper.replace("wall = \"lennard-jones\"", &format!("{adami}\nwall_layers = 1"))),
+        (
+            "hdx.toml",
+            paper.replace("delta = 0.01", "delta = 0.01\nh_over_dx = -1.3"),
+        ),
+        (
+            "dup.toml",
+            paper.replace("delta = 0.01", "delta = 0.01\ndelta = 0.02"),
+        ),
+        (
+            "type.toml",
+            paper.replace("delta = 0.01", "delta = \"small\""),
+        ),
+        (
+            "escape.toml",
+            paper.replace("name = \"paper\"", "name = \"../../evil\""),
+        ),
+        (
+            "layers.toml",
+            paper.replace(
+                "wall = \"lennard-jones\"",
+                &format!("{adami}\nwall_layers = 100000"),
+            ),
+        ),
+        (
+            "layers63.toml",
+            paper.replace(
+                "wall = \"lennard-jones\"",
+                &format!("{adami}\nwall_layers = 9223372036854775808"),
+            ),
+        ),
+        (
+            "layers1.toml",
+            paper.replace(
+                "wall = \"lennard-jones\"",
+                &format!("{adami}\nwall_layers = 1"),
+            ),
+        ),
         ("broken.toml", "name = \"x\"\nkernel = [".to_string()),
     ] {
         std::fs::write(d.join(file), text).unwrap();
     }
     std::fs::create_dir(d.join("reference_data")).unwrap();
-    let cache = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/reference_data/fd_cavity_re100.csv")).unwrap();
+    let cache = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/reference_data/fd_cavity_re100.csv"
+    ))
+    .unwrap();
     let mut lines: Vec<String> = cache.lines().map(String::from).collect();
     let k = lines.iter().position(|l| l.starts_with("u,")).unwrap() + 3;
     let f: Vec<&str> = lines[k].split(',').collect();
     lines[k] = format!("{},{},NaN", f[0], f[1]);
-    std::fs::write(d.join("reference_data/fd_cavity_re100.csv"), lines.join("\n") + "\n").unwrap();
+    std::fs::write(
+        d.join("reference_data/fd_cavity_re100.csv"),
+        lines.join("\n") + "\n",
+    )
+    .unwrap();
     let o = sphbench(args, d);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{args:?} should fail");
     assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
+    assert!(
+        err.contains(needle),
+        "{args:?}: expected '{needle}' in: {err}"
+    );
     assert_eq!(err.trim().lines().count(), 1, "{args:?}: one line: {err}");
     assert!(!d.join("o").exists(), "{args:?} left an output folder");
 }
@@ -113,9 +165,21 @@ fn reynolds_override_changes_the_reference() {
         sphbench::problem::case(p, 16, re).unwrap()
     };
     let (own, one) = (case(None), case(Some(1.0)));
-    assert!(own.reference.source.contains("Re = 100"), "{}", own.reference.source);
-    assert!(one.reference.source.contains("Re = 1"), "{}", one.reference.source);
-    assert!(!one.reference.source.contains("Re = 100"), "{}", one.reference.source);
+    assert!(
+        own.reference.source.contains("Re = 100"),
+        "{}",
+        own.reference.source
+    );
+    assert!(
+        one.reference.source.contains("Re = 1"),
+        "{}",
+        one.reference.source
+    );
+    assert!(
+        !one.reference.source.contains("Re = 100"),
+        "{}",
+        one.reference.source
+    );
     assert!((one.nu / own.nu - 100.0).abs() < 1e-9);
 }
 
@@ -146,7 +210,16 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r");
     let o = Command::new(bin())
-        .args(["run", "--scene", "stokes-mms", "--variant", "paper-adami", "--nx", "20", "--out"])
+        .args([
+            "run",
+            "--scene",
+            "stokes-mms",
+            "--variant",
+            "paper-adami",
+            "--nx",
+            "20",
+            "--out",
+        ])
         .arg(&out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
@@ -172,9 +245,17 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
         }
         let recomputed = (sq / n as f64).sqrt();
         let reported = summary["errors"][key].as_f64().unwrap();
-        assert!((recomputed - reported).abs() <= 1e-12 * reported, "{key}: {recomputed} vs {reported}");
+        assert!(
+            (recomputed - reported).abs() <= 1e-12 * reported,
+            "{key}: {recomputed} vs {reported}"
+        );
     }
-    for f in ["centerlines.svg", "velocity_field.svg", "field.csv", "series.csv"] {
+    for f in [
+        "centerlines.svg",
+        "velocity_field.svg",
+        "field.csv",
+        "series.csv",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
 }
@@ -187,7 +268,10 @@ fn stokes_error_falls_with_resolution() {
         let r = go("stokes-mms", "paper-adami", nx);
         assert_eq!(r.status, Status::Steady);
         let e = r.errors.u_rms.unwrap();
-        assert!(e < 0.8 * prev, "nx = {nx}: centreline error {e} did not fall from {prev}");
+        assert!(
+            e < 0.8 * prev,
+            "nx = {nx}: centreline error {e} did not fall from {prev}"
+        );
         prev = e;
     }
 }
@@ -217,7 +301,10 @@ fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
     let (u, v) = (r.errors.u_rms_ghia.unwrap(), r.errors.v_rms_ghia.unwrap());
     assert!(u < 0.03 && v < 0.03, "u {u} v {v}");
     let (uf, vf) = (r.errors.u_rms.unwrap(), r.errors.v_rms.unwrap());
-    assert!((uf - u).abs() < 0.01 && (vf - v).abs() < 0.01, "fd {uf} {vf} vs ghia {u} {v}");
+    assert!(
+        (uf - u).abs() < 0.01 && (vf - v).abs() < 0.01,
+        "fd {uf} {vf} vs ghia {u} {v}"
+    );
 }
 
 /// Every variant file runs the coarse manufactured solution to a steady state with a finite
@@ -358,7 +445,16 @@ fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: 
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r");
     let o = Command::new(bin())
-        .args(["run", "--scene", scene, "--variant", spec, "--nx", nx, "--out"])
+        .args([
+            "run",
+            "--scene",
+            scene,
+            "--variant",
+            spec,
+            "--nx",
+            nx,
+            "--out",
+        ])
         .arg(&out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
@@ -383,12 +479,22 @@ fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: 
         }
     }
     let cps = summary["checkpoints"].as_array().unwrap();
-    assert_eq!(cps.len(), by_t.len(), "one block of field.csv per scored time");
+    assert_eq!(
+        cps.len(),
+        by_t.len(),
+        "one block of field.csv per scored time"
+    );
     for (cp, (t, sq, max, n)) in cps.iter().zip(&by_t) {
         let l2 = (sq / *n as f64).sqrt();
         let (want, want_max) = (cp["l2"].as_f64().unwrap(), cp["linf"].as_f64().unwrap());
-        assert!((l2 - want).abs() <= 1e-9 * want.max(1e-12), "t {t}: {l2} vs {want}");
-        assert!((max - want_max).abs() <= 1e-9 * want_max.max(1e-12), "t {t}: {max} vs {want_max}");
+        assert!(
+            (l2 - want).abs() <= 1e-9 * want.max(1e-12),
+            "t {t}: {l2} vs {want}"
+        );
+        assert!(
+            (max - want_max).abs() <= 1e-9 * want_max.max(1e-12),
+            "t {t}: {max} vs {want_max}"
+        );
         assert!(l2 < bound, "{scene} t {t}: L2 {l2} above {bound}");
     }
 }
@@ -431,7 +537,10 @@ fn periodic_flow_conserves_momentum() {
             ex.advance().unwrap();
         }
         let (px, py) = mom(&ex);
-        assert!(px.abs() < 1e-10 * scale && py.abs() < 1e-10 * scale, "{integrator}: {px} {py}");
+        assert!(
+            px.abs() < 1e-10 * scale && py.abs() < 1e-10 * scale,
+            "{integrator}: {px} {py}"
+        );
     }
 }
 
@@ -440,7 +549,10 @@ fn periodic_flow_conserves_momentum() {
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
     let on = |threads| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             let mut ex = executor_of("cavity-re100", "recommended", 24);
             for _ in 0..300 {
@@ -466,7 +578,12 @@ fn fluid_at_rest_stays_at_rest() {
         for _ in 0..300 {
             ex.advance().unwrap();
         }
-        let vmax = ex.fluid.u.iter().chain(&ex.fluid.v).fold(0.0f64, |m, v| m.max(v.abs()));
+        let vmax = ex
+            .fluid
+            .u
+            .iter()
+            .chain(&ex.fluid.v)
+            .fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(vmax < 1e-6 * case.velocity_scale, "{spec}: {vmax}");
     }
 }
@@ -479,21 +596,40 @@ fn every_hard_failure_type_is_typed() {
     let mut ex = fresh();
     ex.fluid.u[5] = f64::NAN;
     // The NaN spreads to the neighbours within the step; any of them may be found first.
-    assert!(matches!(ex.advance(), Err(Failure::NonFinite { .. })), "non-finite");
+    assert!(
+        matches!(ex.advance(), Err(Failure::NonFinite { .. })),
+        "non-finite"
+    );
     let mut ex = fresh();
     let id = ex.fluid.id[7];
     ex.fluid.x[7] = -0.5 * ex.settings.hi[0];
-    assert!(matches!(ex.advance(), Err(Failure::LeftDomain { particle, .. }) if particle == id), "left-domain");
+    assert!(
+        matches!(ex.advance(), Err(Failure::LeftDomain { particle, .. }) if particle == id),
+        "left-domain"
+    );
     let mut ex = fresh();
     let id = ex.fluid.id[9];
     ex.fluid.v[9] = 100.0 * ex.settings.velocity_scale;
-    assert!(matches!(ex.advance(), Err(Failure::Velocity { particle, .. }) if particle == id), "velocity");
+    assert!(
+        matches!(ex.advance(), Err(Failure::Velocity { particle, .. }) if particle == id),
+        "velocity"
+    );
     let mut ex = fresh();
     ex.settings.max_steps = 3;
-    assert!(matches!(ex.advance_until(1e9, &mut |_| {}), Err(Failure::StepCap { cap: 3, .. })), "step cap");
+    assert!(
+        matches!(
+            ex.advance_until(1e9, &mut |_| {}),
+            Err(Failure::StepCap { cap: 3, .. })
+        ),
+        "step cap"
+    );
     // The density bound: crossed on the first step by construction.
     let r = go("cavity-re100", "recommended+density_bound=1e-6", 12);
-    assert!(matches!(r.failure, Some(Failure::Density { step: 1, .. })), "{:?}", r.failure);
+    assert!(
+        matches!(r.failure, Some(Failure::Density { step: 1, .. })),
+        "{:?}",
+        r.failure
+    );
 }
 
 /// The outcome and failure step `run` writes into summary.json.
@@ -509,8 +645,13 @@ fn outcome(args: &[&str]) -> (String, Option<u64>) {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("panicked"), "{args:?}: {err}");
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect(&err)).unwrap();
-    (s["outcome"].as_str().unwrap().to_string(), s["failure_step"].as_u64())
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect(&err))
+            .unwrap();
+    (
+        s["outcome"].as_str().unwrap().to_string(),
+        s["failure_step"].as_u64(),
+    )
 }
 
 /// Each soft failure type, triggered by a constructed case: a disordered start under
@@ -522,10 +663,50 @@ fn outcome(args: &[&str]) -> (String, Option<u64>) {
 fn every_soft_failure_type_is_recorded() {
     let rest = ["--scene", "cavity-re100", "--at-rest", "--t-end", "1"];
     let cases: [(&[&str], &[&str], &str); 4] = [
-        (&rest, &["--variant", "recommended", "--perturb", "0.2", "--seed", "1"], "density-fluctuation"),
-        (&rest, &["--variant", "recommended+density=continuity", "--perturb", "0.3", "--seed", "1"], "clumping"),
-        (&rest, &["--variant", "recommended+density=continuity+kernel=wendland-c2+h_over_dx=0.8"], "kernel-consistency"),
-        (&rest, &["--variant", "recommended", "--perturb", "0.02", "--seed", "1"], "energy-growth"),
+        (
+            &rest,
+            &[
+                "--variant",
+                "recommended",
+                "--perturb",
+                "0.2",
+                "--seed",
+                "1",
+            ],
+            "density-fluctuation",
+        ),
+        (
+            &rest,
+            &[
+                "--variant",
+                "recommended+density=continuity",
+                "--perturb",
+                "0.3",
+                "--seed",
+                "1",
+            ],
+            "clumping",
+        ),
+        (
+            &rest,
+            &[
+                "--variant",
+                "recommended+density=continuity+kernel=wendland-c2+h_over_dx=0.8",
+            ],
+            "kernel-consistency",
+        ),
+        (
+            &rest,
+            &[
+                "--variant",
+                "recommended",
+                "--perturb",
+                "0.02",
+                "--seed",
+                "1",
+            ],
+            "energy-growth",
+        ),
     ];
     for (a, b, want) in cases {
         let args: Vec<&str> = a.iter().chain(b).copied().collect();
@@ -550,21 +731,77 @@ fn paper_cases_are_pinned() {
         let r = go(scene, name, 20);
         let e = &r.errors;
         let first = e.field_rms.or(r.checkpoints.first().map(|c| c.l2));
-        got.push((scene, name, r.steps, r.status.label(), [first, e.u_rms, e.v_rms]));
+        got.push((
+            scene,
+            name,
+            r.steps,
+            r.status.label(),
+            [first, e.u_rms, e.v_rms],
+        ));
     }
     assert_eq!(got.as_slice(), pins, "got {got:#?}");
 }
 
-type Pin = (&'static str, &'static str, u64, &'static str, [Option<f64>; 3]);
+type Pin = (
+    &'static str,
+    &'static str,
+    u64,
+    &'static str,
+    [Option<f64>; 3],
+);
 const PINS: &[Pin] = &[
     ("stokes-mms", "paper", 1, "failed", [None, None, None]),
-    ("stokes-mms", "recommended", 512, "steady", [Some(0.01947337811252009), Some(0.008379035949888609), Some(0.008379035949888659)]),
+    (
+        "stokes-mms",
+        "recommended",
+        512,
+        "steady",
+        [
+            Some(0.01947337811252009),
+            Some(0.008379035949888609),
+            Some(0.008379035949888659),
+        ],
+    ),
     ("cavity-re1", "paper", 22, "failed", [None, None, None]),
-    ("cavity-re1", "recommended", 7313, "not-steady", [None, Some(0.012235553244907306), Some(0.008213503309392103)]),
+    (
+        "cavity-re1",
+        "recommended",
+        7313,
+        "not-steady",
+        [None, Some(0.012235553244907306), Some(0.008213503309392103)],
+    ),
     ("cavity-re100", "paper", 5, "failed", [None, None, None]),
-    ("cavity-re100", "recommended", 20965, "steady", [None, Some(0.01949493425988519), Some(0.014235682067060686)]),
-    ("taylor-green", "paper", 1675, "completed", [Some(0.6898136977472749), None, None]),
-    ("taylor-green", "recommended", 1658, "completed", [Some(0.30142453027219246), None, None]),
+    (
+        "cavity-re100",
+        "recommended",
+        20965,
+        "steady",
+        [None, Some(0.01949493425988519), Some(0.014235682067060686)],
+    ),
+    (
+        "taylor-green",
+        "paper",
+        1675,
+        "completed",
+        [Some(0.6898136977472749), None, None],
+    ),
+    (
+        "taylor-green",
+        "recommended",
+        1658,
+        "completed",
+        [Some(0.30142453027219246), None, None],
+    ),
     ("poiseuille", "paper", 3, "failed", [None, None, None]),
-    ("poiseuille", "recommended", 3040, "steady", [Some(0.00821136108525897), Some(0.0038464073021480193), Some(1.5150149087510212e-13)]),
+    (
+        "poiseuille",
+        "recommended",
+        3040,
+        "steady",
+        [
+            Some(0.00821136108525897),
+            Some(0.0038464073021480193),
+            Some(1.5150149087510212e-13),
+        ],
+    ),
 ];

@@ -16,8 +16,16 @@ pub fn run() -> Result<()> {
     }
     out.line("variant keys (file keys, or overrides: NAME+key=value):")?;
     for k in keys::KEYS {
-        let default = k.default.map(|d| format!("; default {d}")).unwrap_or_default();
-        out.line(&format!("  {:<28} {} ({}{default})", k.name, k.doc, k.kind.allowed()))?;
+        let default = k
+            .default
+            .map(|d| format!("; default {d}"))
+            .unwrap_or_default();
+        out.line(&format!(
+            "  {:<28} {} ({}{default})",
+            k.name,
+            k.doc,
+            k.kind.allowed()
+        ))?;
     }
     out.line("scenes:")?;
     for p in crate::problem::PROBLEMS {

@@ -105,7 +105,12 @@ where
             let code = if e.use_stderr() { 2 } else { 0 };
             // Help and version go to stdout; usage errors are one line on stderr.
             let text = if e.use_stderr() {
-                e.render().to_string().lines().next().unwrap_or("").to_string()
+                e.render()
+                    .to_string()
+                    .lines()
+                    .next()
+                    .unwrap_or("")
+                    .to_string()
             } else {
                 e.render().to_string()
             };

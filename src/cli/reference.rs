@@ -38,7 +38,10 @@ pub fn run(a: ReferenceArgs) -> Result<()> {
         crate::error::short(re)
     );
     let n = a.n;
-    anyhow::ensure!(n <= 1024, "invalid value for n = {n} (allowed: even, 8 ≤ n ≤ 1024)");
+    anyhow::ensure!(
+        n <= 1024,
+        "invalid value for n = {n} (allowed: even, 8 ≤ n ≤ 1024)"
+    );
     let out = a
         .out
         .out
@@ -49,13 +52,18 @@ pub fn run(a: ReferenceArgs) -> Result<()> {
         .with_context(|| format!("finite-difference solve at Re = {re}, n = {n}"))?;
     // Grid study n/4, n/2, n when those grids are valid (even, >= 8).
     let mut grids: Vec<fd_cavity::FdSolution> = Vec::new();
-    for g in [n / 4, n / 2].into_iter().filter(|&g| g >= 8 && g % 2 == 0 && g * (n / g) == n) {
+    for g in [n / 4, n / 2]
+        .into_iter()
+        .filter(|&g| g >= 8 && g % 2 == 0 && g * (n / g) == n)
+    {
         grids.push(fd_cavity::solve(g, re, Default::default())?);
     }
     grids.push(sol.clone());
     write_solution(stage.path(), &sol, grids, re, n)
         .with_context(|| format!("writing {}", out.display()))?;
-    let dir = stage.commit().with_context(|| format!("writing {}", out.display()))?;
+    let dir = stage
+        .commit()
+        .with_context(|| format!("writing {}", out.display()))?;
     let (x, y, psi) = sol.primary_vortex();
     Stdout.line(&format!(
         "FD cavity Re = {re}, n = {n}: {:.2} s, {} Newton iterations, vortex ({x:.4}, {y:.4}) psi = {psi:.6}; written to {}",
@@ -82,8 +90,14 @@ fn write_solution(
     re: f64,
     n: usize,
 ) -> Result<()> {
-    std::fs::write(p.join("centerline_u.csv"), csv(sol.u_centerline(), "y", "u"))?;
-    std::fs::write(p.join("centerline_v.csv"), csv(sol.v_centerline(), "x", "v"))?;
+    std::fs::write(
+        p.join("centerline_u.csv"),
+        csv(sol.u_centerline(), "y", "u"),
+    )?;
+    std::fs::write(
+        p.join("centerline_v.csv"),
+        csv(sol.v_centerline(), "x", "v"),
+    )?;
     let mut hist = String::from("iteration,re,residual\n");
     for (k, (r, res)) in sol.residuals.iter().enumerate() {
         let _ = writeln!(hist, "{k},{r},{res:e}");
@@ -111,8 +125,22 @@ fn write_solution(
                 .sqrt();
             format!("{d:e}")
         };
-        let ord = |o: &Vec<f64>| if k >= 2 { format!("{}", o[k - 2]) } else { String::new() };
-        let _ = writeln!(conv, "{},{},{},{},{}", g.solution.n, ch(0), ch(1), ord(&ou), ord(&ov));
+        let ord = |o: &Vec<f64>| {
+            if k >= 2 {
+                format!("{}", o[k - 2])
+            } else {
+                String::new()
+            }
+        };
+        let _ = writeln!(
+            conv,
+            "{},{},{},{},{}",
+            g.solution.n,
+            ch(0),
+            ch(1),
+            ord(&ou),
+            ord(&ov)
+        );
     }
     std::fs::write(p.join("grid_convergence.csv"), conv)?;
     let (x, y, psi) = sol.primary_vortex();
@@ -126,7 +154,10 @@ fn write_solution(
         "re": re, "n": n, "seconds": sol.seconds, "newton_iterations": sol.residuals.len() - 1,
         "vortex": {"x": x, "y": y, "psi": psi}, "deviation_from_ghia": ghia,
     });
-    std::fs::write(p.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")?;
+    std::fs::write(
+        p.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
     Ok(())
 }
 
@@ -162,5 +193,7 @@ fn report() -> Result<()> {
         "cargo run --release -- reference --report",
         &env,
     )?;
-    Stdout.line("wrote reports/reference.md and the caches reference_data/fd_cavity_re{1,100,400,1000}.csv")
+    Stdout.line(
+        "wrote reports/reference.md and the caches reference_data/fd_cavity_re{1,100,400,1000}.csv",
+    )
 }

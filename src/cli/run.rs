@@ -94,7 +94,10 @@ impl RunArgs {
     pub fn options(&self) -> Result<RunOptions> {
         Ok(RunOptions {
             reynolds: self.re,
-            t_end: self.t_end.map(|t| finite("t-end", t, 1e-9, 1e6)).transpose()?,
+            t_end: self
+                .t_end
+                .map(|t| finite("t-end", t, 1e-9, 1e6))
+                .transpose()?,
             perturbation: finite("perturb", self.perturb, 0.0, 0.5)?,
             seed: self.seed,
             dt: self.dt.map(|d| finite("dt", d, 1e-12, 1e3)).transpose()?,
@@ -105,11 +108,14 @@ impl RunArgs {
 
 pub fn run(a: RunArgs) -> Result<()> {
     let spec = a.variant_spec();
-    let variant = crate::variant::load(&spec).with_context(|| format!("loading variant '{spec}'"))?;
+    let variant =
+        crate::variant::load(&spec).with_context(|| format!("loading variant '{spec}'"))?;
     let nx = a.nx;
-    let out = a.out.out.clone().unwrap_or_else(|| {
-        PathBuf::from(format!("out/{}-{}-nx{nx}", a.scene, variant.name))
-    });
+    let out = a
+        .out
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", a.scene, variant.name)));
     let mut req = RunRequest::new(&a.scene, variant, nx)?;
     req.options = a.options()?;
     // Checked (and staged) before any work, so a bad --out costs nothing.
@@ -124,7 +130,10 @@ pub fn run(a: RunArgs) -> Result<()> {
         pb.set_message(format!("step {} {r}", p.step));
     };
     let threads = a.threads.unwrap_or(0);
-    anyhow::ensure!(threads <= 1024, "invalid value for threads: {threads} (allowed: 1..=1024)");
+    anyhow::ensure!(
+        threads <= 1024,
+        "invalid value for threads: {threads} (allowed: 1..=1024)"
+    );
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -146,13 +155,21 @@ pub fn run(a: RunArgs) -> Result<()> {
     // A failed run never replaces a previous output.
     let place = if failed && stage.target_exists() {
         drop(stage);
-        format!("nothing written: the previous output in {} was left untouched", out.display())
+        format!(
+            "nothing written: the previous output in {} was left untouched",
+            out.display()
+        )
     } else {
-        let d = stage.commit().with_context(|| format!("writing {}", out.display()))?;
+        let d = stage
+            .commit()
+            .with_context(|| format!("writing {}", out.display()))?;
         format!("written to {}", d.display())
     };
     let e = &res.errors;
-    let f = |x: Option<f64>| x.map(|v| format!("{v:.4e}")).unwrap_or_else(|| "n/a".into());
+    let f = |x: Option<f64>| {
+        x.map(|v| format!("{v:.4e}"))
+            .unwrap_or_else(|| "n/a".into())
+    };
     let transient = res
         .checkpoints
         .last()

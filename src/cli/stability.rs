@@ -27,22 +27,34 @@ pub struct StabilityArgs {
 }
 
 pub fn run(a: StabilityArgs) -> Result<()> {
-    crate::output::claim_dir(&a.out, a.force).with_context(|| format!("output folder {}", a.out.display()))?;
+    crate::output::claim_dir(&a.out, a.force)
+        .with_context(|| format!("output folder {}", a.out.display()))?;
     let plan = if a.quick { &QUICK } else { &FULL };
     let all = tasks(plan);
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let jobs = a.jobs.unwrap_or(cores);
-    anyhow::ensure!((1..=256).contains(&jobs), "invalid value for jobs: {jobs} (allowed: 1..=256)");
+    anyhow::ensure!(
+        (1..=256).contains(&jobs),
+        "invalid value for jobs: {jobs} (allowed: 1..=256)"
+    );
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<(Vec<Row>, Option<Limit>)>>> = Mutex::new((0..all.len()).map(|_| None).collect());
+    let results: Mutex<Vec<Option<(Vec<Row>, Option<Limit>)>>> =
+        Mutex::new((0..all.len()).map(|_| None).collect());
     let first_error: Mutex<Option<crate::Error>> = Mutex::new(None);
     let pb = progress_bar("stability".into());
     pb.set_length(all.len() as u64);
     std::thread::scope(|s| {
         for _ in 0..jobs.min(all.len().max(1)) {
             s.spawn(|| {
-                let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads((cores / jobs).max(1)).build() else { return };
+                let Ok(pool) = rayon::ThreadPoolBuilder::new()
+                    .num_threads((cores / jobs).max(1))
+                    .build()
+                else {
+                    return;
+                };
                 loop {
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(t) = all.get(k) else { return };
@@ -69,13 +81,32 @@ pub fn run(a: StabilityArgs) -> Result<()> {
         return Err(e).context("running the stability study");
     }
     let (mut rows, mut lims) = (Vec::new(), Vec::new());
-    for (r, l) in results.into_inner().unwrap_or_default().into_iter().flatten() {
+    for (r, l) in results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+    {
         rows.extend(r);
         lims.extend(l);
     }
-    let command = format!("cargo run --release -- stability{}", if a.quick { " --quick" } else { "" });
+    let command = format!(
+        "cargo run --release -- stability{}",
+        if a.quick { " --quick" } else { "" }
+    );
     let name = if a.quick { "quick" } else { "full" };
-    crate::report::stability_md::write(&a.out, &rows, &lims, name, &command, &crate::output::environment())
-        .with_context(|| format!("writing the report in {}", a.out.display()))?;
-    Stdout.line(&format!("{} runs; report written to {}", rows.len(), a.out.join("stability.md").display()))
+    crate::report::stability_md::write(
+        &a.out,
+        &rows,
+        &lims,
+        name,
+        &command,
+        &crate::output::environment(),
+    )
+    .with_context(|| format!("writing the report in {}", a.out.display()))?;
+    Stdout.line(&format!(
+        "{} runs; report written to {}",
+        rows.len(),
+        a.out.join("stability.md").display()
+    ))
 }

@@ -37,7 +37,10 @@ pub struct StudyArgs {
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let bad = || format!("invalid shard '{s}': expected I/N with 0 <= I < N, for example 0/4");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
     if n == 0 || i >= n {
         return Err(bad());
     }
@@ -54,7 +57,13 @@ impl StudyArgs {
     }
 
     fn dir(&self) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| PathBuf::from(if self.quick { "out/convergence-quick" } else { "reports" }))
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(if self.quick {
+                "out/convergence-quick"
+            } else {
+                "reports"
+            })
+        })
     }
 
     fn command(&self) -> String {
@@ -69,7 +78,13 @@ impl StudyArgs {
     }
 }
 
-fn render(a: &StudyArgs, dir: &std::path::Path, records: &[Record], missing: usize, revision: &str) -> Result<()> {
+fn render(
+    a: &StudyArgs,
+    dir: &std::path::Path,
+    records: &[Record],
+    missing: usize,
+    revision: &str,
+) -> Result<()> {
     let ctx = crate::report::convergence_md::Context {
         command: &a.command(),
         revision,
@@ -88,23 +103,44 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
     let runs = shard(&all, a.shard);
     let st = store::in_folder(&dir);
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let jobs = a.jobs.unwrap_or(cores);
-    anyhow::ensure!((1..=256).contains(&jobs), "invalid value for jobs: {jobs} (allowed: 1..=256)");
-    let how = Execution { jobs, threads: cores, fresh: a.fresh, shard: a.shard };
+    anyhow::ensure!(
+        (1..=256).contains(&jobs),
+        "invalid value for jobs: {jobs} (allowed: 1..=256)"
+    );
+    let how = Execution {
+        jobs,
+        threads: cores,
+        fresh: a.fresh,
+        shard: a.shard,
+    };
     let pb = progress_bar("convergence".into());
     let done = |k: usize, n: usize, r: &Record| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
-        pb.set_message(format!("{} {} nx={}: {}", r.scene, r.variant, r.nx, r.status));
+        pb.set_message(format!(
+            "{} {} nx={}: {}",
+            r.scene, r.variant, r.nx, r.status
+        ));
     };
     let records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
     pb.finish_and_clear();
     if a.shard.is_some() {
-        return Stdout.line(&format!("{} runs of this shard stored in {}; combine the shards with `sphbench merge`", records.len(), st.dir.display()));
+        return Stdout.line(&format!(
+            "{} runs of this shard stored in {}; combine the shards with `sphbench merge`",
+            records.len(),
+            st.dir.display()
+        ));
     }
     render(&a, &dir, &records, 0, &revision)?;
-    Stdout.line(&format!("{} runs; report written to {}", records.len(), dir.join("convergence.md").display()))
+    Stdout.line(&format!(
+        "{} runs; report written to {}",
+        records.len(),
+        dir.join("convergence.md").display()
+    ))
 }
 
 /// Re-renders the report from the store alone.
@@ -115,7 +151,11 @@ pub fn report(a: StudyArgs) -> Result<()> {
     let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
     let (records, missing) = stored(&shard(&all, None), &store::in_folder(&dir));
     render(&a, &dir, &records, missing, &revision)?;
-    Stdout.line(&format!("{} records rendered ({missing} planned runs not in the store) to {}", records.len(), dir.join("convergence.md").display()))
+    Stdout.line(&format!(
+        "{} records rendered ({missing} planned runs not in the store) to {}",
+        records.len(),
+        dir.join("convergence.md").display()
+    ))
 }
 
 #[derive(Args, Debug, Clone)]
@@ -136,7 +176,9 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     for d in &a.dirs {
         for r in store::in_folder(d).all() {
             if target.get(&r.key).is_none() {
-                target.put(&r).with_context(|| format!("merging {}", d.display()))?;
+                target
+                    .put(&r)
+                    .with_context(|| format!("merging {}", d.display()))?;
                 n += 1;
             }
         }

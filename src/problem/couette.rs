@@ -23,7 +23,10 @@ pub fn series(y: f64, t: f64, v0: f64, nu: f64, l: f64) -> f64 {
     for n in 1..=400 {
         let k = n as f64;
         let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-        u += 2.0 * v0 / (k * PI) * sign * (k * PI * y / l).sin() * (-k * k * PI * PI * nu * t / (l * l)).exp();
+        u += 2.0 * v0 / (k * PI)
+            * sign
+            * (k * PI * y / l).sin()
+            * (-k * k * PI * PI * nu * t / (l * l)).exp();
     }
     u
 }
@@ -112,6 +115,9 @@ mod tests {
                 assert!((u - want).abs() < 6e-7, "t {t} y {y}: {u} vs {want}");
             }
         }
-        assert!((series(0.3, 10.0, 1.0, 1.0, 1.0) - 0.3).abs() < 1e-12, "linear when steady");
+        assert!(
+            (series(0.3, 10.0, 1.0, 1.0, 1.0) - 0.3).abs() < 1e-12,
+            "linear when steady"
+        );
     }
 }

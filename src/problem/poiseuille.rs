@@ -146,6 +146,9 @@ mod tests {
                 assert!((u - want).abs() < 6e-7, "t {t} y {y}: {u} vs {want}");
             }
         }
-        assert!(series(0.3, 0.0, 1.0, 1.0, 1.0).abs() < 1e-6, "at rest at t = 0");
+        assert!(
+            series(0.3, 0.0, 1.0, 1.0, 1.0).abs() < 1e-6,
+            "at rest at t = 0"
+        );
     }
 }

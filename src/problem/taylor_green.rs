@@ -13,7 +13,9 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Energy, Exact, InitialPressure, Lines, Problem, Reference, Termination};
+use super::{
+    BodyForce, Case, Energy, Exact, InitialPressure, Lines, Problem, Reference, Termination,
+};
 use crate::error::Result;
 use crate::reference::ghia::RefPoint;
 
@@ -148,15 +150,16 @@ mod tests {
         for &(x, y, t) in &[(0.13, 0.71, 0.4), (0.5, 0.25, 1.3)] {
             let v = |x, y, t| velocity(x, y, t, b);
             let d = |c: usize, dx: f64, dy: f64, dt: f64| {
-                (v(x + dx, y + dy, t + dt)[c] - v(x - dx, y - dy, t - dt)[c]) / (2.0 * (dx + dy + dt))
+                (v(x + dx, y + dy, t + dt)[c] - v(x - dx, y - dy, t - dt)[c])
+                    / (2.0 * (dx + dy + dt))
             };
             let div = d(0, e, 0.0, 0.0) + d(1, 0.0, e, 0.0);
             assert!(div.abs() < 1e-8, "{div}");
             for c in 0..2 {
-                let lap = (v(x + e, y, t)[c] + v(x - e, y, t)[c] + v(x, y + e, t)[c]
-                    + v(x, y - e, t)[c]
-                    - 4.0 * v(x, y, t)[c])
-                    / (e * e);
+                let lap =
+                    (v(x + e, y, t)[c] + v(x - e, y, t)[c] + v(x, y + e, t)[c] + v(x, y - e, t)[c]
+                        - 4.0 * v(x, y, t)[c])
+                        / (e * e);
                 let (gx, gy) = if c == 0 { (e, 0.0) } else { (0.0, e) };
                 let grad_p = (p(x + gx, y + gy, t) - p(x - gx, y - gy, t)) / (2.0 * e);
                 let u = v(x, y, t);

@@ -25,7 +25,10 @@ pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
     let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.status == "steady") {
         if let Some(e) = r.error() {
-            groups.entry((&r.scene, r.nx)).or_default().push((e, &r.key));
+            groups
+                .entry((&r.scene, r.nx))
+                .or_default()
+                .push((e, &r.key));
         }
     }
     for g in groups.values_mut() {
@@ -55,20 +58,40 @@ pub fn table(rows: &[Record]) -> Result<DataFrame> {
         Column::new("base".into(), s(|r| &r.base)),
         Column::new("family".into(), s(|r| &r.family)),
         Column::new("member".into(), s(|r| &r.member)),
-        Column::new("nx".into(), rows.iter().map(|r| r.nx as u64).collect::<Vec<_>>()),
+        Column::new(
+            "nx".into(),
+            rows.iter().map(|r| r.nx as u64).collect::<Vec<_>>(),
+        ),
         Column::new("kernel".into(), s(|r| &r.kernel)),
         Column::new("density".into(), s(|r| &r.density)),
         Column::new("viscosity".into(), s(|r| &r.viscosity)),
         Column::new("wall".into(), s(|r| &r.wall)),
         Column::new("eos".into(), s(|r| &r.eos)),
         Column::new("integrator".into(), s(|r| &r.integrator)),
-        Column::new("h_over_dx".into(), rows.iter().map(|r| r.h_over_dx).collect::<Vec<_>>()),
+        Column::new(
+            "h_over_dx".into(),
+            rows.iter().map(|r| r.h_over_dx).collect::<Vec<_>>(),
+        ),
         Column::new("status".into(), s(|r| &r.status)),
         Column::new("reason".into(), s(|r| &r.reason)),
-        Column::new("soft_failure".into(), rows.iter().map(|r| r.soft_failure.as_deref()).collect::<Vec<_>>()),
-        Column::new("steps".into(), rows.iter().map(|r| r.steps).collect::<Vec<_>>()),
-        Column::new("wall_seconds".into(), rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>()),
-        Column::new("simulated_time".into(), rows.iter().map(|r| r.simulated_time).collect::<Vec<_>>()),
+        Column::new(
+            "soft_failure".into(),
+            rows.iter()
+                .map(|r| r.soft_failure.as_deref())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "steps".into(),
+            rows.iter().map(|r| r.steps).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "wall_seconds".into(),
+            rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "simulated_time".into(),
+            rows.iter().map(|r| r.simulated_time).collect::<Vec<_>>(),
+        ),
         Column::new("field_rms".into(), o(|r| r.field_rms)),
         Column::new("u_rms".into(), o(|r| r.u_rms)),
         Column::new("v_rms".into(), o(|r| r.v_rms)),
@@ -82,14 +105,18 @@ pub fn table(rows: &[Record]) -> Result<DataFrame> {
         Column::new("decay_rate_error".into(), o(|r| r.decay_rate_error)),
         Column::new("dt".into(), o(|r| r.dt)),
         Column::new("t_end".into(), o(|r| r.t_end)),
-        Column::new("rank".into(), rank.iter().map(|r| r.map(|x| x as u64)).collect::<Vec<_>>()),
+        Column::new(
+            "rank".into(),
+            rank.iter().map(|r| r.map(|x| x as u64)).collect::<Vec<_>>(),
+        ),
         Column::new("key".into(), s(|r| &r.key)),
     ];
     Ok(DataFrame::new(rows.len(), cols)?)
 }
 
 fn pct(x: Option<f64>) -> String {
-    x.map(|v| format!("{:.3} %", 100.0 * v)).unwrap_or_else(|| "–".into())
+    x.map(|v| format!("{:.3} %", 100.0 * v))
+        .unwrap_or_else(|| "–".into())
 }
 
 fn md_table(out: &mut String, head: &[String], rows: &[Vec<String>]) {
@@ -103,7 +130,14 @@ fn md_table(out: &mut String, head: &[String], rows: &[Vec<String>]) {
 
 /// A short reason for a table cell.
 fn short_reason(r: &Record) -> String {
-    let why: String = r.reason.split(" at step").next().unwrap_or("").chars().take(60).collect();
+    let why: String = r
+        .reason
+        .split(" at step")
+        .next()
+        .unwrap_or("")
+        .chars()
+        .take(60)
+        .collect();
     format!("{} ({why})", r.status)
 }
 
@@ -111,15 +145,24 @@ fn short_reason(r: &Record) -> String {
 fn statuses(out: &mut String, rows: &[Record]) {
     let mut by: BTreeMap<&str, BTreeMap<&str, usize>> = BTreeMap::new();
     for r in rows {
-        *by.entry(&r.scene).or_default().entry(&r.status).or_default() += 1;
+        *by.entry(&r.scene)
+            .or_default()
+            .entry(&r.status)
+            .or_default() += 1;
     }
     let names = ["steady", "completed", "not-steady", "degenerate", "failed"];
-    let head: Vec<String> = std::iter::once("scene".to_string()).chain(names.iter().map(|s| s.to_string())).collect();
+    let head: Vec<String> = std::iter::once("scene".to_string())
+        .chain(names.iter().map(|s| s.to_string()))
+        .collect();
     let body: Vec<Vec<String>> = by
         .iter()
         .map(|(scene, c)| {
             std::iter::once(scene.to_string())
-                .chain(names.iter().map(|n| c.get(n).copied().unwrap_or(0).to_string()))
+                .chain(
+                    names
+                        .iter()
+                        .map(|n| c.get(n).copied().unwrap_or(0).to_string()),
+                )
                 .collect()
         })
         .collect();
@@ -128,12 +171,21 @@ fn statuses(out: &mut String, rows: &[Record]) {
 
 /// The ranking of the steady rows of each scene at its finest nx.
 fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
-    let mut scenes: Vec<&str> = rows.iter().filter(|r| r.status == "steady").map(|r| r.scene.as_str()).collect();
+    let mut scenes: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.status == "steady")
+        .map(|r| r.scene.as_str())
+        .collect();
     scenes.dedup();
     scenes.sort();
     scenes.dedup();
     for scene in scenes {
-        let Some(nx) = rows.iter().filter(|r| r.scene == scene && r.status == "steady").map(|r| r.nx).max() else {
+        let Some(nx) = rows
+            .iter()
+            .filter(|r| r.scene == scene && r.status == "steady")
+            .map(|r| r.nx)
+            .max()
+        else {
             continue;
         };
         let mut ranked: Vec<(usize, &Record)> = rows
@@ -144,8 +196,15 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
             .collect();
         ranked.sort_by_key(|(k, r)| (*k, r.key.clone()));
         ranked.dedup_by(|a, b| a.1.key == b.1.key);
-        let _ = writeln!(out, "### {scene}, nx = {nx} ({} steady variants)\n", ranked.len());
-        let head = ["rank", "variant", "error", "u error", "v error", "± (SE)", "wall s"].map(String::from);
+        let _ = writeln!(
+            out,
+            "### {scene}, nx = {nx} ({} steady variants)\n",
+            ranked.len()
+        );
+        let head = [
+            "rank", "variant", "error", "u error", "v error", "± (SE)", "wall s",
+        ]
+        .map(String::from);
         let body: Vec<Vec<String>> = ranked
             .iter()
             .take(12)
@@ -163,7 +222,13 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
             .collect();
         md_table(out, &head, &body);
         if let Some((_, best)) = ranked.first() {
-            let _ = writeln!(out, "Best on {scene} at nx = {nx}: `{}` ({} u, {} v).\n", best.variant, pct(best.u_rms), pct(best.v_rms));
+            let _ = writeln!(
+                out,
+                "Best on {scene} at nx = {nx}: `{}` ({} u, {} v).\n",
+                best.variant,
+                pct(best.u_rms),
+                pct(best.v_rms)
+            );
         }
     }
 }
@@ -171,12 +236,28 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
 /// One table per family around a base: error and wall-time ratios against the base per
 /// scene and nx, the status where a member did not finish, and a computed verdict.
 fn family_tables(out: &mut String, rows: &[Record], base: &str) {
-    let of_base: Vec<&Record> = rows.iter().filter(|r| r.base == base && r.dt.is_none()).collect();
+    let of_base: Vec<&Record> = rows
+        .iter()
+        .filter(|r| r.base == base && r.dt.is_none())
+        .collect();
     let mut cells: Vec<(&str, usize)> = of_base.iter().map(|r| (r.scene.as_str(), r.nx)).collect();
     cells.sort();
     cells.dedup();
-    let base_row = |scene: &str, nx| of_base.iter().find(|r| r.family == "base" && r.scene == scene && r.nx == nx).copied();
-    let families = ["kernel", "density", "viscosity", "wall", "eos", "integrator", "h_over_dx"];
+    let base_row = |scene: &str, nx| {
+        of_base
+            .iter()
+            .find(|r| r.family == "base" && r.scene == scene && r.nx == nx)
+            .copied()
+    };
+    let families = [
+        "kernel",
+        "density",
+        "viscosity",
+        "wall",
+        "eos",
+        "integrator",
+        "h_over_dx",
+    ];
     for family in families {
         let mut members: Vec<&str> = Vec::new();
         for r in of_base.iter().filter(|r| r.family == family) {
@@ -196,14 +277,22 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         for m in &members {
             let mut line = vec![format!("`{m}`")];
             for &(scene, nx) in &cells {
-                let r = of_base.iter().find(|r| r.family == family && r.member == *m && r.scene == scene && r.nx == nx);
+                let r = of_base.iter().find(|r| {
+                    r.family == family && r.member == *m && r.scene == scene && r.nx == nx
+                });
                 line.push(match (r, base_row(scene, nx)) {
                     (None, _) => "–".into(),
                     (Some(r), Some(b)) if counts(r) && counts(b) => match (r.error(), b.error()) {
-                        (Some(e), Some(eb)) => format!("{:.2}× / {:.2}×", e / eb, r.wall_seconds / b.wall_seconds.max(1e-9)),
+                        (Some(e), Some(eb)) => format!(
+                            "{:.2}× / {:.2}×",
+                            e / eb,
+                            r.wall_seconds / b.wall_seconds.max(1e-9)
+                        ),
                         _ => "–".into(),
                     },
-                    (Some(r), _) if counts(r) => format!("{} (base did not finish)", pct(r.error())),
+                    (Some(r), _) if counts(r) => {
+                        format!("{} (base did not finish)", pct(r.error()))
+                    }
                     (Some(r), _) => short_reason(r),
                 });
             }
@@ -230,10 +319,23 @@ fn verdict<'a>(
     let mut scenes: Vec<&str> = cells.iter().map(|c| c.0).collect();
     scenes.dedup();
     for scene in scenes {
-        let Some(nx) = cells.iter().filter(|c| c.0 == scene).map(|c| c.1).max() else { continue };
-        let here: Vec<&&Record> = rows.iter().filter(|r| r.family == family && r.scene == scene && r.nx == nx).collect();
-        let best = here.iter().filter(|r| counts(r)).min_by(|a, b| a.error().unwrap_or(f64::INFINITY).total_cmp(&b.error().unwrap_or(f64::INFINITY)));
-        let failed: Vec<String> = here.iter().filter(|r| !counts(r)).map(|r| format!("{} {}", r.member, r.status)).collect();
+        let Some(nx) = cells.iter().filter(|c| c.0 == scene).map(|c| c.1).max() else {
+            continue;
+        };
+        let here: Vec<&&Record> = rows
+            .iter()
+            .filter(|r| r.family == family && r.scene == scene && r.nx == nx)
+            .collect();
+        let best = here.iter().filter(|r| counts(r)).min_by(|a, b| {
+            a.error()
+                .unwrap_or(f64::INFINITY)
+                .total_cmp(&b.error().unwrap_or(f64::INFINITY))
+        });
+        let failed: Vec<String> = here
+            .iter()
+            .filter(|r| !counts(r))
+            .map(|r| format!("{} {}", r.member, r.status))
+            .collect();
         let text = match (best, base_row(scene, nx)) {
             (Some(b), Some(base)) if counts(base) => format!(
                 "{scene} nx={nx}: best `{}` at {:.2}× the base's error and {:.2}× its time",
@@ -241,10 +343,18 @@ fn verdict<'a>(
                 b.error().unwrap_or(f64::NAN) / base.error().unwrap_or(f64::NAN),
                 b.wall_seconds / base.wall_seconds.max(1e-9)
             ),
-            (Some(b), _) => format!("{scene} nx={nx}: best `{}` ({}; the base did not finish)", b.member, pct(b.error())),
+            (Some(b), _) => format!(
+                "{scene} nx={nx}: best `{}` ({}; the base did not finish)",
+                b.member,
+                pct(b.error())
+            ),
             (None, _) => format!("{scene} nx={nx}: no member finished"),
         };
-        let fails = if failed.is_empty() { String::new() } else { format!(" (not finished: {})", failed.join(", ")) };
+        let fails = if failed.is_empty() {
+            String::new()
+        } else {
+            format!(" (not finished: {})", failed.join(", "))
+        };
         parts.push(format!("{text}{fails}"));
     }
     format!("**Verdict ({family}).** {}.", parts.join("; "))
@@ -255,7 +365,11 @@ fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
     let head = ["base", "scene", "errors by nx", "observed order"].map(String::from);
     let mut body = Vec::new();
     for base in bases {
-        let mut scenes: Vec<&str> = rows.iter().filter(|r| r.base == *base && r.family == "base").map(|r| r.scene.as_str()).collect();
+        let mut scenes: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.base == *base && r.family == "base")
+            .map(|r| r.scene.as_str())
+            .collect();
         scenes.sort();
         scenes.dedup();
         for scene in scenes {
@@ -265,9 +379,18 @@ fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
                 .filter_map(|r| r.error().map(|e| (r.nx, e)))
                 .collect();
             pts.sort_by_key(|p| p.0);
-            let fit: Vec<(f64, f64)> = pts.iter().map(|(n, e)| ((*n as f64).ln(), e.ln())).collect();
-            let order = crate::metrics::slope(&fit).map(|s| format!("{:.2}", -s)).unwrap_or_else(|| "–".into());
-            let list = pts.iter().map(|(n, e)| format!("{n}: {}", pct(Some(*e)))).collect::<Vec<_>>().join(", ");
+            let fit: Vec<(f64, f64)> = pts
+                .iter()
+                .map(|(n, e)| ((*n as f64).ln(), e.ln()))
+                .collect();
+            let order = crate::metrics::slope(&fit)
+                .map(|s| format!("{:.2}", -s))
+                .unwrap_or_else(|| "–".into());
+            let list = pts
+                .iter()
+                .map(|(n, e)| format!("{n}: {}", pct(Some(*e))))
+                .collect::<Vec<_>>()
+                .join(", ");
             body.push(vec![format!("`{base}`"), scene.to_string(), list, order]);
         }
     }
@@ -288,15 +411,58 @@ fn departures(out: &mut String, rows: &[Record]) {
         }
     }
     let scenes = ["cavity-re1", "cavity-re100", "stokes-mms"];
-    let cell = |set: &str, scene: &str| dep.iter().find(|r| r.member == set && r.scene == scene).copied();
-    let ok = |r: Option<&Record>, strict: bool| r.is_some_and(|r| if strict { counts(r) } else { r.status != "failed" && r.status != "degenerate" });
-    let found = |strict: bool| sets.iter().copied().filter(|s| scenes.iter().all(|sc| ok(cell(s, sc), strict))).min_by_key(|s| (s.split(' ').count(), *s));
-    let _ = writeln!(out, "{} sets of departures from `paper` were tried at nx = 20 on {} ({} runs).\n", sets.len(), scenes.join(", "), dep.len());
-    for (strict, what) in [(true, "finishes all three (steady or completed, not degenerate)"), (false, "runs all three without a failure or a degenerate flow (a not-steady run counts)")] {
+    let cell = |set: &str, scene: &str| {
+        dep.iter()
+            .find(|r| r.member == set && r.scene == scene)
+            .copied()
+    };
+    let ok = |r: Option<&Record>, strict: bool| {
+        r.is_some_and(|r| {
+            if strict {
+                counts(r)
+            } else {
+                r.status != "failed" && r.status != "degenerate"
+            }
+        })
+    };
+    let found = |strict: bool| {
+        sets.iter()
+            .copied()
+            .filter(|s| scenes.iter().all(|sc| ok(cell(s, sc), strict)))
+            .min_by_key(|s| (s.split(' ').count(), *s))
+    };
+    let _ = writeln!(
+        out,
+        "{} sets of departures from `paper` were tried at nx = 20 on {} ({} runs).\n",
+        sets.len(),
+        scenes.join(", "),
+        dep.len()
+    );
+    for (strict, what) in [
+        (
+            true,
+            "finishes all three (steady or completed, not degenerate)",
+        ),
+        (
+            false,
+            "runs all three without a failure or a degenerate flow (a not-steady run counts)",
+        ),
+    ] {
         match found(strict) {
             Some(s) => {
-                let errs: Vec<String> = scenes.iter().filter_map(|sc| cell(s, sc).map(|r| format!("{sc} {} ({})", pct(r.error()), r.status))).collect();
-                let _ = writeln!(out, "- Smallest set that {what}: **`paper+{}`** ({} departures): {}.", s.replace(' ', "+"), s.split(' ').count(), errs.join(", "));
+                let errs: Vec<String> = scenes
+                    .iter()
+                    .filter_map(|sc| {
+                        cell(s, sc).map(|r| format!("{sc} {} ({})", pct(r.error()), r.status))
+                    })
+                    .collect();
+                let _ = writeln!(
+                    out,
+                    "- Smallest set that {what}: **`paper+{}`** ({} departures): {}.",
+                    s.replace(' ', "+"),
+                    s.split(' ').count(),
+                    errs.join(", ")
+                );
             }
             None => {
                 let _ = writeln!(out, "- No set tried {what}.");
@@ -304,17 +470,32 @@ fn departures(out: &mut String, rows: &[Record]) {
         }
     }
     out.push('\n');
-    let head: Vec<String> = std::iter::once("departures".to_string()).chain(scenes.iter().map(|s| s.to_string())).collect();
+    let head: Vec<String> = std::iter::once("departures".to_string())
+        .chain(scenes.iter().map(|s| s.to_string()))
+        .collect();
     let body: Vec<Vec<String>> = sets
         .iter()
         .filter(|s| scenes.iter().any(|sc| ok(cell(s, sc), false)))
         .map(|s| {
             std::iter::once(format!("`{s}`"))
-                .chain(scenes.iter().map(|sc| cell(s, sc).map(|r| if counts(r) { format!("{} {}", r.status, pct(r.error())) } else { short_reason(r) }).unwrap_or_default()))
+                .chain(scenes.iter().map(|sc| {
+                    cell(s, sc)
+                        .map(|r| {
+                            if counts(r) {
+                                format!("{} {}", r.status, pct(r.error()))
+                            } else {
+                                short_reason(r)
+                            }
+                        })
+                        .unwrap_or_default()
+                }))
                 .collect()
         })
         .collect();
-    let _ = writeln!(out, "Sets with at least one scene that ran (the others failed on all three):\n");
+    let _ = writeln!(
+        out,
+        "Sets with at least one scene that ran (the others failed on all three):\n"
+    );
     md_table(out, &head, &body);
 }
 
@@ -329,12 +510,35 @@ fn temporal(out: &mut String, rows: &[Record]) {
     let head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"].map(String::from);
     let mut body = Vec::new();
     for i in integ {
-        let mut e: Vec<(f64, Option<f64>, &str)> = t.iter().filter(|r| r.integrator == i).map(|r| (r.dt.unwrap_or(0.0), r.l2.filter(|_| counts(r)), r.status.as_str())).collect();
+        let mut e: Vec<(f64, Option<f64>, &str)> = t
+            .iter()
+            .filter(|r| r.integrator == i)
+            .map(|r| {
+                (
+                    r.dt.unwrap_or(0.0),
+                    r.l2.filter(|_| counts(r)),
+                    r.status.as_str(),
+                )
+            })
+            .collect();
         e.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let nx = t.iter().find(|r| r.integrator == i).map(|r| r.nx).unwrap_or(0);
-        let list = e.iter().map(|(_, l, s)| l.map(|x| format!("{x:.6e}")).unwrap_or_else(|| s.to_string())).collect::<Vec<_>>().join(", ");
+        let nx = t
+            .iter()
+            .find(|r| r.integrator == i)
+            .map(|r| r.nx)
+            .unwrap_or(0);
+        let list = e
+            .iter()
+            .map(|(_, l, s)| {
+                l.map(|x| format!("{x:.6e}"))
+                    .unwrap_or_else(|| s.to_string())
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
         let order = match e.as_slice() {
-            [(_, Some(a), _), (_, Some(b), _), (_, Some(c), _)] if (b - c).abs() > 0.0 => format!("{:.2}", ((a - b) / (b - c)).abs().log2()),
+            [(_, Some(a), _), (_, Some(b), _), (_, Some(c), _)] if (b - c).abs() > 0.0 => {
+                format!("{:.2}", ((a - b) / (b - c)).abs().log2())
+            }
             _ => "–".into(),
         };
         body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
@@ -343,20 +547,28 @@ fn temporal(out: &mut String, rows: &[Record]) {
     md_table(out, &head, &body);
     let falls = t.iter().all(|r| r.l2.is_some());
     let grows: Vec<&str> = integ_growing(&t);
-    let _ = writeln!(out, "{}\n", if !falls {
-        "Some runs did not complete; see the table.".to_string()
-    } else if grows.is_empty() {
-        "Every integrator's error falls as Δt is halved.".to_string()
-    } else {
-        format!("The L2 error grows as Δt is halved for {}: the error at this resolution is set by something that accumulates per step or per unit time (particle disorder at the stagnation points), not by the time-integration error, so these numbers are not a temporal order.", grows.join(", "))
-    });
+    let _ = writeln!(
+        out,
+        "{}\n",
+        if !falls {
+            "Some runs did not complete; see the table.".to_string()
+        } else if grows.is_empty() {
+            "Every integrator's error falls as Δt is halved.".to_string()
+        } else {
+            format!("The L2 error grows as Δt is halved for {}: the error at this resolution is set by something that accumulates per step or per unit time (particle disorder at the stagnation points), not by the time-integration error, so these numbers are not a temporal order.", grows.join(", "))
+        }
+    );
 }
 
 /// Integrators whose L2 error grows from Δt to Δt/4.
 fn integ_growing<'a>(t: &[&'a Record]) -> Vec<&'a str> {
     let mut out: Vec<&str> = Vec::new();
     for r in t {
-        let mut e: Vec<(f64, f64)> = t.iter().filter(|x| x.integrator == r.integrator).filter_map(|x| Some((x.dt?, x.l2?))).collect();
+        let mut e: Vec<(f64, f64)> = t
+            .iter()
+            .filter(|x| x.integrator == r.integrator)
+            .filter_map(|x| Some((x.dt?, x.l2?)))
+            .collect();
         e.sort_by(|a, b| b.0.total_cmp(&a.0));
         if e.len() == 3 && e[2].1 > e[0].1 && !out.contains(&r.integrator.as_str()) {
             out.push(&r.integrator);
@@ -373,12 +585,33 @@ fn interactions(fact: &[Record]) -> String {
     let mut lines = Vec::new();
     for (k, name) in names.iter().enumerate() {
         let mut best: Vec<(String, String)> = Vec::new();
-        let mut others: Vec<String> = fact.iter().map(|r| (0..4).filter(|&j| j != k).map(|j| level(r, j)).collect::<Vec<_>>().join("/")).collect();
+        let mut others: Vec<String> = fact
+            .iter()
+            .map(|r| {
+                (0..4)
+                    .filter(|&j| j != k)
+                    .map(|j| level(r, j))
+                    .collect::<Vec<_>>()
+                    .join("/")
+            })
+            .collect();
         others.sort();
         others.dedup();
         for o in &others {
-            let cand = fact.iter().filter(|r| r.status == "steady" && (0..4).filter(|&j| j != k).map(|j| level(r, j)).collect::<Vec<_>>().join("/") == *o);
-            if let Some(b) = cand.min_by(|a, b| a.error().unwrap_or(f64::INFINITY).total_cmp(&b.error().unwrap_or(f64::INFINITY))) {
+            let cand = fact.iter().filter(|r| {
+                r.status == "steady"
+                    && (0..4)
+                        .filter(|&j| j != k)
+                        .map(|j| level(r, j))
+                        .collect::<Vec<_>>()
+                        .join("/")
+                        == *o
+            });
+            if let Some(b) = cand.min_by(|a, b| {
+                a.error()
+                    .unwrap_or(f64::INFINITY)
+                    .total_cmp(&b.error().unwrap_or(f64::INFINITY))
+            }) {
                 best.push((o.clone(), level(b, k)));
             }
         }
@@ -397,9 +630,15 @@ fn interactions(fact: &[Record]) -> String {
 /// base's matrix, one line per variant over nx.
 fn work_precision(dir: &Path, rows: &[Record], scene: &str, base: &str) -> Result<Option<String>> {
     let mut lines: BTreeMap<&str, Vec<(f64, f64)>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.scene == scene && r.base == base && r.dt.is_none() && counts(r)) {
+    for r in rows
+        .iter()
+        .filter(|r| r.scene == scene && r.base == base && r.dt.is_none() && counts(r))
+    {
         if let Some(e) = r.error() {
-            lines.entry(&r.variant).or_default().push((r.wall_seconds.max(1e-3), e.max(1e-6)));
+            lines
+                .entry(&r.variant)
+                .or_default()
+                .push((r.wall_seconds.max(1e-3), e.max(1e-6)));
         }
     }
     if lines.is_empty() {
@@ -409,12 +648,30 @@ fn work_precision(dir: &Path, rows: &[Record], scene: &str, base: &str) -> Resul
         .into_iter()
         .map(|(v, mut p)| {
             p.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let label: String = v.strip_prefix(base).unwrap_or(v).trim_start_matches('+').chars().take(40).collect();
-            Series::new(if label.is_empty() { "base".into() } else { label }, p, Style::LinePoints)
+            let label: String = v
+                .strip_prefix(base)
+                .unwrap_or(v)
+                .trim_start_matches('+')
+                .chars()
+                .take(40)
+                .collect();
+            Series::new(
+                if label.is_empty() {
+                    "base".into()
+                } else {
+                    label
+                },
+                p,
+                Style::LinePoints,
+            )
         })
         .collect();
     let name = format!("work_precision_{scene}_{base}.svg");
-    let mut axes = Axes::linear(format!("{scene}: wall time vs error, variants of {base}"), "wall time (s)", "error (units of U)");
+    let mut axes = Axes::linear(
+        format!("{scene}: wall time vs error, variants of {base}"),
+        "wall time (s)",
+        "error (units of U)",
+    );
     axes.log_x = true;
     axes.log_y = true;
     svg::line_chart(&dir.join(&name), &axes, &series)?;
@@ -438,7 +695,11 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     for base in bases {
         let _ = writeln!(out, "### Around `{base}`\n");
         family_tables(&mut out, rows, base);
-        let mut scenes: Vec<&str> = rows.iter().filter(|r| r.base == *base).map(|r| r.scene.as_str()).collect();
+        let mut scenes: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.base == *base)
+            .map(|r| r.scene.as_str())
+            .collect();
         scenes.sort();
         scenes.dedup();
         for scene in scenes {
@@ -447,11 +708,31 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
             }
         }
     }
-    let fact: Vec<Record> = rows.iter().filter(|r| r.family == "factorial").cloned().collect();
+    let fact: Vec<Record> = rows
+        .iter()
+        .filter(|r| r.family == "factorial")
+        .cloned()
+        .collect();
     if !fact.is_empty() {
         let _ = writeln!(out, "## Full factorial at the coarsest nx (cavity-re100)\n");
-        let head = ["kernel/density/viscosity/wall", "status", "u error", "v error"].map(String::from);
-        let body: Vec<Vec<String>> = fact.iter().map(|r| vec![format!("`{}`", r.member), r.status.clone(), pct(r.u_rms), pct(r.v_rms)]).collect();
+        let head = [
+            "kernel/density/viscosity/wall",
+            "status",
+            "u error",
+            "v error",
+        ]
+        .map(String::from);
+        let body: Vec<Vec<String>> = fact
+            .iter()
+            .map(|r| {
+                vec![
+                    format!("`{}`", r.member),
+                    r.status.clone(),
+                    pct(r.u_rms),
+                    pct(r.v_rms),
+                ]
+            })
+            .collect();
         md_table(&mut out, &head, &body);
         let _ = writeln!(out, "{}\n", interactions(&fact));
     }
@@ -480,7 +761,13 @@ mod tests {
             "v_rms_ghia": null, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": null,
             "linf": null, "decay_rate_error": null
         }).to_string()).unwrap();
-        let with = |key: &str, status: &str, e: f64| Record { key: key.into(), status: status.into(), u_rms: Some(e), v_rms: Some(e), ..base.clone() };
+        let with = |key: &str, status: &str, e: f64| Record {
+            key: key.into(),
+            status: status.into(),
+            u_rms: Some(e),
+            v_rms: Some(e),
+            ..base.clone()
+        };
         let rows = vec![
             with("a", "steady", 0.03),
             with("b", "not-steady", 0.001),

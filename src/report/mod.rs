@@ -2,6 +2,6 @@
 
 pub mod convergence_md;
 pub mod reference_md;
-pub mod stability_md;
 pub mod run_output;
+pub mod stability_md;
 pub mod svg;

@@ -47,8 +47,14 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
     std::fs::write(p.join("series.csv"), series_csv(&res.series))?;
     let pr = &res.profiles;
     if !pr.u_line.is_empty() {
-        std::fs::write(p.join("centerline_u.csv"), profile_csv(&pr.u_line, "y", "u"))?;
-        std::fs::write(p.join("centerline_v.csv"), profile_csv(&pr.v_line, "x", "v"))?;
+        std::fs::write(
+            p.join("centerline_u.csv"),
+            profile_csv(&pr.u_line, "y", "u"),
+        )?;
+        std::fs::write(
+            p.join("centerline_v.csv"),
+            profile_csv(&pr.v_line, "x", "v"),
+        )?;
         let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
         let ax = Axes::linear;
         let with_dense = |rows: &[ProfileRow], dense: &[(f64, f64)]| {
@@ -72,7 +78,10 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
         let arrows: Vec<[f64; 4]> = rows.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
         svg::quiver(
             &p.join("velocity_field.svg"),
-            &format!("velocity vectors, {} nx = {}, t = {t:.3}", res.scene, res.nx),
+            &format!(
+                "velocity vectors, {} nx = {}, t = {t:.3}",
+                res.scene, res.nx
+            ),
             &arrows,
             1.2 / res.nx as f64,
         )?;
@@ -84,7 +93,13 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
 /// an exact field), the fluid particles at every scored time (transient cases) or at the end.
 pub fn field_csv(fields: &[(f64, Vec<[f64; 6]>)]) -> String {
     let mut out = String::from("t,x,y,u,v,u_ref,v_ref\n");
-    let num = |x: f64| if x.is_finite() { x.to_string() } else { String::new() };
+    let num = |x: f64| {
+        if x.is_finite() {
+            x.to_string()
+        } else {
+            String::new()
+        }
+    };
     for (t, rows) in fields {
         for r in rows {
             let _ = writeln!(
@@ -111,7 +126,15 @@ pub fn series_csv(series: &[crate::driver::Sample]) -> String {
         let _ = writeln!(
             out,
             "{},{},{},{},{},{},{},{},{}",
-            s.t, s.step, s.ke, s.min_pair, s.mean_nn, s.close, s.kernel_sum, s.density_dev, s.density_spread
+            s.t,
+            s.step,
+            s.ke,
+            s.min_pair,
+            s.mean_nn,
+            s.close,
+            s.kernel_sum,
+            s.density_dev,
+            s.density_spread
         );
     }
     out

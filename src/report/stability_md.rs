@@ -21,16 +21,37 @@ pub fn table(rows: &[Row]) -> Result<DataFrame> {
         Column::new("fourier".into(), o(|r| r.point.fourier)),
         Column::new("c_over_u".into(), o(|r| r.point.c_over_u)),
         Column::new("h_over_dx".into(), o(|r| r.point.h_over_dx)),
-        Column::new("perturbation".into(), rows.iter().map(|r| r.point.eps).collect::<Vec<_>>()),
-        Column::new("seed".into(), rows.iter().map(|r| r.point.seed).collect::<Vec<_>>()),
+        Column::new(
+            "perturbation".into(),
+            rows.iter().map(|r| r.point.eps).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "seed".into(),
+            rows.iter().map(|r| r.point.seed).collect::<Vec<_>>(),
+        ),
         Column::new("re".into(), o(|r| r.point.re)),
-        Column::new("nx".into(), rows.iter().map(|r| r.point.nx as u64).collect::<Vec<_>>()),
+        Column::new(
+            "nx".into(),
+            rows.iter().map(|r| r.point.nx as u64).collect::<Vec<_>>(),
+        ),
         Column::new("outcome".into(), s(|r| r.outcome.clone())),
-        Column::new("failure_step".into(), rows.iter().map(|r| r.step).collect::<Vec<_>>()),
+        Column::new(
+            "failure_step".into(),
+            rows.iter().map(|r| r.step).collect::<Vec<_>>(),
+        ),
         Column::new("failure_time".into(), o(|r| r.time)),
-        Column::new("particle".into(), rows.iter().map(|r| r.particle).collect::<Vec<_>>()),
-        Column::new("steps".into(), rows.iter().map(|r| r.steps).collect::<Vec<_>>()),
-        Column::new("wall_seconds".into(), rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>()),
+        Column::new(
+            "particle".into(),
+            rows.iter().map(|r| r.particle).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "steps".into(),
+            rows.iter().map(|r| r.steps).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "wall_seconds".into(),
+            rows.iter().map(|r| r.wall_seconds).collect::<Vec<_>>(),
+        ),
         Column::new("binding".into(), s(|r| r.binding.clone())),
         Column::new("density_growth".into(), o(|r| r.density_growth)),
         Column::new("kernel_growth".into(), o(|r| r.kernel_growth)),
@@ -69,19 +90,26 @@ fn limits(out: &mut String, lims: &[Limit], axis: &str) {
             cells.push((&l.case, l.nx));
         }
     }
-    let head: Vec<String> = std::iter::once("variant".to_string()).chain(cells.iter().map(|(c, n)| format!("{c} nx={n}"))).collect();
+    let head: Vec<String> = std::iter::once("variant".to_string())
+        .chain(cells.iter().map(|(c, n)| format!("{c} nx={n}")))
+        .collect();
     let body: Vec<Vec<String>> = variants
         .iter()
         .map(|v| {
             std::iter::once(format!("`{v}`"))
-                .chain(cells.iter().map(|(c, n)| match here.iter().find(|l| l.variant == *v && l.case == *c && l.nx == *n) {
-                    Some(l) => match (l.survived, l.failed) {
-                        (Some(a), None) => format!("≥ {a}"),
-                        (None, Some(b)) => format!("< {b} ({})", l.failure),
-                        (Some(a), Some(b)) => format!("{a:.3}–{b:.3} ({})", l.failure),
-                        (None, None) => "–".into(),
-                    },
-                    None => "–".into(),
+                .chain(cells.iter().map(|(c, n)| {
+                    match here
+                        .iter()
+                        .find(|l| l.variant == *v && l.case == *c && l.nx == *n)
+                    {
+                        Some(l) => match (l.survived, l.failed) {
+                            (Some(a), None) => format!("≥ {a}"),
+                            (None, Some(b)) => format!("< {b} ({})", l.failure),
+                            (Some(a), Some(b)) => format!("{a:.3}–{b:.3} ({})", l.failure),
+                            (None, None) => "–".into(),
+                        },
+                        None => "–".into(),
+                    }
                 }))
                 .collect()
         })
@@ -98,21 +126,38 @@ fn limits_table(lims: &[Limit]) -> Result<DataFrame> {
         }
     }
     let get = |k: &(&str, &str, usize), axis: &str| {
-        lims.iter().find(|l| l.variant == k.0 && l.case == k.1 && l.nx == k.2 && l.axis == axis).and_then(|l| l.survived)
+        lims.iter()
+            .find(|l| l.variant == k.0 && l.case == k.1 && l.nx == k.2 && l.axis == axis)
+            .and_then(|l| l.survived)
     };
     let cols = vec![
-        Column::new("variant".into(), keys.iter().map(|k| k.0).collect::<Vec<_>>()),
+        Column::new(
+            "variant".into(),
+            keys.iter().map(|k| k.0).collect::<Vec<_>>(),
+        ),
         Column::new("case".into(), keys.iter().map(|k| k.1).collect::<Vec<_>>()),
-        Column::new("nx".into(), keys.iter().map(|k| k.2 as u64).collect::<Vec<_>>()),
-        Column::new("cfl_limit".into(), keys.iter().map(|k| get(k, "cfl")).collect::<Vec<_>>()),
-        Column::new("fourier_limit".into(), keys.iter().map(|k| get(k, "fourier")).collect::<Vec<_>>()),
+        Column::new(
+            "nx".into(),
+            keys.iter().map(|k| k.2 as u64).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "cfl_limit".into(),
+            keys.iter().map(|k| get(k, "cfl")).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "fourier_limit".into(),
+            keys.iter().map(|k| get(k, "fourier")).collect::<Vec<_>>(),
+        ),
     ];
     Ok(DataFrame::new(keys.len(), cols)?)
 }
 
 /// Outcomes along a point axis: variants × axis values, the outcomes of its seeds.
 fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&Row) -> String) {
-    let here: Vec<&Row> = rows.iter().filter(|r| r.axis == axis && r.case == case).collect();
+    let here: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.axis == axis && r.case == case)
+        .collect();
     if here.is_empty() {
         return;
     }
@@ -128,7 +173,9 @@ fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&R
         v
     };
     let _ = writeln!(out, "**{axis} on {case}** (each cell: the outcome of every seed; `stable` means no hard and no soft failure)\n");
-    let head: Vec<String> = std::iter::once("variant".to_string()).chain(values.iter().map(|x| format!("{axis} = {x}"))).collect();
+    let head: Vec<String> = std::iter::once("variant".to_string())
+        .chain(values.iter().map(|x| format!("{axis} = {x}")))
+        .collect();
     let body: Vec<Vec<String>> = variants
         .iter()
         .map(|v| {
@@ -151,21 +198,34 @@ fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&R
 
 /// Fraction of seeds that survive, against ε, per variant (on one case).
 fn eps_figure(dir: &Path, rows: &[Row], case: &str) -> Result<String> {
-    let here: Vec<&Row> = rows.iter().filter(|r| r.axis == "eps" && r.case == case).collect();
+    let here: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.axis == "eps" && r.case == case)
+        .collect();
     let series: Vec<Series> = uniq(here.iter().map(|r| r.variant.as_str()))
         .into_iter()
         .map(|v| {
             let mut pts: Vec<(f64, f64)> = Vec::new();
             for eps in uniq_f(here.iter().filter(|r| r.variant == v).map(|r| r.point.eps)) {
-                let of: Vec<&&Row> = here.iter().filter(|r| r.variant == v && r.point.eps == eps).collect();
-                let ok = of.iter().filter(|r| survives(r) && r.outcome == "stable").count();
+                let of: Vec<&&Row> = here
+                    .iter()
+                    .filter(|r| r.variant == v && r.point.eps == eps)
+                    .collect();
+                let ok = of
+                    .iter()
+                    .filter(|r| survives(r) && r.outcome == "stable")
+                    .count();
                 pts.push((eps, ok as f64 / of.len().max(1) as f64));
             }
             Series::new(v, pts, Style::LinePoints)
         })
         .collect();
     let name = format!("stability_eps_{case}.svg");
-    let axes = Axes::linear(format!("{case}: fraction of seeds with no failure"), "initial disorder ε (Δx)", "stable fraction");
+    let axes = Axes::linear(
+        format!("{case}: fraction of seeds with no failure"),
+        "initial disorder ε (Δx)",
+        "stable fraction",
+    );
     svg::line_chart(&dir.join(&name), &axes, &series)?;
     Ok(name)
 }
@@ -195,16 +255,55 @@ fn margins(out: &mut String, lims: &[Limit]) {
         .map(|v| {
             let c = worst(v, "cfl");
             let f = worst(v, "fourier");
-            let cell = |x: &Option<(f64, String)>| x.as_ref().map(|(a, w)| format!("{a:.3} ({w})")).unwrap_or_else(|| "–".into());
-            (c.as_ref().map(|x| x.0).unwrap_or(0.0), vec![format!("`{v}`"), cell(&c), cell(&f)])
+            let cell = |x: &Option<(f64, String)>| {
+                x.as_ref()
+                    .map(|(a, w)| format!("{a:.3} ({w})"))
+                    .unwrap_or_else(|| "–".into())
+            };
+            (
+                c.as_ref().map(|x| x.0).unwrap_or(0.0),
+                vec![format!("`{v}`"), cell(&c), cell(&f)],
+            )
         })
         .collect();
     rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let body: Vec<Vec<String>> = rows.into_iter().enumerate().map(|(i, (_, mut r))| { r.insert(0, (i + 1).to_string()); r }).collect();
+    let body: Vec<Vec<String>> = rows
+        .into_iter()
+        .enumerate()
+        .map(|(i, (_, mut r))| {
+            r.insert(0, (i + 1).to_string());
+            r
+        })
+        .collect();
     let _ = writeln!(out, "## Ranking by stability margin\n\nThe smallest surviving CFL number and Fourier number of each variant over every bisected case, and where it occurs (largest margin first).\n");
-    md_table(out, &["rank", "variant", "smallest CFL limit", "smallest Fourier limit"].map(String::from), &body);
-    let fo = |v: &str| lims.iter().filter(|l| l.variant.starts_with(v) && l.axis == "fourier" && l.case == "stokes-mms").filter_map(|l| l.survived).next();
-    if let (Some(m), Some(g)) = (fo("recommended"), lims.iter().filter(|l| l.variant.contains("viscosity=monaghan") && l.axis == "fourier" && l.case == "stokes-mms").filter_map(|l| l.survived).next()) {
+    md_table(
+        out,
+        &[
+            "rank",
+            "variant",
+            "smallest CFL limit",
+            "smallest Fourier limit",
+        ]
+        .map(String::from),
+        &body,
+    );
+    let fo = |v: &str| {
+        lims.iter()
+            .filter(|l| l.variant.starts_with(v) && l.axis == "fourier" && l.case == "stokes-mms")
+            .filter_map(|l| l.survived)
+            .next()
+    };
+    if let (Some(m), Some(g)) = (
+        fo("recommended"),
+        lims.iter()
+            .filter(|l| {
+                l.variant.contains("viscosity=monaghan")
+                    && l.axis == "fourier"
+                    && l.case == "stokes-mms"
+            })
+            .filter_map(|l| l.survived)
+            .next(),
+    ) {
         let _ = writeln!(out, "On stokes-mms, where the viscous limit sets the step, Monaghan's operator survives up to Fo = {g:.3} against {m:.3} for Morris' ({:.2}× smaller). The lattice-mode estimate behind the default step rule (`scheme::viscosity::lattice_rate`) predicts 2.78×. The default rule therefore gives Monaghan Fo = 0.125/2.78 = 0.045, the same margin to its limit as Morris' 0.125.\n", m / g);
     }
 }
@@ -219,32 +318,74 @@ fn pairing(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
     let mut series = Vec::new();
     let mut body = Vec::new();
     for (kernel, inflection) in INFLECTIONS {
-        let of: Vec<&&Row> = here.iter().filter(|r| r.variant.ends_with(&format!("kernel={kernel}"))).collect();
-        let pts: Vec<(f64, f64)> = of.iter().filter_map(|r| Some((r.point.h_over_dx?, r.min_pair?))).collect();
+        let of: Vec<&&Row> = here
+            .iter()
+            .filter(|r| r.variant.ends_with(&format!("kernel={kernel}")))
+            .collect();
+        let pts: Vec<(f64, f64)> = of
+            .iter()
+            .filter_map(|r| Some((r.point.h_over_dx?, r.min_pair?)))
+            .collect();
         series.push(Series::new(*kernel, pts, Style::LinePoints));
         // The pair distance itself, not the first soft failure: a density fluctuation is
         // usually recorded first and would hide the clumping that follows.
-        let first = of.iter().find(|r| r.min_pair.is_some_and(|m| m < 0.5)).and_then(|r| r.point.h_over_dx);
-        let cells: Vec<String> = of.iter().map(|r| format!("{}: {} (min pair {:.2})", r.point.h_over_dx.unwrap_or(f64::NAN), r.outcome, r.min_pair.unwrap_or(f64::NAN))).collect();
+        let first = of
+            .iter()
+            .find(|r| r.min_pair.is_some_and(|m| m < 0.5))
+            .and_then(|r| r.point.h_over_dx);
+        let cells: Vec<String> = of
+            .iter()
+            .map(|r| {
+                format!(
+                    "{}: {} (min pair {:.2})",
+                    r.point.h_over_dx.unwrap_or(f64::NAN),
+                    r.outcome,
+                    r.min_pair.unwrap_or(f64::NAN)
+                )
+            })
+            .collect();
         body.push(vec![
             format!("`{kernel}`"),
             format!("{inflection}"),
-            first.map(|h| format!("{h}")).unwrap_or_else(|| "none in the range".into()),
+            first
+                .map(|h| format!("{h}"))
+                .unwrap_or_else(|| "none in the range".into()),
             cells.join("; "),
         ]);
     }
     let name = "stability_pairing.svg";
-    let axes = Axes::linear("null test, ε = 0.05: smallest pair distance reached", "h/Δx", "min pair distance (Δx)");
+    let axes = Axes::linear(
+        "null test, ε = 0.05: smallest pair distance reached",
+        "h/Δx",
+        "min pair distance (Δx)",
+    );
     svg::line_chart(&dir.join(name), &axes, &series)?;
     let _ = writeln!(out, "## Pairing: kernels over h/Δx on the null test\n");
     let _ = writeln!(out, "Each kernel on the closed box at rest, started from a disorder of ε = 0.05Δx (seed 1). The third column reads the smallest pair distance reached over the run (the first soft failure recorded is usually the density fluctuation of the disordered start, which would hide the clumping that follows). The inflection point is where the nearest neighbours enter the kernel's flat core.\n");
-    md_table(out, &["kernel", "inflection h/Δx", "first h/Δx with a pair closer than 0.5Δx", "first soft failure at each h/Δx (smallest pair distance reached)"].map(String::from), &body);
+    md_table(
+        out,
+        &[
+            "kernel",
+            "inflection h/Δx",
+            "first h/Δx with a pair closer than 0.5Δx",
+            "first soft failure at each h/Δx (smallest pair distance reached)",
+        ]
+        .map(String::from),
+        &body,
+    );
     let _ = writeln!(out, "![pairing]({name})\n");
     Ok(())
 }
 
 /// Writes stability.md, stability.csv and the figures.
-pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command: &str, env: &str) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    rows: &[Row],
+    lims: &[Limit],
+    plan_name: &str,
+    command: &str,
+    env: &str,
+) -> Result<()> {
     crate::table::write_csv(&table(rows)?, &dir.join("stability.csv"))?;
     crate::table::write_csv(&limits_table(lims)?, &dir.join("stability_limits.csv"))?;
     let mut out = String::new();
@@ -254,10 +395,16 @@ pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command:
     let _ = writeln!(out, "A run survives when no hard failure stopped it within its end time (soft failures do not count against it here; they are in stability.csv). Every row of stability.csv carries the `sphbench run` command that reproduces it; `stability_limits.csv` lists the largest surviving numbers.\n");
     let _ = writeln!(out, "Each cell: the largest C that survived and the smallest that failed (with the failure). Other step limits stay at their defaults, so where the viscous limit binds the acoustic number stops mattering (the `binding` column of stability.csv says which limit set most steps).\n");
     limits(&mut out, lims, "cfl");
-    let _ = writeln!(out, "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 2]\n");
+    let _ = writeln!(
+        out,
+        "## Limits in the Fourier number Fo (Δt = Fo h²/ν), bisected to ±2 % in [0.01, 2]\n"
+    );
     limits(&mut out, lims, "fourier");
     margins(&mut out, lims);
-    let _ = writeln!(out, "## Initial disorder, sound speed, h/Δx, Re and resolution\n");
+    let _ = writeln!(
+        out,
+        "## Initial disorder, sound speed, h/Δx, Re and resolution\n"
+    );
     for case in ["cavity-re100", "null-box", "taylor-green"] {
         outcomes(&mut out, rows, "eps", case, |r| format!("{}", r.point.eps));
         if rows.iter().any(|r| r.axis == "eps" && r.case == case) {
@@ -265,16 +412,27 @@ pub fn write(dir: &Path, rows: &[Row], lims: &[Limit], plan_name: &str, command:
             let _ = writeln!(out, "![{case}]({f})\n");
         }
     }
-    outcomes(&mut out, rows, "c_over_u", "cavity-re100", |r| format!("{}", r.point.c_over_u.unwrap_or(f64::NAN)));
-    outcomes(&mut out, rows, "h_over_dx", "null-box", |r| format!("{}", r.point.h_over_dx.unwrap_or(f64::NAN)));
-    outcomes(&mut out, rows, "re", "cavity-re100", |r| format!("{}", r.point.re.unwrap_or(f64::NAN)));
-    outcomes(&mut out, rows, "nx", "cavity-re100", |r| format!("{}", r.point.nx));
+    outcomes(&mut out, rows, "c_over_u", "cavity-re100", |r| {
+        format!("{}", r.point.c_over_u.unwrap_or(f64::NAN))
+    });
+    outcomes(&mut out, rows, "h_over_dx", "null-box", |r| {
+        format!("{}", r.point.h_over_dx.unwrap_or(f64::NAN))
+    });
+    outcomes(&mut out, rows, "re", "cavity-re100", |r| {
+        format!("{}", r.point.re.unwrap_or(f64::NAN))
+    });
+    outcomes(&mut out, rows, "nx", "cavity-re100", |r| {
+        format!("{}", r.point.nx)
+    });
     for case in ["cavity-re1", "stokes-mms", "poiseuille"] {
         outcomes(&mut out, rows, "default", case, |_| "default".into());
     }
     pairing(&mut out, dir, rows)?;
     let _ = writeln!(out, "## Disorder growth\n\nstability.csv holds, per run, the fitted growth rate (per time unit, over the second half of the run) of ln(density spread) and of ln(max kernel-sum deviation), and the minimum pair distance (in Δx) reached.\n");
-    let _ = writeln!(out, "## How to rerun\n\n```\n{command}\n```\n\nMachine: {env}.");
+    let _ = writeln!(
+        out,
+        "## How to rerun\n\n```\n{command}\n```\n\nMachine: {env}."
+    );
     crate::output::write_atomic(&dir.join("stability.md"), out.as_bytes())?;
     Ok(())
 }

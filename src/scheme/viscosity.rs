@@ -150,7 +150,10 @@ mod tests {
             lattice_rate::<CubicSpline, Morris>(1.3),
             lattice_rate::<CubicSpline, MonaghanLaminar>(1.3),
         );
-        assert!((m - 5.67).abs() < 0.01 && (p - 15.76).abs() < 0.02, "{m} {p}");
+        assert!(
+            (m - 5.67).abs() < 0.01 && (p - 15.76).abs() < 0.02,
+            "{m} {p}"
+        );
         assert!(0.125 * m < 1.0 && 0.125 * p > 1.9);
         let q = lattice_rate::<QuinticSpline, Morris>(1.0);
         assert!((q - 3.81).abs() < 0.01, "{q}");

@@ -36,7 +36,11 @@ pub fn resolve(plan: &[Planned], revision: &str) -> Result<Vec<Resolved>> {
         .map(|p| {
             let variant = crate::variant::load(&p.spec)?;
             let key = key(p, &variant, revision);
-            Ok(Resolved { planned: p.clone(), variant, key })
+            Ok(Resolved {
+                planned: p.clone(),
+                variant,
+                key,
+            })
         })
         .collect()
 }
@@ -54,7 +58,11 @@ pub fn shard<'a>(all: &'a [Resolved], shard: Option<(usize, usize)>) -> Vec<&'a 
 /// resolution it cannot build) is a `failed` record with the refusal as reason.
 fn run_one(r: &Resolved, revision: &str) -> Record {
     let p = &r.planned;
-    let options = RunOptions { dt: p.dt, t_end: p.t_end, ..Default::default() };
+    let options = RunOptions {
+        dt: p.dt,
+        t_end: p.t_end,
+        ..Default::default()
+    };
     let outcome = RunRequest::new(p.scene, r.variant.clone(), p.nx).and_then(|mut req| {
         req.options = options;
         run(&req, &mut |_| {})
@@ -99,7 +107,11 @@ pub fn execute(
                         }
                         return;
                     }
-                    done(finished.fetch_add(1, Ordering::SeqCst) + 1, missing.len(), &rec);
+                    done(
+                        finished.fetch_add(1, Ordering::SeqCst) + 1,
+                        missing.len(),
+                        &rec,
+                    );
                 }
             });
         }
@@ -124,7 +136,13 @@ pub fn stored(all: &[&Resolved], store: &Store) -> (Vec<Record>, usize) {
     let mut missing = 0;
     for r in all {
         match store.get(&r.key) {
-            Some(rec) => out.push(Record { family: r.planned.family.clone(), member: r.planned.member.clone(), base: r.planned.base.clone(), spec: r.planned.spec.clone(), ..rec }),
+            Some(rec) => out.push(Record {
+                family: r.planned.family.clone(),
+                member: r.planned.member.clone(),
+                base: r.planned.base.clone(),
+                spec: r.planned.spec.clone(),
+                ..rec
+            }),
             None => missing += 1,
         }
     }

@@ -86,7 +86,14 @@ pub const DEPARTURES: &[&str] = &[
 /// Departures worth combining (the component changes; the rest are tried one at a time).
 const COMBINED: usize = 5;
 
-fn planned(scene: &'static str, spec: String, nx: usize, base: &str, family: &str, member: &str) -> Planned {
+fn planned(
+    scene: &'static str,
+    spec: String,
+    nx: usize,
+    base: &str,
+    family: &str,
+    member: &str,
+) -> Planned {
     Planned {
         scene,
         spec,
@@ -104,7 +111,11 @@ pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)
     let mut out = vec![("base".to_string(), "base".to_string(), base.to_string())];
     for family in Family::ALL {
         for name in registry::names(family) {
-            out.push((family.key().into(), name.into(), format!("{base}+{}={name}", family.key())));
+            out.push((
+                family.key().into(),
+                name.into(),
+                format!("{base}+{}={name}", family.key()),
+            ));
         }
     }
     for kernel in registry::names(Family::Kernel) {
@@ -141,7 +152,11 @@ fn factorial(base: &str) -> Vec<(String, String)> {
 /// open choices fail alone with the Lennard-Jones wall and are tried one at a time), in
 /// lexicographic order.
 pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
-    let pool = if k > 1 { &DEPARTURES[..COMBINED] } else { DEPARTURES };
+    let pool = if k > 1 {
+        &DEPARTURES[..COMBINED]
+    } else {
+        DEPARTURES
+    };
     let mut out = Vec::new();
     let mut idx: Vec<usize> = (0..k).collect();
     if k == 0 || k > pool.len() {
@@ -195,7 +210,10 @@ fn base_matrix(size: &Size, base: &str, first: bool) -> Vec<Planned> {
     let mut out = Vec::new();
     for &scene in size.scenes {
         for &nx in nxs.iter().rev() {
-            for (family, member, spec) in members.iter().filter(|m| m.0 != "h_over_dx" || size.h_over_dx_nx.contains(&nx)) {
+            for (family, member, spec) in members
+                .iter()
+                .filter(|m| m.0 != "h_over_dx" || size.h_over_dx_nx.contains(&nx))
+            {
                 out.push(planned(scene, spec.clone(), nx, base, family, member));
             }
         }
@@ -222,7 +240,14 @@ pub fn plan(size: &Size) -> Vec<Planned> {
         for set in departure_sets(k) {
             let spec = format!("paper+{}", set.join("+"));
             for scene in ["cavity-re1", "cavity-re100", "stokes-mms"] {
-                out.push(planned(scene, spec.clone(), 20, "paper", "departure", &set.join(" ")));
+                out.push(planned(
+                    scene,
+                    spec.clone(),
+                    20,
+                    "paper",
+                    "departure",
+                    &set.join(" "),
+                ));
             }
         }
     }
@@ -233,7 +258,14 @@ pub fn plan(size: &Size) -> Vec<Planned> {
     if size.factorial {
         let nx = size.nx[0];
         for (member, spec) in factorial(size.bases[0]) {
-            out.push(planned("cavity-re100", spec, nx, size.bases[0], "factorial", &member));
+            out.push(planned(
+                "cavity-re100",
+                spec,
+                nx,
+                size.bases[0],
+                "factorial",
+                &member,
+            ));
         }
     }
     out
@@ -248,10 +280,16 @@ mod tests {
         let m = one_factor("recommended", &[1.0, 2.0]);
         for family in Family::ALL {
             for name in registry::names(family) {
-                assert!(m.iter().any(|(f, n, _)| f == family.key() && n == name), "{name}");
+                assert!(
+                    m.iter().any(|(f, n, _)| f == family.key() && n == name),
+                    "{name}"
+                );
             }
         }
-        std::env::set_var("SPHBENCH_VARIANTS", concat!(env!("CARGO_MANIFEST_DIR"), "/variants"));
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
         for (_, _, spec) in &m {
             crate::variant::load(spec).unwrap_or_else(|e| panic!("{spec}: {e}"));
         }

@@ -80,7 +80,13 @@ fn case_of(c: &StressCase, p: &Point) -> Result<Case> {
 
 /// The command that reproduces a point.
 fn command(variant: &str, c: &StressCase, p: &Point) -> String {
-    let mut s = format!("sphbench run --scene {} --variant '{}' --nx {} --t-end {}", c.problem, spec_at(variant, p), p.nx, c.t_end);
+    let mut s = format!(
+        "sphbench run --scene {} --variant '{}' --nx {} --t-end {}",
+        c.problem,
+        spec_at(variant, p),
+        p.nx,
+        c.t_end
+    );
     if c.at_rest {
         s.push_str(" --at-rest");
     }
@@ -96,7 +102,12 @@ fn command(variant: &str, c: &StressCase, p: &Point) -> String {
 /// The variant spec with the point's overrides.
 fn spec_at(variant: &str, p: &Point) -> String {
     let mut s = variant.to_string();
-    for (k, v) in [("cfl", p.cfl), ("fourier", p.fourier), ("c_over_u", p.c_over_u), ("h_over_dx", p.h_over_dx)] {
+    for (k, v) in [
+        ("cfl", p.cfl),
+        ("fourier", p.fourier),
+        ("c_over_u", p.c_over_u),
+        ("h_over_dx", p.h_over_dx),
+    ] {
         if let Some(v) = v {
             s.push_str(&format!("+{k}={v}"));
         }
@@ -107,7 +118,11 @@ fn spec_at(variant: &str, p: &Point) -> String {
 /// Least-squares growth rate of ln(y) over the second half of a series.
 fn growth(series: &[(f64, f64)]) -> Option<f64> {
     let half = &series[series.len() / 2..];
-    let pts: Vec<(f64, f64)> = half.iter().filter(|p| p.1 > 0.0).map(|p| (p.0, p.1.ln())).collect();
+    let pts: Vec<(f64, f64)> = half
+        .iter()
+        .filter(|p| p.1 > 0.0)
+        .map(|p| (p.0, p.1.ln()))
+        .collect();
     crate::metrics::slope(&pts)
 }
 
@@ -116,20 +131,34 @@ fn growth(series: &[(f64, f64)]) -> Option<f64> {
 pub fn run_point(variant: &str, c: &StressCase, axis: &str, p: &Point) -> Result<Row> {
     let v = crate::variant::load(&spec_at(variant, p))?;
     let case = case_of(c, p)?;
-    let options = RunOptions { t_end: Some(c.t_end), perturbation: p.eps, seed: p.seed, ..Default::default() };
+    let options = RunOptions {
+        t_end: Some(c.t_end),
+        perturbation: p.eps,
+        seed: p.seed,
+        ..Default::default()
+    };
     let row = |outcome: String, r: Option<&RunResult>| {
         let r0 = RunResult::default();
         let r = r.unwrap_or(&r0);
         let f = r.failure.as_ref();
         let tu = case.time_unit;
-        let s = |g: fn(&crate::driver::Sample) -> f64| r.series.iter().map(|x| (x.t / tu, g(x))).collect::<Vec<_>>();
+        let s = |g: fn(&crate::driver::Sample) -> f64| {
+            r.series
+                .iter()
+                .map(|x| (x.t / tu, g(x)))
+                .collect::<Vec<_>>()
+        };
         let sr = &r.step_report;
-        let binding = [(sr.acoustic_steps, "acoustic"), (sr.viscous_steps, "viscous"), (sr.force_steps, "force")]
-            .iter()
-            .max_by_key(|x| x.0)
-            .map(|x| x.1)
-            .unwrap_or("")
-            .to_string();
+        let binding = [
+            (sr.acoustic_steps, "acoustic"),
+            (sr.viscous_steps, "viscous"),
+            (sr.force_steps, "force"),
+        ]
+        .iter()
+        .max_by_key(|x| x.0)
+        .map(|x| x.1)
+        .unwrap_or("")
+        .to_string();
         Row {
             variant: variant.into(),
             case: c.name.into(),
@@ -164,7 +193,10 @@ pub fn run_point(variant: &str, c: &StressCase, axis: &str, p: &Point) -> Result
 fn particle_of(f: &crate::error::Failure) -> Option<u32> {
     use crate::error::Failure::*;
     match f {
-        NonFinite { particle, .. } | LeftDomain { particle, .. } | Density { particle, .. } | Velocity { particle, .. } => Some(*particle),
+        NonFinite { particle, .. }
+        | LeftDomain { particle, .. }
+        | Density { particle, .. }
+        | Velocity { particle, .. } => Some(*particle),
         StepCap { .. } => None,
     }
 }
@@ -241,11 +273,22 @@ pub const INFLECTIONS: &[(&str, f64)] = &[
 ];
 
 const fn case(name: &'static str, problem: &'static str, t_end: f64, at_rest: bool) -> StressCase {
-    StressCase { name, problem, t_end, at_rest }
+    StressCase {
+        name,
+        problem,
+        t_end,
+        at_rest,
+    }
 }
 
 pub const FULL: Plan = Plan {
-    variants: &["recommended", "paper-nearest", "recommended+viscosity=monaghan", "recommended+kernel=cubic", "recommended+density=continuity-delta"],
+    variants: &[
+        "recommended",
+        "paper-nearest",
+        "recommended+viscosity=monaghan",
+        "recommended+kernel=cubic",
+        "recommended+density=continuity-delta",
+    ],
     cases: &[
         case("null-box", "cavity-re100", 50.0, true),
         case("cavity-re100", "cavity-re100", 50.0, false),
@@ -254,7 +297,14 @@ pub const FULL: Plan = Plan {
         case("taylor-green", "taylor-green", 2.0, false),
         case("poiseuille", "poiseuille", 1.0, false),
     ],
-    bisected: &["null-box", "cavity-re100", "cavity-re1", "stokes-mms", "taylor-green", "poiseuille"],
+    bisected: &[
+        "null-box",
+        "cavity-re100",
+        "cavity-re1",
+        "stokes-mms",
+        "taylor-green",
+        "poiseuille",
+    ],
     nx: 24,
     eps: &[0.0, 0.05, 0.1, 0.2, 0.3],
     seeds: &[1, 2, 3],
@@ -266,7 +316,12 @@ pub const FULL: Plan = Plan {
 };
 
 pub const QUICK: Plan = Plan {
-    variants: &["recommended", "paper-nearest", "recommended+viscosity=monaghan", "recommended+kernel=cubic"],
+    variants: &[
+        "recommended",
+        "paper-nearest",
+        "recommended+viscosity=monaghan",
+        "recommended+kernel=cubic",
+    ],
     cases: &[
         case("null-box", "cavity-re100", 3.0, true),
         case("cavity-re100", "cavity-re100", 3.0, false),
@@ -288,28 +343,68 @@ pub const QUICK: Plan = Plan {
 
 /// One unit of work: a bisection or a list of points, run in order on one worker.
 pub enum Task {
-    Bisect { variant: &'static str, case: StressCase, axis: &'static str, lo: f64, hi: f64, nx: usize },
-    Points { variant: &'static str, case: StressCase, axis: &'static str, points: Vec<Point> },
+    Bisect {
+        variant: &'static str,
+        case: StressCase,
+        axis: &'static str,
+        lo: f64,
+        hi: f64,
+        nx: usize,
+    },
+    Points {
+        variant: &'static str,
+        case: StressCase,
+        axis: &'static str,
+        points: Vec<Point>,
+    },
 }
 
 /// The tasks of a plan.
 pub fn tasks(plan: &Plan) -> Vec<Task> {
-    let base = Point { nx: plan.nx, ..Default::default() };
+    let base = Point {
+        nx: plan.nx,
+        ..Default::default()
+    };
     let mut out = Vec::new();
     for &variant in plan.variants {
         for c in plan.cases {
             if plan.bisected.contains(&c.name) {
-                let nxs: &[usize] = if plan.bisected[..2].contains(&c.name) { plan.resolutions } else { std::slice::from_ref(&plan.nx) };
+                let nxs: &[usize] = if plan.bisected[..2].contains(&c.name) {
+                    plan.resolutions
+                } else {
+                    std::slice::from_ref(&plan.nx)
+                };
                 for &nx in nxs {
-                    out.push(Task::Bisect { variant, case: *c, axis: "cfl", lo: 0.05, hi: 2.0, nx });
-                    out.push(Task::Bisect { variant, case: *c, axis: "fourier", lo: 0.01, hi: 2.0, nx });
+                    out.push(Task::Bisect {
+                        variant,
+                        case: *c,
+                        axis: "cfl",
+                        lo: 0.05,
+                        hi: 2.0,
+                        nx,
+                    });
+                    out.push(Task::Bisect {
+                        variant,
+                        case: *c,
+                        axis: "fourier",
+                        lo: 0.01,
+                        hi: 2.0,
+                        nx,
+                    });
                 }
             } else {
-                out.push(Task::Points { variant, case: *c, axis: "default", points: vec![base] });
+                out.push(Task::Points {
+                    variant,
+                    case: *c,
+                    axis: "default",
+                    points: vec![base],
+                });
             }
         }
         let find = |n: &str| plan.cases.iter().find(|c| c.name == n).copied();
-        let (Some(cav), Some(null), Some(tg)) = (find("cavity-re100"), find("null-box"), find("taylor-green")) else {
+        let (Some(cav), Some(null), Some(tg)) =
+            (find("cavity-re100"), find("null-box"), find("taylor-green"))
+        else {
             continue;
         };
         for c in [cav, null, tg] {
@@ -317,16 +412,66 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
                 let seeds: &[u64] = if eps == 0.0 { &[0] } else { plan.seeds };
                 seeds.iter().map(move |&seed| Point { eps, seed, ..base })
             });
-            out.push(Task::Points { variant, case: c, axis: "eps", points: pts.collect() });
+            out.push(Task::Points {
+                variant,
+                case: c,
+                axis: "eps",
+                points: pts.collect(),
+            });
         }
-        let pts = plan.c_over_u.iter().map(|&m| Point { c_over_u: Some(m), ..base }).collect();
-        out.push(Task::Points { variant, case: cav, axis: "c_over_u", points: pts });
-        let pts = plan.h_over_dx.iter().map(|&h| Point { h_over_dx: Some(h), ..base }).collect();
-        out.push(Task::Points { variant, case: null, axis: "h_over_dx", points: pts });
-        let pts = plan.re.iter().map(|&re| Point { re: Some(re), ..base }).collect();
-        out.push(Task::Points { variant, case: cav, axis: "re", points: pts });
-        let pts = plan.resolutions.iter().map(|&nx| Point { nx, ..base }).collect();
-        out.push(Task::Points { variant, case: cav, axis: "nx", points: pts });
+        let pts = plan
+            .c_over_u
+            .iter()
+            .map(|&m| Point {
+                c_over_u: Some(m),
+                ..base
+            })
+            .collect();
+        out.push(Task::Points {
+            variant,
+            case: cav,
+            axis: "c_over_u",
+            points: pts,
+        });
+        let pts = plan
+            .h_over_dx
+            .iter()
+            .map(|&h| Point {
+                h_over_dx: Some(h),
+                ..base
+            })
+            .collect();
+        out.push(Task::Points {
+            variant,
+            case: null,
+            axis: "h_over_dx",
+            points: pts,
+        });
+        let pts = plan
+            .re
+            .iter()
+            .map(|&re| Point {
+                re: Some(re),
+                ..base
+            })
+            .collect();
+        out.push(Task::Points {
+            variant,
+            case: cav,
+            axis: "re",
+            points: pts,
+        });
+        let pts = plan
+            .resolutions
+            .iter()
+            .map(|&nx| Point { nx, ..base })
+            .collect();
+        out.push(Task::Points {
+            variant,
+            case: cav,
+            axis: "nx",
+            points: pts,
+        });
     }
     let null = plan.cases.iter().find(|c| c.name == "null-box").copied();
     for (kernel, _) in INFLECTIONS.iter().filter(|_| null.is_some()) {
@@ -337,9 +482,23 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             "wendland-c2" => "recommended+kernel=wendland-c2",
             _ => "recommended+kernel=wendland-c4",
         };
-        let pts = plan.pairing_h.iter().map(|&h| Point { h_over_dx: Some(h), eps: 0.05, seed: 1, ..base }).collect();
+        let pts = plan
+            .pairing_h
+            .iter()
+            .map(|&h| Point {
+                h_over_dx: Some(h),
+                eps: 0.05,
+                seed: 1,
+                ..base
+            })
+            .collect();
         if let Some(c) = null {
-            out.push(Task::Points { variant, case: c, axis: "pairing", points: pts });
+            out.push(Task::Points {
+                variant,
+                case: c,
+                axis: "pairing",
+                points: pts,
+            });
         }
     }
     out
@@ -361,22 +520,58 @@ pub struct Limit {
 /// Runs one task: its rows and, for a bisection, its bracket.
 pub fn run_task(t: &Task) -> Result<(Vec<Row>, Option<Limit>)> {
     match t {
-        Task::Points { variant, case, axis, points } => {
-            let rows = points.iter().map(|p| run_point(variant, case, axis, p)).collect::<Result<Vec<_>>>()?;
+        Task::Points {
+            variant,
+            case,
+            axis,
+            points,
+        } => {
+            let rows = points
+                .iter()
+                .map(|p| run_point(variant, case, axis, p))
+                .collect::<Result<Vec<_>>>()?;
             Ok((rows, None))
         }
-        Task::Bisect { variant, case, axis, lo, hi, nx } => {
+        Task::Bisect {
+            variant,
+            case,
+            axis,
+            lo,
+            hi,
+            nx,
+        } => {
             let nx = *nx;
             let mut run = |x: f64| {
                 let p = match *axis {
-                    "cfl" => Point { cfl: Some(x), nx, ..Default::default() },
-                    _ => Point { fourier: Some(x), nx, ..Default::default() },
+                    "cfl" => Point {
+                        cfl: Some(x),
+                        nx,
+                        ..Default::default()
+                    },
+                    _ => Point {
+                        fourier: Some(x),
+                        nx,
+                        ..Default::default()
+                    },
                 };
                 run_point(variant, case, axis, &p)
             };
             let (a, b, rows) = bisect(*lo, *hi, 0.02, &mut run)?;
-            let failure = rows.iter().filter(|r| !survives(r)).last().map(|r| r.outcome.clone()).unwrap_or_default();
-            let limit = Limit { variant: variant.to_string(), case: case.name.into(), axis: axis.to_string(), nx, survived: a, failed: b, failure };
+            let failure = rows
+                .iter()
+                .filter(|r| !survives(r))
+                .last()
+                .map(|r| r.outcome.clone())
+                .unwrap_or_default();
+            let limit = Limit {
+                variant: variant.to_string(),
+                case: case.name.into(),
+                axis: axis.to_string(),
+                nx,
+                survived: a,
+                failed: b,
+                failure,
+            };
             Ok((rows, Some(limit)))
         }
     }
@@ -393,7 +588,11 @@ mod tests {
                 case: String::new(),
                 axis: "cfl".into(),
                 point: Point::default(),
-                outcome: if x <= limit { "stable".into() } else { "density-bound".into() },
+                outcome: if x <= limit {
+                    "stable".into()
+                } else {
+                    "density-bound".into()
+                },
                 hard: x > limit,
                 step: None,
                 time: None,

@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::executor::Integrator;
-use crate::registry::{self, DensityKind, EosName, Family, KernelKind, Value, ViscosityKind, WallName};
+use crate::registry::{
+    self, DensityKind, EosName, Family, KernelKind, Value, ViscosityKind, WallName,
+};
 use crate::scheme::eos::Eos;
 use parse::{Map, Origin, Val};
 
@@ -71,7 +73,8 @@ impl WallKind {
     /// The layers the wall has at h/Δx.
     pub fn layers(&self, kernel: KernelKind, h_over_dx: f64) -> usize {
         match self {
-            WallKind::Adami { layers: Some(n) } | WallKind::MorrisFictitious { layers: Some(n) } => *n,
+            WallKind::Adami { layers: Some(n) }
+            | WallKind::MorrisFictitious { layers: Some(n) } => *n,
             _ => Self::needed_layers(kernel, h_over_dx),
         }
     }
@@ -155,11 +158,19 @@ impl Variant {
                 }
                 _ => Val::Text(v.clone()),
             };
-            map.insert(keys::get(k).map_or("?", |key| key.name), (val, Origin::Default));
+            map.insert(
+                keys::get(k).map_or("?", |key| key.name),
+                (val, Origin::Default),
+            );
         }
         let mut names = Vec::new();
         for (k, v) in overrides {
-            parse::set(&mut map, k, v.clone(), Origin::Override(format!("{k}={}", v.text())))?;
+            parse::set(
+                &mut map,
+                k,
+                v.clone(),
+                Origin::Override(format!("{k}={}", v.text())),
+            )?;
             names.push(k.as_str());
         }
         let suffix: String = keys::KEYS
@@ -458,7 +469,11 @@ mod tests {
     use super::*;
 
     fn load_own(name: &str) -> Variant {
-        load(&format!("{}/variants/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+        load(&format!(
+            "{}/variants/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
     }
 
     #[test]
@@ -493,13 +508,20 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let own = format!("{}/variants/recommended.toml", env!("CARGO_MANIFEST_DIR"));
         let f = dir.path().join("mine.toml");
-        std::fs::write(&f, format!("name = \"mine\"\nbase = \"{own}\"\nviscosity = \"monaghan\"\n")).unwrap();
+        std::fs::write(
+            &f,
+            format!("name = \"mine\"\nbase = \"{own}\"\nviscosity = \"monaghan\"\n"),
+        )
+        .unwrap();
         let v = load(&f.to_string_lossy()).unwrap();
         assert_eq!(v.name, "mine");
         assert_eq!(v.viscosity, ViscosityKind::Monaghan);
         assert_eq!(v.density, DensityKind::SummationTvf);
         let g = dir.path().join("loop.toml");
         std::fs::write(&g, format!("name = \"loop\"\nbase = \"{}\"\n", g.display())).unwrap();
-        assert!(load(&g.to_string_lossy()).unwrap_err().to_string().contains("comes back"));
+        assert!(load(&g.to_string_lossy())
+            .unwrap_err()
+            .to_string()
+            .contains("comes back"));
     }
 }

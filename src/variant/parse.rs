@@ -89,7 +89,10 @@ pub fn check(key: &keys::Key, val: &Val, origin: &Origin) -> Result<()> {
         }
         (Kind::Text, Val::Text(s)) => {
             if key.name == "name" && !valid_name(s) {
-                fail("use letters, digits and . _ - + = only, starting with a letter or digit".into())
+                fail(
+                    "use letters, digits and . _ - + = only, starting with a letter or digit"
+                        .into(),
+                )
             } else {
                 Ok(())
             }
@@ -154,7 +157,11 @@ pub fn parse_file(text: &str, path: &Path) -> Result<Vec<(String, Val, Origin)>>
         let line = e.span().map_or(0, |s| line_of(text, s.start));
         let mut m = e.message().trim().to_string();
         // toml names neither the key nor its first line; the span holds the key.
-        if let Some(key) = e.span().and_then(|s| text.get(s)).filter(|_| m.contains("duplicate")) {
+        if let Some(key) = e
+            .span()
+            .and_then(|s| text.get(s))
+            .filter(|_| m.contains("duplicate"))
+        {
             m = format!("{m} '{}' (a key may appear once)", key.trim());
         }
         malformed(line, m)
@@ -177,7 +184,10 @@ pub fn parse_file(text: &str, path: &Path) -> Result<Vec<(String, Val, Origin)>>
             other => {
                 return Err(malformed(
                     line,
-                    format!("{key}: a {} is not a value here (strings and numbers only)", other.type_str()),
+                    format!(
+                        "{key}: a {} is not a value here (strings and numbers only)",
+                        other.type_str()
+                    ),
                 ))
             }
         };
@@ -238,7 +248,8 @@ mod tests {
 
     #[test]
     fn splits_overrides_and_keeps_exponents() {
-        let (b, o) = split_spec("recommended+viscosity=monaghan+h_over_dx=1.6+c_over_u=1e+1").unwrap();
+        let (b, o) =
+            split_spec("recommended+viscosity=monaghan+h_over_dx=1.6+c_over_u=1e+1").unwrap();
         assert_eq!(b, "recommended");
         assert_eq!(
             o,
@@ -255,21 +266,39 @@ mod tests {
     #[test]
     fn file_errors_name_the_key_and_the_line() {
         let p = Path::new("v.toml");
-        let e = parse_file("name = \"x\"\nkernel = \"cubic\"\nkernel = \"quintic\"\n", p)
-            .unwrap_err()
-            .to_string();
+        let e = parse_file(
+            "name = \"x\"\nkernel = \"cubic\"\nkernel = \"quintic\"\n",
+            p,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 3") && e.contains("duplicate"), "{e}");
         let entries = parse_file("name = \"x\"\n\n[lennard_jones]\nn1 = 12\n", p).unwrap();
-        let n1 = entries.iter().find(|e| e.0 == "lennard_jones.n1").expect("n1 entry");
+        let n1 = entries
+            .iter()
+            .find(|e| e.0 == "lennard_jones.n1")
+            .expect("n1 entry");
         assert!(matches!(n1.2, Origin::Line(_, 4)));
         let mut m = Map::new();
-        let e = set(&mut m, "h_over_dx", Val::Text("big".into()), Origin::Line(p.into(), 7))
+        let e = set(
+            &mut m,
+            "h_over_dx",
+            Val::Text("big".into()),
+            Origin::Line(p.into(), 7),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("h_over_dx (v.toml line 7)") && e.contains("wrong type"),
+            "{e}"
+        );
+        let e = set(&mut m, "h_over_dx", Val::Num(100.0), Origin::Default)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("h_over_dx (v.toml line 7)") && e.contains("wrong type"), "{e}");
-        let e = set(&mut m, "h_over_dx", Val::Num(100.0), Origin::Default).unwrap_err().to_string();
         assert!(e.contains("[0.8, 3]"), "{e}");
-        let e = set(&mut m, "h_ovr_dx", Val::Num(1.0), Origin::Default).unwrap_err().to_string();
+        let e = set(&mut m, "h_ovr_dx", Val::Num(1.0), Origin::Default)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean 'h_over_dx'"), "{e}");
     }
 }
