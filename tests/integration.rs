@@ -571,9 +571,7 @@ fn fluid_at_rest_stays_at_rest() {
     for spec in ["recommended+lid_start=impulsive", "paper-adami"] {
         let p = sphbench::problem::lookup("cavity-re100").unwrap();
         let mut case = sphbench::problem::case(p, 16, None).unwrap();
-        for w in case.geometry.walls.iter_mut().flatten() {
-            *w = [0.0, 0.0];
-        }
+        sphbench::study::stability::make_null(&mut case);
         let mut ex = sphbench::run::executor(&case, &variant(spec), &Default::default()).unwrap();
         for _ in 0..300 {
             ex.advance().unwrap();

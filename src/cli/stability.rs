@@ -1,14 +1,12 @@
 //! `stability`: the stress maps.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 use clap::Args;
 
 use super::{progress_bar, Stdout};
-use crate::study::stability::{run_task, tasks, Limit, Row, FULL, QUICK};
+use crate::study::stability::{run_task, tasks, FULL, QUICK};
 
 #[derive(Args, Debug, Clone)]
 pub struct StabilityArgs {
@@ -39,54 +37,15 @@ pub fn run(a: StabilityArgs) -> Result<()> {
         (1..=256).contains(&jobs),
         "invalid value for jobs: {jobs} (allowed: 1..=256)"
     );
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<(Vec<Row>, Option<Limit>)>>> =
-        Mutex::new((0..all.len()).map(|_| None).collect());
-    let first_error: Mutex<Option<crate::Error>> = Mutex::new(None);
     let pb = progress_bar("stability".into());
     pb.set_length(all.len() as u64);
-    std::thread::scope(|s| {
-        for _ in 0..jobs.min(all.len().max(1)) {
-            s.spawn(|| {
-                let Ok(pool) = rayon::ThreadPoolBuilder::new()
-                    .num_threads((cores / jobs).max(1))
-                    .build()
-                else {
-                    return;
-                };
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(t) = all.get(k) else { return };
-                    match pool.install(|| run_task(t)) {
-                        Ok(r) => {
-                            if let Ok(mut g) = results.lock() {
-                                g[k] = Some(r);
-                            }
-                        }
-                        Err(e) => {
-                            if let Ok(mut g) = first_error.lock() {
-                                g.get_or_insert(e);
-                            }
-                            return;
-                        }
-                    }
-                    pb.set_position(done.fetch_add(1, Ordering::SeqCst) as u64 + 1);
-                }
-            });
-        }
-    });
+    let work = |k: usize| run_task(&all[k]);
+    let done = |k: usize, _: usize, _: &_| pb.set_position(k as u64);
+    let results = crate::study::pool::run_all(all.len(), jobs, cores, &work, &done)
+        .context("running the stability study")?;
     pb.finish_and_clear();
-    if let Some(e) = first_error.into_inner().ok().flatten() {
-        return Err(e).context("running the stability study");
-    }
     let (mut rows, mut lims) = (Vec::new(), Vec::new());
-    for (r, l) in results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .flatten()
-    {
+    for (r, l) in results {
         rows.extend(r);
         lims.extend(l);
     }

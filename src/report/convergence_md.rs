@@ -7,6 +7,7 @@ use std::path::Path;
 
 use polars::prelude::{Column, DataFrame};
 
+use super::markdown::{first_seen, table as md};
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::study::store::Record;
@@ -119,15 +120,6 @@ fn pct(x: Option<f64>) -> String {
         .unwrap_or_else(|| "–".into())
 }
 
-fn md_table(out: &mut String, head: &[String], rows: &[Vec<String>]) {
-    let _ = writeln!(out, "| {} |", head.join(" | "));
-    let _ = writeln!(out, "|{}", "---|".repeat(head.len()));
-    for r in rows {
-        let _ = writeln!(out, "| {} |", r.join(" | ").replace('\n', " "));
-    }
-    out.push('\n');
-}
-
 /// A short reason for a table cell.
 fn short_reason(r: &Record) -> String {
     let why: String = r
@@ -166,7 +158,7 @@ fn statuses(out: &mut String, rows: &[Record]) {
                 .collect()
         })
         .collect();
-    md_table(out, &head, &body);
+    md(out, &head, &body);
 }
 
 /// The ranking of the steady rows of each scene at its finest nx.
@@ -220,7 +212,7 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
                 ]
             })
             .collect();
-        md_table(out, &head, &body);
+        md(out, &head, &body);
         if let Some((_, best)) = ranked.first() {
             let _ = writeln!(
                 out,
@@ -259,12 +251,12 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         "h_over_dx",
     ];
     for family in families {
-        let mut members: Vec<&str> = Vec::new();
-        for r in of_base.iter().filter(|r| r.family == family) {
-            if !members.contains(&r.member.as_str()) {
-                members.push(&r.member);
-            }
-        }
+        let members = first_seen(
+            of_base
+                .iter()
+                .filter(|r| r.family == family)
+                .map(|r| r.member.as_str()),
+        );
         if members.is_empty() {
             continue;
         }
@@ -298,7 +290,7 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
             }
             body.push(line);
         }
-        md_table(out, &head, &body);
+        md(out, &head, &body);
         let _ = writeln!(out, "{}\n", verdict(&of_base, family, &cells, &base_row));
     }
 }
@@ -394,7 +386,7 @@ fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
             body.push(vec![format!("`{base}`"), scene.to_string(), list, order]);
         }
     }
-    md_table(out, &head, &body);
+    md(out, &head, &body);
 }
 
 /// The departure search: every set tried, its statuses, and the smallest that runs all
@@ -404,12 +396,7 @@ fn departures(out: &mut String, rows: &[Record]) {
     if dep.is_empty() {
         return;
     }
-    let mut sets: Vec<&str> = Vec::new();
-    for r in &dep {
-        if !sets.contains(&r.member.as_str()) {
-            sets.push(&r.member);
-        }
-    }
+    let sets = first_seen(dep.iter().map(|r| r.member.as_str()));
     let scenes = ["cavity-re1", "cavity-re100", "stokes-mms"];
     let cell = |set: &str, scene: &str| {
         dep.iter()
@@ -496,7 +483,7 @@ fn departures(out: &mut String, rows: &[Record]) {
         out,
         "Sets with at least one scene that ran (the others failed on all three):\n"
     );
-    md_table(out, &head, &body);
+    md(out, &head, &body);
 }
 
 /// Temporal order per integrator from the Δt-halving runs: p = log2((E₁ − E₂)/(E₂ − E₃)).
@@ -544,7 +531,7 @@ fn temporal(out: &mut String, rows: &[Record]) {
         body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
     }
     let _ = writeln!(out, "taylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls.\n");
-    md_table(out, &head, &body);
+    md(out, &head, &body);
     let falls = t.iter().all(|r| r.l2.is_some());
     let grows: Vec<&str> = integ_growing(&t);
     let _ = writeln!(
@@ -733,7 +720,7 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
                 ]
             })
             .collect();
-        md_table(&mut out, &head, &body);
+        md(&mut out, &head, &body);
         let _ = writeln!(out, "{}\n", interactions(&fact));
     }
     let _ = writeln!(out, "## The smallest departure from the paper\n");

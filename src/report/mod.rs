@@ -1,6 +1,7 @@
 //! Rendering: CSV, JSON, markdown and SVG made from results and tables, never physics.
 
 pub mod convergence_md;
+pub mod markdown;
 pub mod reference_md;
 pub mod run_output;
 pub mod stability_md;

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use polars::prelude::{Column, DataFrame};
 
+use super::markdown::{first_seen, table as md};
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::study::stability::{survives, Limit, Row, INFLECTIONS};
@@ -61,29 +62,10 @@ pub fn table(rows: &[Row]) -> Result<DataFrame> {
     Ok(DataFrame::new(rows.len(), cols)?)
 }
 
-fn md_table(out: &mut String, head: &[String], body: &[Vec<String>]) {
-    let _ = writeln!(out, "| {} |", head.join(" | "));
-    let _ = writeln!(out, "|{}", "---|".repeat(head.len()));
-    for r in body {
-        let _ = writeln!(out, "| {} |", r.join(" | "));
-    }
-    out.push('\n');
-}
-
-fn uniq<'a>(xs: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
-    let mut v: Vec<&str> = Vec::new();
-    for x in xs {
-        if !v.contains(&x) {
-            v.push(x);
-        }
-    }
-    v
-}
-
 /// The limits of one axis: variants × (case, nx), "survives up to a, fails at b (why)".
 fn limits(out: &mut String, lims: &[Limit], axis: &str) {
     let here: Vec<&Limit> = lims.iter().filter(|l| l.axis == axis).collect();
-    let variants = uniq(here.iter().map(|l| l.variant.as_str()));
+    let variants = first_seen(here.iter().map(|l| l.variant.as_str()));
     let mut cells: Vec<(&str, usize)> = Vec::new();
     for l in &here {
         if !cells.contains(&(l.case.as_str(), l.nx)) {
@@ -114,7 +96,7 @@ fn limits(out: &mut String, lims: &[Limit], axis: &str) {
                 .collect()
         })
         .collect();
-    md_table(out, &head, &body);
+    md(out, &head, &body);
 }
 
 /// stability_limits.csv: variant, case, nx and the largest surviving CFL and Fourier number.
@@ -161,7 +143,7 @@ fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&R
     if here.is_empty() {
         return;
     }
-    let variants = uniq(here.iter().map(|r| r.variant.as_str()));
+    let variants = first_seen(here.iter().map(|r| r.variant.as_str()));
     let values: Vec<String> = {
         let mut v: Vec<String> = Vec::new();
         for r in &here {
@@ -193,7 +175,7 @@ fn outcomes(out: &mut String, rows: &[Row], axis: &str, case: &str, value: fn(&R
                 .collect()
         })
         .collect();
-    md_table(out, &head, &body);
+    md(out, &head, &body);
 }
 
 /// Fraction of seeds that survive, against ε, per variant (on one case).
@@ -202,11 +184,11 @@ fn eps_figure(dir: &Path, rows: &[Row], case: &str) -> Result<String> {
         .iter()
         .filter(|r| r.axis == "eps" && r.case == case)
         .collect();
-    let series: Vec<Series> = uniq(here.iter().map(|r| r.variant.as_str()))
+    let series: Vec<Series> = first_seen(here.iter().map(|r| r.variant.as_str()))
         .into_iter()
         .map(|v| {
             let mut pts: Vec<(f64, f64)> = Vec::new();
-            for eps in uniq_f(here.iter().filter(|r| r.variant == v).map(|r| r.point.eps)) {
+            for eps in first_seen(here.iter().filter(|r| r.variant == v).map(|r| r.point.eps)) {
                 let of: Vec<&&Row> = here
                     .iter()
                     .filter(|r| r.variant == v && r.point.eps == eps)
@@ -230,20 +212,10 @@ fn eps_figure(dir: &Path, rows: &[Row], case: &str) -> Result<String> {
     Ok(name)
 }
 
-fn uniq_f(xs: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut v: Vec<f64> = Vec::new();
-    for x in xs {
-        if !v.contains(&x) {
-            v.push(x);
-        }
-    }
-    v
-}
-
 /// Variants ranked by their stability margin: the smallest surviving CFL number over every
 /// bisected case (a limit at the top of the range counts as the top), and the same for Fo.
 fn margins(out: &mut String, lims: &[Limit]) {
-    let variants = uniq(lims.iter().map(|l| l.variant.as_str()));
+    let variants = first_seen(lims.iter().map(|l| l.variant.as_str()));
     let worst = |v: &str, axis: &str| {
         lims.iter()
             .filter(|l| l.variant == v && l.axis == axis)
@@ -276,7 +248,7 @@ fn margins(out: &mut String, lims: &[Limit]) {
         })
         .collect();
     let _ = writeln!(out, "## Ranking by stability margin\n\nThe smallest surviving CFL number and Fourier number of each variant over every bisected case, and where it occurs (largest margin first).\n");
-    md_table(
+    md(
         out,
         &[
             "rank",
@@ -362,7 +334,7 @@ fn pairing(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
     svg::line_chart(&dir.join(name), &axes, &series)?;
     let _ = writeln!(out, "## Pairing: kernels over h/Δx on the null test\n");
     let _ = writeln!(out, "Each kernel on the closed box at rest, started from a disorder of ε = 0.05Δx (seed 1). The third column reads the smallest pair distance reached over the run (the first soft failure recorded is usually the density fluctuation of the disordered start, which would hide the clumping that follows). The inflection point is where the nearest neighbours enter the kernel's flat core.\n");
-    md_table(
+    md(
         out,
         &[
             "kernel",

@@ -2,9 +2,6 @@
 //! stored ones, runs the rest on `jobs` workers and stores each record as it ends. The
 //! records come back in plan order, so the tables do not depend on which run ended first.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
 use super::matrix::Planned;
 use super::store::{key, Record, Store};
 use crate::error::{Error, Result};
@@ -87,38 +84,12 @@ pub fn execute(
         .filter(|&i| seen.insert(runs[i].key.as_str()))
         .filter(|&i| how.fresh || store.get(&runs[i].key).is_none())
         .collect();
-    let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
-    let first_error: Mutex<Option<Error>> = Mutex::new(None);
-    let per_job = (how.threads / how.jobs.max(1)).max(1);
-    std::thread::scope(|s| {
-        for _ in 0..how.jobs.max(1).min(missing.len().max(1)) {
-            s.spawn(|| {
-                let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(per_job).build() else {
-                    return;
-                };
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(&i) = missing.get(k) else { return };
-                    let rec = pool.install(|| run_one(runs[i], revision));
-                    if let Err(e) = store.put(&rec) {
-                        if let Ok(mut g) = first_error.lock() {
-                            g.get_or_insert(e);
-                        }
-                        return;
-                    }
-                    done(
-                        finished.fetch_add(1, Ordering::SeqCst) + 1,
-                        missing.len(),
-                        &rec,
-                    );
-                }
-            });
-        }
-    });
-    if let Some(e) = first_error.into_inner().ok().flatten() {
-        return Err(e);
-    }
+    let work = |k: usize| -> Result<Record> {
+        let rec = run_one(runs[missing[k]], revision);
+        store.put(&rec)?;
+        Ok(rec)
+    };
+    super::pool::run_all(missing.len(), how.jobs, how.threads, &work, done)?;
     let (records, missing) = stored(runs, store);
     if missing > 0 {
         return Err(Error::Store {

@@ -2,6 +2,7 @@
 
 pub mod convergence;
 pub mod matrix;
+pub mod pool;
 pub mod reference;
 pub mod stability;
 pub mod store;
