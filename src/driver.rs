@@ -21,6 +21,20 @@ pub struct Progress {
     pub residual: Option<f64>,
 }
 
+/// What watches a run: progress at each window or checkpoint, and the executor after every
+/// step (for field output). A closure over `Progress` is an observer that ignores steps.
+pub trait Observer {
+    fn progress(&mut self, _p: Progress) {}
+    /// After each step; `forced` at checkpoints and at the end, where every writer must write.
+    fn step(&mut self, _ex: &Executor, _forced: bool) {}
+}
+
+impl<F: FnMut(Progress)> Observer for F {
+    fn progress(&mut self, p: Progress) {
+        self(p)
+    }
+}
+
 /// How the run ends, as asked.
 #[derive(Clone, Debug)]
 pub enum Mode {
@@ -271,7 +285,7 @@ pub fn drive(
     mode: &Mode,
     probes: &[[f64; 2]],
     scored: &[bool],
-    observer: &mut dyn FnMut(Progress),
+    observer: &mut dyn Observer,
 ) -> Driven {
     let (rule, checkpoints, t_end) = plan(case, mode);
     let u0 = case.velocity_scale;
@@ -311,17 +325,20 @@ pub fn drive(
     // The lists exist after the first rate evaluation; sample the initial state from them.
     ex.compute_rates();
     monitor.observe(ex, true);
-    let mut each = |ex: &mut Executor, rolling: &mut Rolling, monitor: &mut Monitor| {
-        if ex.time >= next_sample {
-            next_sample = ex.time + sample_every;
-            rolling.push(ex.time, ex.sample(probes));
-        }
-        monitor.observe(ex, false);
-    };
+    observer.step(ex, true);
+    let mut each =
+        |ex: &mut Executor, rolling: &mut Rolling, monitor: &mut Monitor, o: &mut dyn Observer| {
+            if ex.time >= next_sample {
+                next_sample = ex.time + sample_every;
+                rolling.push(ex.time, ex.sample(probes));
+            }
+            monitor.observe(ex, false);
+            o.step(ex, false);
+        };
     // Scored checkpoints first (transient cases).
     for &t in &checkpoints {
-        let r = ex.advance_until(t, &mut |ex| each(ex, &mut rolling, &mut monitor));
-        observer(Progress {
+        let r = ex.advance_until(t, &mut |ex| each(ex, &mut rolling, &mut monitor, observer));
+        observer.progress(Progress {
             step: ex.step,
             time: ex.time,
             t_max: t_end,
@@ -331,6 +348,7 @@ pub fn drive(
             return finish(out, Some(f), monitor, rolling);
         }
         monitor.observe(ex, true);
+        observer.step(ex, true);
         out.snapshots.push(Snapshot {
             t: ex.time,
             x: ex.fluid.x.clone(),
@@ -342,7 +360,9 @@ pub fn drive(
     }
     let Some(rule) = rule else {
         // A fixed end after the checkpoints (or none).
-        if let Err(f) = ex.advance_until(t_end, &mut |ex| each(ex, &mut rolling, &mut monitor)) {
+        if let Err(f) = ex.advance_until(t_end, &mut |ex| {
+            each(ex, &mut rolling, &mut monitor, observer)
+        }) {
             return finish(out, Some(f), monitor, rolling);
         }
         return finish(out, None, monitor, rolling);
@@ -353,7 +373,9 @@ pub fn drive(
     let mut t_next = ex.time + rule.window;
     loop {
         let target = t_next.min(rule.t_max);
-        if let Err(f) = ex.advance_until(target, &mut |ex| each(ex, &mut rolling, &mut monitor)) {
+        if let Err(f) = ex.advance_until(target, &mut |ex| {
+            each(ex, &mut rolling, &mut monitor, observer)
+        }) {
             return finish(out, Some(f), monitor, rolling);
         }
         t_next += rule.window;
@@ -364,7 +386,7 @@ pub fn drive(
             out.resolution = Some(noise.max(rule.tol));
         }
         previous = Some(now);
-        observer(Progress {
+        observer.progress(Progress {
             step: ex.step,
             time: ex.time,
             t_max: rule.t_max,

@@ -7,6 +7,7 @@ pub mod dispatch;
 pub mod driver;
 pub mod error;
 pub mod executor;
+pub mod frame;
 pub mod kernel;
 pub mod metrics;
 pub mod neighbors;

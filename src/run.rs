@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::driver::{self, Driven, Mode, Progress, Sample, Snapshot};
+use crate::driver::{self, Driven, Mode, Sample, Snapshot};
 use crate::error::{Error, Failure, Result, SoftFailure};
 use crate::executor::{Executor, Settings, StepRule, StepStats};
 use crate::metrics::ProfileRow;
@@ -174,7 +174,7 @@ impl RunRequest {
 }
 
 /// Checks the request and resolves the case (reference included), then runs it.
-pub fn run(req: &RunRequest, observer: &mut dyn FnMut(Progress)) -> Result<RunResult> {
+pub fn run(req: &RunRequest, observer: &mut dyn driver::Observer) -> Result<RunResult> {
     let case = problem::case(req.problem, req.nx, req.options.reynolds)?;
     run_case(&case, &req.variant, &req.options, observer)
 }
@@ -422,7 +422,7 @@ pub fn run_case(
     case: &Case,
     v: &Variant,
     options: &RunOptions,
-    observer: &mut dyn FnMut(Progress),
+    observer: &mut dyn driver::Observer,
 ) -> Result<RunResult> {
     let mut ex = executor(case, v, options)?;
     check_cost(case, &ex, options)?;
@@ -433,6 +433,7 @@ pub fn run_case(
         None => Mode::Case,
     };
     let driven = driver::drive(&mut ex, case, &mode, &pts, &scored, observer);
+    observer.step(&ex, true);
     let wall_seconds = t0.elapsed().as_secs_f64();
     Ok(result(case, v, options, &ex, driven, n_lines, wall_seconds))
 }

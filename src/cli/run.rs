@@ -6,9 +6,12 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::{progress_bar, OutArgs, Stdout};
-use crate::driver::Progress;
+use crate::driver::{Observer, Progress};
+use crate::executor::Executor;
 use crate::output::StagedDir;
-use crate::run::{run as run_one, RunOptions, RunRequest, Status};
+use crate::problem::Case;
+use crate::report::vtk;
+use crate::run::{RunOptions, RunRequest, RunResult, Status};
 
 #[derive(Args, Clone, Debug)]
 pub struct RunArgs {
@@ -56,6 +59,12 @@ pub struct RunArgs {
     /// The most steps the run may take.
     #[arg(long)]
     pub max_steps: Option<u64>,
+    /// Write the particle fields for ParaView: vtk/*.vtu and particles.pvd in the output.
+    #[arg(long)]
+    pub vtk: bool,
+    /// With --vtk: a frame every K steps (besides the checkpoints and the end).
+    #[arg(long, requires = "vtk", default_value_t = 100)]
+    pub every: u64,
     /// Threads for this run (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -121,7 +130,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     // Checked (and staged) before any work, so a bad --out costs nothing.
     let stage = StagedDir::new(&out, a.out.force)?;
     let pb = progress_bar(format!("{} nx={nx}", a.scene));
-    let mut observer = |p: Progress| {
+    let progress = |p: Progress| {
         pb.set_position((1000.0 * p.time / p.t_max).min(1000.0) as u64);
         let r = p
             .residual
@@ -129,24 +138,11 @@ pub fn run(a: RunArgs) -> Result<()> {
             .unwrap_or_default();
         pb.set_message(format!("step {} {r}", p.step));
     };
-    let threads = a.threads.unwrap_or(0);
     anyhow::ensure!(
-        threads <= 1024,
-        "invalid value for threads: {threads} (allowed: 1..=1024)"
+        a.every >= 1,
+        "invalid value for every: 0 (a frame every K ≥ 1 steps)"
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("starting the thread pool")?;
-    let res = pool
-        .install(|| -> crate::Result<crate::run::RunResult> {
-            if !a.at_rest {
-                return run_one(&req, &mut observer);
-            }
-            let mut case = crate::problem::case(req.problem, req.nx, req.options.reynolds)?;
-            crate::study::stability::make_null(&mut case);
-            crate::run::run_case(&case, &req.variant, &req.options, &mut observer)
-        })
+    let res = solve(&a, &req, stage.path(), progress)
         .with_context(|| format!("running {} with variant '{spec}'", a.scene))?;
     pb.finish_and_clear();
     crate::report::run_output::write_run(stage.path(), &res)
@@ -192,4 +188,69 @@ pub fn run(a: RunArgs) -> Result<()> {
         anyhow::bail!("the run went unstable: {}", res.reason);
     }
     Ok(())
+}
+
+/// Runs the request on its own thread pool, writing VTK frames into `dir` if asked.
+fn solve(
+    a: &RunArgs,
+    req: &RunRequest,
+    dir: &std::path::Path,
+    progress: impl FnMut(Progress) + Send,
+) -> Result<RunResult> {
+    let threads = a.threads.unwrap_or(0);
+    anyhow::ensure!(
+        threads <= 1024,
+        "invalid value for threads: {threads} (allowed: 1..=1024)"
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the thread pool")?;
+    let mut case = crate::problem::case(req.problem, req.nx, req.options.reynolds)?;
+    if a.at_rest {
+        crate::study::stability::make_null(&mut case);
+    }
+    let series = a.vtk.then(|| vtk::Series::new(dir)).transpose()?;
+    let mut o = Watch {
+        progress,
+        case: &case,
+        every: a.every,
+        series,
+        error: None,
+    };
+    let res = pool.install(|| crate::run::run_case(&case, &req.variant, &req.options, &mut o))?;
+    if let Some(e) = o.error {
+        return Err(e).context("writing the VTK frames");
+    }
+    if let Some(s) = o.series {
+        s.finish().context("writing particles.pvd")?;
+    }
+    Ok(res)
+}
+
+/// The run's observer: the progress bar, and a VTK frame every `every` steps and at every
+/// forced point (checkpoints, the end). The first write error stops further writes.
+struct Watch<'a, P> {
+    progress: P,
+    case: &'a Case,
+    every: u64,
+    series: Option<vtk::Series>,
+    error: Option<crate::Error>,
+}
+
+impl<P: FnMut(Progress)> Observer for Watch<'_, P> {
+    fn progress(&mut self, p: Progress) {
+        (self.progress)(p)
+    }
+
+    fn step(&mut self, ex: &Executor, forced: bool) {
+        let Some(s) = self.series.as_mut() else {
+            return;
+        };
+        if self.error.is_none() && (forced || ex.step % self.every == 0) {
+            if let Err(e) = s.write(&crate::frame::frame(self.case, ex)) {
+                self.error = Some(e);
+            }
+        }
+    }
 }

@@ -6,3 +6,4 @@ pub mod reference_md;
 pub mod run_output;
 pub mod stability_md;
 pub mod svg;
+pub mod vtk;
