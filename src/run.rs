@@ -95,6 +95,12 @@ pub struct Profiles {
     /// (s, value) at 129 points per line.
     pub u_dense: Vec<(f64, f64)>,
     pub v_dense: Vec<(f64, f64)>,
+    /// The reference at the same 129 points (FD, or the exact field at the end).
+    pub u_ref_dense: Vec<(f64, f64)>,
+    pub v_ref_dense: Vec<(f64, f64)>,
+    /// The secondary reference's tabulated points (Ghia's table), empty without one.
+    pub u_marks: Vec<(f64, f64)>,
+    pub v_marks: Vec<(f64, f64)>,
 }
 
 /// Everything a run produces (summary.json is this without the profiles and fields).
@@ -506,11 +512,19 @@ fn result(
                     .map(|k| (k as f64 / 128.0, w.mean[k0 + k][c] / u0))
                     .collect()
             };
+            let (u_ref_dense, v_ref_dense) = reference_dense(case, ex.time);
+            let marks =
+                |l: &[crate::reference::ghia::RefPoint]| l.iter().map(|p| (p.s, p.value)).collect();
+            let second = case.reference.secondary.as_ref();
             profiles = Profiles {
                 u_line: ul,
                 v_line: vl,
                 u_dense: dense(n_lines, 0),
                 v_dense: dense(n_lines + 129, 1),
+                u_ref_dense,
+                v_ref_dense,
+                u_marks: second.map(|g| marks(&g.u)).unwrap_or_default(),
+                v_marks: second.map(|g| marks(&g.v)).unwrap_or_default(),
             };
             if checkpoints.is_empty() || case.reference.exact.is_some() {
                 fields.push(field_rows(case, &last));
@@ -584,6 +598,29 @@ fn result(
         series: d.series,
         fields,
     }
+}
+
+/// The reference on both centrelines at 129 points each (u by y, v by x), in units of the
+/// velocity scale: the case's dense table, else its exact field at time `t`.
+fn reference_dense(case: &Case, t: f64) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let r = &case.reference;
+    if let Some(d) = &r.dense {
+        let pts =
+            |l: &[crate::reference::ghia::RefPoint]| l.iter().map(|p| (p.s, p.value)).collect();
+        return (pts(&d.u), pts(&d.v));
+    }
+    let Some(e) = &r.exact else {
+        return (vec![], vec![]);
+    };
+    let (l, hi, u0) = (case.length, case.geometry.hi(), case.velocity_scale);
+    let s = |k: usize| k as f64 / 128.0;
+    let u = (0..=128)
+        .map(|k| (s(k), (e.velocity)(0.5 * hi[0], s(k) * l, t)[0] / u0))
+        .collect();
+    let v = (0..=128)
+        .map(|k| (s(k), (e.velocity)(s(k) * hi[0], 0.5 * l, t)[1] / u0))
+        .collect();
+    (u, v)
 }
 
 fn steady_tol(case: &Case) -> Option<f64> {

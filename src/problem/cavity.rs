@@ -105,11 +105,23 @@ fn reference(re: f64) -> Result<Reference> {
         };
         (lines, None)
     };
+    let even: Vec<RefPoint> = (0..=128)
+        .map(|k| RefPoint {
+            s: k as f64 / 128.0,
+            value: 0.0,
+            in_norm: true,
+        })
+        .collect();
+    let dense = Lines {
+        u: at_points(&even, |y| fd.u_at(y)),
+        v: at_points(&even, |x| fd.v_at(x)),
+    };
     Ok(Reference {
         source: fd.describe(),
         label: "FD reference".into(),
         lines,
         secondary,
+        dense: Some(dense),
         exact: None,
     })
 }

@@ -83,6 +83,7 @@ impl Problem for Couette {
                 label: "series".into(),
                 lines: channel_lines(),
                 secondary: None,
+                dense: None,
                 exact: Some(Exact {
                     velocity: Arc::new(exact),
                     scale: Arc::new(move |_| v0),

@@ -195,8 +195,11 @@ pub struct Reference {
     pub label: String,
     /// The primary reference on the centrelines; the probes are its points.
     pub lines: Lines,
-    /// Another reference at the same points (the FD solution beside Ghia's table).
+    /// Another reference at the same points (Ghia's table beside the FD solution).
     pub secondary: Option<Lines>,
+    /// The primary reference at 129 evenly spaced points per line, for figures (an exact
+    /// field is sampled by the run itself).
+    pub dense: Option<Lines>,
     /// The exact field, where one exists. For a transient case the line values are taken
     /// from it at the scored time.
     pub exact: Option<Exact>,

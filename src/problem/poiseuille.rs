@@ -112,6 +112,7 @@ impl Problem for Poiseuille {
                 label: "series".into(),
                 lines: channel_lines(),
                 secondary: None,
+                dense: None,
                 exact: Some(Exact {
                     velocity: Arc::new(exact),
                     scale: Arc::new(move |_| umax),

@@ -113,6 +113,7 @@ impl Problem for StokesMms {
                 label: "exact".into(),
                 lines: lines(),
                 secondary: None,
+                dense: None,
                 exact: Some(Exact {
                     velocity: Arc::new(exact),
                     scale: Arc::new(move |_| umax),

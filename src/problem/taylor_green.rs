@@ -109,6 +109,7 @@ impl Problem for TaylorGreen {
                 label: "exact".into(),
                 lines: lines(),
                 secondary: None,
+                dense: None,
                 exact: Some(Exact {
                     velocity: Arc::new(exact),
                     scale: Arc::new(move |t| u0 * (b * t).exp()),
