@@ -57,20 +57,42 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
         )?;
         let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
         let ax = Axes::linear;
-        let with_dense = |rows: &[ProfileRow], dense: &[(f64, f64)]| {
-            let mut s = profile_series(rows, "SPH at the scored points", &res.reference_label);
-            s.push(Series::new("SPH (129 points)", dense.to_vec(), Style::Line));
+        let lines = |rows: &[ProfileRow],
+                     reference: &[(f64, f64)],
+                     marks: &[(f64, f64)],
+                     sph: &[(f64, f64)]| {
+            let mut s = if reference.is_empty() {
+                profile_series(rows, "SPH at the scored points", &res.reference_label)
+            } else {
+                vec![Series::new(
+                    &res.reference_label,
+                    reference.to_vec(),
+                    Style::Line,
+                )]
+            };
+            if !marks.is_empty() {
+                s.push(Series::new(
+                    "Ghia et al. (1982)",
+                    marks.to_vec(),
+                    Style::Points,
+                ));
+            }
+            s.push(Series::new(
+                "SPH, window mean (129 points)",
+                sph.to_vec(),
+                Style::Line,
+            ));
             s
         };
         svg::line_chart_pair(
             &p.join("centerlines.svg"),
             (
                 &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
-                &with_dense(&pr.u_line, &pr.u_dense),
+                &lines(&pr.u_line, &pr.u_ref_dense, &pr.u_marks, &pr.u_dense),
             ),
             (
                 &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
-                &with_dense(&pr.v_line, &pr.v_dense),
+                &lines(&pr.v_line, &pr.v_ref_dense, &pr.v_marks, &pr.v_dense),
             ),
         )?;
     }
@@ -84,6 +106,14 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
             ),
             &arrows,
             1.2 / res.nx as f64,
+        )?;
+        // Particles are on the lattice spacing Δx = L / nx at the start; squares of that side
+        // tile the box without overlap, so the colour field reads like a contour plot.
+        svg::speed_map(
+            &p.join("speed.svg"),
+            &format!("speed |u|/U, {} nx = {}, t = {t:.3}", res.scene, res.nx),
+            &arrows,
+            1.0 / res.nx as f64,
         )?;
     }
     Ok(())

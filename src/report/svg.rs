@@ -108,16 +108,11 @@ where
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
-        let legend = |c: RGBColor| {
-            move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2))
-        };
         match s.style {
             Style::Line | Style::LinePoints => {
                 chart
                     .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
-                    .map_err(|e| e.to_string())?
-                    .label(s.name.clone())
-                    .legend(legend(c));
+                    .map_err(|e| e.to_string())?;
                 if matches!(s.style, Style::LinePoints) {
                     chart
                         .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
@@ -127,33 +122,82 @@ where
             Style::Dashed => {
                 chart
                     .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
-                    .map_err(|e| e.to_string())?
-                    .label(s.name.clone())
-                    .legend(legend(c));
+                    .map_err(|e| e.to_string())?;
             }
             Style::Points => {
                 chart
                     .draw_series(pts.iter().map(|&p| Cross::new(p, 4, c.stroke_width(2))))
-                    .map_err(|e| e.to_string())?
-                    .label(s.name.clone())
-                    .legend(move |(x, y)| Cross::new((x + 8, y), 4, c.stroke_width(2)));
+                    .map_err(|e| e.to_string())?;
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(|e| e.to_string())
+    Ok(())
+}
+
+/// Rows of legend entries (sample glyph and name) that fit in `width` pixels.
+fn legend_rows(series: &[Series], width: i32) -> Vec<Vec<usize>> {
+    let mut rows: Vec<Vec<usize>> = vec![vec![]];
+    let mut x = 0;
+    for (k, s) in series.iter().enumerate() {
+        let w = 34 + 7 * s.name.chars().count() as i32;
+        if x + w > width && !rows[rows.len() - 1].is_empty() {
+            rows.push(vec![]);
+            x = 0;
+        }
+        x += w;
+        rows.last_mut().map(|r| r.push(k));
+    }
+    rows
+}
+
+/// The legend, drawn in its own strip below the plot so it never covers the data.
+fn legend_on(
+    area: &DrawingArea<SVGBackend, Shift>,
+    series: &[Series],
+) -> std::result::Result<(), String> {
+    let width = area.dim_in_pixel().0 as i32 - 24;
+    let font = ("sans-serif", 13).into_font().color(&BLACK);
+    for (row, keys) in legend_rows(series, width).iter().enumerate() {
+        let (mut x, y) = (16, 10 + 20 * row as i32);
+        for &k in keys {
+            let (s, c) = (&series[k], PALETTE[k % PALETTE.len()]);
+            let e =
+                |r: std::result::Result<(), DrawingAreaErrorKind<_>>| r.map_err(|e| e.to_string());
+            match s.style {
+                Style::Points => e(area.draw(&Cross::new((x + 8, y), 4, c.stroke_width(2))))?,
+                Style::Dashed => e(area.draw(&PathElement::new(
+                    vec![(x, y), (x + 18, y)],
+                    c.stroke_width(1),
+                )))?,
+                Style::Line | Style::LinePoints => e(area.draw(&PathElement::new(
+                    vec![(x, y), (x + 18, y)],
+                    c.stroke_width(2),
+                )))?,
+            }
+            if matches!(s.style, Style::LinePoints) {
+                e(area.draw(&Circle::new((x + 9, y), 3, c.filled())))?;
+            }
+            e(area.draw(&Text::new(s.name.clone(), (x + 24, y - 7), font.clone())))?;
+            x += 34 + 7 * s.name.chars().count() as i32;
+        }
+    }
+    Ok(())
+}
+
+/// Height of the legend strip under a chart of `width` pixels.
+fn legend_height(series: &[Series], width: u32) -> u32 {
+    12 + 20 * legend_rows(series, width as i32 - 24).len() as u32
 }
 
 fn chart_on(
-    root: &DrawingArea<SVGBackend, Shift>,
+    area: &DrawingArea<SVGBackend, Shift>,
     axes: &Axes,
     series: &[Series],
 ) -> std::result::Result<(), String> {
+    let (w, h) = area.dim_in_pixel();
+    let (root, strip) = area.split_vertically(h - legend_height(series, w));
+    legend_on(&strip, series)?;
+    let root = &root;
     let xr = range(
         series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
         axes.log_x,
@@ -208,7 +252,9 @@ fn render(
 
 /// A line chart.
 pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
-    render(path, (720, 480), |root| chart_on(root, axes, series))
+    render(path, (720, 440 + legend_height(series, 720)), |root| {
+        chart_on(root, axes, series)
+    })
 }
 
 /// Two charts side by side (for a pair of centreline profiles).
@@ -217,7 +263,8 @@ pub fn line_chart_pair(
     left: (&Axes, &[Series]),
     right: (&Axes, &[Series]),
 ) -> Result<()> {
-    render(path, (1200, 480), |root| {
+    let h = legend_height(left.1, 600).max(legend_height(right.1, 600));
+    render(path, (1200, 440 + h), |root| {
         let (a, b) = root.split_horizontally(600);
         chart_on(&a, left.0, left.1)?;
         chart_on(&b, right.0, right.1)
@@ -263,6 +310,85 @@ pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result
                 )
             }))
             .map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+/// A colour for t in [0, 1]: dark blue through teal to yellow (viridis-like, by hand, so
+/// plotters needs no colormap feature).
+fn ramp(t: f64) -> RGBColor {
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let x = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+    let (i, f) = (
+        (x.floor() as usize).min(stops.len() - 2),
+        x - x.floor().min((stops.len() - 2) as f64),
+    );
+    let (a, b) = (stops[i], stops[i + 1]);
+    let mix = |p: f64, q: f64| (p + (q - p) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// The speed |u|/U of each particle (x, y, u, v on the unit square) as a square of side
+/// `dx`, with a colour bar from 0 to the largest speed.
+pub fn speed_map(path: &Path, title: &str, particles: &[[f64; 4]], dx: f64) -> Result<()> {
+    let speed = |p: &[f64; 4]| p[2].hypot(p[3]);
+    let vmax = particles
+        .iter()
+        .map(speed)
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    render(path, (760, 640), |root| {
+        let (plot, bar) = root.split_horizontally(640);
+        let mut chart = ChartBuilder::on(&plot)
+            .caption(title, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(48)
+            .build_cartesian_2d(-0.02..1.02, -0.02..1.02)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("x/L")
+            .y_desc("y/L")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let h = 0.5 * dx;
+        chart
+            .draw_series(particles.iter().map(|p| {
+                let c = ramp(speed(p) / vmax);
+                Rectangle::new([(p[0] - h, p[1] - h), (p[0] + h, p[1] + h)], c.filled())
+            }))
+            .map_err(|e| e.to_string())?;
+        // Colour bar in pixels: 64 bands from 0 (bottom) to vmax (top), labelled at fifths.
+        let (top, bottom, x0) = (52, 588, 12);
+        let font = ("sans-serif", 12).into_font().color(&BLACK);
+        let e = |r: std::result::Result<(), DrawingAreaErrorKind<_>>| r.map_err(|e| e.to_string());
+        let n = 64;
+        for k in 0..n {
+            let y = |k: i32| bottom - (bottom - top) * k / n;
+            let c = ramp((k as f64 + 0.5) / n as f64);
+            e(bar.draw(&Rectangle::new(
+                [(x0, y(k + 1)), (x0 + 24, y(k))],
+                c.filled(),
+            )))?;
+        }
+        for q in 0..=5 {
+            let y = bottom - (bottom - top) * q / 5;
+            let label = format!("{:.2}", vmax * q as f64 / 5.0);
+            e(bar.draw(&PathElement::new(
+                vec![(x0 + 24, y), (x0 + 29, y)],
+                BLACK.stroke_width(1),
+            )))?;
+            e(bar.draw(&Text::new(label, (x0 + 32, y - 6), font.clone())))?;
+        }
+        e(bar.draw(&Text::new("|u|/U", (x0, top - 24), font.clone())))?;
         Ok(())
     })
 }
