@@ -5,6 +5,7 @@
 mod list;
 mod reference;
 mod run;
+mod slurm;
 mod stability;
 mod study;
 
@@ -82,6 +83,25 @@ impl std::fmt::Display for Quiet {
 impl std::error::Error for Quiet {}
 
 /// A progress bar on standard error (hidden when it is not a terminal).
+/// On Ctrl-C (SIGINT or SIGTERM): say what is kept and how to resume, then exit with 130.
+/// Stopping at any moment is safe, because records are renamed into place whole; the runs
+/// in flight are lost and rerun by the same command.
+pub(crate) fn on_interrupt(store: std::path::PathBuf, command: String) {
+    let _ = ctrlc::set_handler(move || {
+        let n = std::fs::read_dir(&store)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+            .count();
+        eprintln!(
+            "\ninterrupted: {n} finished runs are kept in {}; run `{command}` again to resume from them",
+            store.display()
+        );
+        std::process::exit(130);
+    });
+}
+
 pub(crate) fn progress_bar(label: String) -> ProgressBar {
     let pb = ProgressBar::new(1000);
     pb.set_style(

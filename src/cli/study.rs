@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::output::claim_dir;
-use crate::study::convergence::{execute, resolve, shard, stored, Execution};
+use crate::study::convergence::{execute, resolve, reusable, shard, stored, Execution};
 use crate::study::matrix::{plan, Size, FULL, QUICK};
 use crate::study::store::{self, Record};
 
@@ -29,19 +29,23 @@ pub struct StudyArgs {
     /// Run everything again, ignoring stored records.
     #[arg(long)]
     pub fresh: bool,
-    /// Run only shard I of N (0 ≤ I < N): the planned runs whose index is I modulo N.
+    /// Run only shard I of N (1 ≤ I ≤ N): the planned runs whose index is I − 1 modulo N.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// Write Slurm batch scripts for N shards into OUT/slurm (a job array and a dependent
+    /// merge), run nothing, and print how to submit them.
+    #[arg(long, value_name = "N", conflicts_with = "shard")]
+    pub emit_slurm: Option<usize>,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("invalid shard '{s}': expected I/N with 0 <= I < N, for example 0/4");
+    let bad = || format!("invalid shard '{s}': expected I/N with 1 <= I <= N, for example 1/4");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (
         i.trim().parse().map_err(|_| bad())?,
         n.trim().parse().map_err(|_| bad())?,
     );
-    if n == 0 || i >= n {
+    if i == 0 || i > n {
         return Err(bad());
     }
     Ok((i, n))
@@ -56,7 +60,7 @@ impl StudyArgs {
         }
     }
 
-    fn dir(&self) -> PathBuf {
+    pub(super) fn dir(&self) -> PathBuf {
         self.out.clone().unwrap_or_else(|| {
             PathBuf::from(if self.quick {
                 "out/convergence-quick"
@@ -74,6 +78,9 @@ impl StudyArgs {
         if let Some(o) = &self.out {
             c.push_str(&format!(" --out {}", o.display()));
         }
+        if let Some((i, n)) = self.shard {
+            c.push_str(&format!(" --shard {i}/{n}"));
+        }
         c
     }
 }
@@ -85,11 +92,14 @@ fn render(
     missing: usize,
     revision: &str,
 ) -> Result<()> {
+    let peers = crate::study::peers::load(&crate::study::peers::default_dir())
+        .context("reading the peers' measured points")?;
     let ctx = crate::report::convergence_md::Context {
         command: &a.command(),
         revision,
         missing,
         environment: crate::output::environment(),
+        peers: &peers,
     };
     crate::report::convergence_md::write(dir, records, a.size().bases, &ctx)
         .with_context(|| format!("writing the report in {}", dir.display()))
@@ -99,10 +109,22 @@ fn render(
 pub fn convergence(a: StudyArgs) -> Result<()> {
     let dir = a.dir();
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    if let Some(n) = a.emit_slurm {
+        return super::slurm::emit(&a, &dir, n);
+    }
     let revision = store::revision();
     let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
     let runs = shard(&all, a.shard);
     let st = store::in_folder(&dir);
+    st.sweep();
+    let (held, distinct) = reusable(&runs, &st);
+    let reused = if a.fresh { 0 } else { held };
+    Stdout.line(&format!(
+        "{distinct} distinct runs planned; {reused} reused from {}, {} to run",
+        st.dir.display(),
+        distinct - reused
+    ))?;
+    super::on_interrupt(st.dir.clone(), a.command());
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
@@ -130,15 +152,16 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     pb.finish_and_clear();
     if a.shard.is_some() {
         return Stdout.line(&format!(
-            "{} runs of this shard stored in {}; combine the shards with `sphbench merge`",
+            "{} runs of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`",
             records.len(),
             st.dir.display()
         ));
     }
     render(&a, &dir, &records, 0, &revision)?;
     Stdout.line(&format!(
-        "{} runs; report written to {}",
+        "{} runs ({reused} reused, {} run now); report written to {}",
         records.len(),
+        distinct - reused,
         dir.join("convergence.md").display()
     ))
 }
@@ -174,7 +197,14 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     let target = store::in_folder(&dir);
     let mut n = 0;
     for d in &a.dirs {
-        for r in store::in_folder(d).all() {
+        let from = store::in_folder(d);
+        anyhow::ensure!(
+            from.dir.is_dir(),
+            "{} holds no result store (no {} folder): not a study output",
+            d.display(),
+            from.dir.display()
+        );
+        for r in from.all() {
             if target.get(&r.key).is_none() {
                 target
                     .put(&r)

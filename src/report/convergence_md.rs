@@ -18,6 +18,8 @@ pub struct Context<'a> {
     pub revision: &'a str,
     pub missing: usize,
     pub environment: String,
+    /// Other codes' measured points, marked on the work-precision figures.
+    pub peers: &'a [crate::study::peers::Peer],
 }
 
 /// The rank of each record within its scene and nx: steady rows only, by error (equal keys
@@ -615,7 +617,13 @@ fn interactions(fact: &[Record]) -> String {
 
 /// The work-precision figure of a scene: wall time against error for each variant of the
 /// base's matrix, one line per variant over nx.
-fn work_precision(dir: &Path, rows: &[Record], scene: &str, base: &str) -> Result<Option<String>> {
+fn work_precision(
+    dir: &Path,
+    rows: &[Record],
+    scene: &str,
+    base: &str,
+    peers: &[crate::study::peers::Peer],
+) -> Result<Option<String>> {
     let mut lines: BTreeMap<&str, Vec<(f64, f64)>> = BTreeMap::new();
     for r in rows
         .iter()
@@ -653,6 +661,14 @@ fn work_precision(dir: &Path, rows: &[Record], scene: &str, base: &str) -> Resul
             )
         })
         .collect();
+    let mut series = series;
+    series.extend(peers.iter().filter(|p| p.scene == scene).map(|p| {
+        Series::new(
+            format!("{}, nx = {} (measured here)", p.label, p.nx),
+            vec![(p.wall_seconds, p.error)],
+            Style::Points,
+        )
+    }));
     let name = format!("work_precision_{scene}_{base}.svg");
     let mut axes = Axes::linear(
         format!("{scene}: wall time vs error, variants of {base}"),
@@ -690,7 +706,7 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
         scenes.sort();
         scenes.dedup();
         for scene in scenes {
-            if let Some(f) = work_precision(dir, rows, scene, base)? {
+            if let Some(f) = work_precision(dir, rows, scene, base, ctx.peers)? {
                 let _ = writeln!(out, "![{scene}]({f})\n");
             }
         }

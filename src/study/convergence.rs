@@ -42,13 +42,25 @@ pub fn resolve(plan: &[Planned], revision: &str) -> Result<Vec<Resolved>> {
         .collect()
 }
 
-/// The runs of this shard, in plan order.
+/// The runs of shard k of n (1 ≤ k ≤ n), in plan order: those whose key is the j-th
+/// distinct key of the plan with j ≡ k − 1 (mod n). Sharding distinct keys, not plan rows,
+/// keeps a run that several families share in one shard only.
 pub fn shard<'a>(all: &'a [Resolved], shard: Option<(usize, usize)>) -> Vec<&'a Resolved> {
+    let mut index = std::collections::HashMap::new();
+    for r in all {
+        let next = index.len();
+        index.entry(r.key.as_str()).or_insert(next);
+    }
     all.iter()
-        .enumerate()
-        .filter(|(i, _)| shard.is_none_or(|(k, n)| i % n == k))
-        .map(|(_, r)| r)
+        .filter(|r| shard.is_none_or(|(k, n)| index[r.key.as_str()] % n == k - 1))
         .collect()
+}
+
+/// How many distinct keys of `runs` the store already holds, and how many are distinct.
+pub fn reusable(runs: &[&Resolved], store: &Store) -> (usize, usize) {
+    let distinct: std::collections::BTreeSet<&str> = runs.iter().map(|r| r.key.as_str()).collect();
+    let held = distinct.iter().filter(|k| store.get(k).is_some()).count();
+    (held, distinct.len())
 }
 
 /// Runs one resolved plan entry to a record. A run the harness refuses (its step cap, a
@@ -118,4 +130,78 @@ pub fn stored(all: &[&Resolved], store: &Store) -> (Vec<Record>, usize) {
         }
     }
     (out, missing)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::matrix::{plan, FULL, QUICK};
+
+    fn resolved(size: &crate::study::matrix::Size) -> Vec<Resolved> {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        resolve(&plan(size), "test-revision").unwrap()
+    }
+
+    /// Shards partition the distinct keys: each key in exactly one shard, every planned row
+    /// in the shard of its key, plan order kept, sizes within one of each other.
+    #[test]
+    fn shards_partition_the_distinct_keys() {
+        for size in [&QUICK, &FULL] {
+            let all = resolved(size);
+            let distinct: std::collections::BTreeSet<&str> =
+                all.iter().map(|r| r.key.as_str()).collect();
+            for n in [1, 2, 3, 7] {
+                let mut owner = std::collections::HashMap::new();
+                let mut sizes = Vec::new();
+                for k in 1..=n {
+                    let part = shard(&all, Some((k, n)));
+                    let keys: std::collections::BTreeSet<&str> =
+                        part.iter().map(|r| r.key.as_str()).collect();
+                    sizes.push(keys.len());
+                    for key in keys {
+                        assert!(owner.insert(key, k).is_none(), "{key} in two shards");
+                    }
+                    let pos: Vec<usize> = part
+                        .iter()
+                        .map(|r| all.iter().position(|a| std::ptr::eq(a, *r)).unwrap())
+                        .collect();
+                    assert!(pos.windows(2).all(|w| w[0] < w[1]), "plan order");
+                }
+                assert_eq!(owner.len(), distinct.len());
+                let rows: usize = (1..=n).map(|k| shard(&all, Some((k, n))).len()).sum();
+                assert_eq!(rows, all.len(), "every planned row in one shard");
+                let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+                assert!(hi - lo <= 1, "{sizes:?}");
+            }
+        }
+    }
+
+    /// The records a report is rendered from come back in plan order, whichever store (one
+    /// folder, or shards merged in any order) holds them; a refused run (h/Δx never
+    /// resolved, NaN) is a record too.
+    #[test]
+    fn stored_records_follow_the_plan_not_the_store() {
+        let all = resolved(&QUICK);
+        let runs = shard(&all, None);
+        let tmp = tempfile::tempdir().unwrap();
+        let (a, b) = (Store::new(tmp.path().join("a")), Store::new(tmp.path().join("b")));
+        let rec = |r: &Resolved| Record::refused(&r.planned, &r.key, "test-revision", &r.variant, "x");
+        for r in all.iter().rev() {
+            a.put(&rec(r)).unwrap();
+        }
+        for k in [2, 1] {
+            for r in shard(&all, Some((k, 2))) {
+                b.put(&rec(r)).unwrap();
+            }
+        }
+        let (ra, ma) = stored(&runs, &a);
+        let (rb, mb) = stored(&runs, &b);
+        assert_eq!((ma, mb), (0, 0));
+        let keys = |v: &[Record]| v.iter().map(|r| r.key.clone()).collect::<Vec<_>>();
+        assert_eq!(keys(&ra), keys(&rb));
+        assert_eq!(keys(&ra), runs.iter().map(|r| r.key.clone()).collect::<Vec<_>>());
+    }
 }

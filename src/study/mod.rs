@@ -2,6 +2,7 @@
 
 pub mod convergence;
 pub mod matrix;
+pub mod peers;
 pub mod pool;
 pub mod reference;
 pub mod stability;

@@ -33,6 +33,8 @@ pub struct Record {
     pub wall: String,
     pub eos: String,
     pub integrator: String,
+    /// NaN when the variant leaves h/Δx to the run and the run never started.
+    #[serde(deserialize_with = "nan_if_null")]
     pub h_over_dx: f64,
     pub dt: Option<f64>,
     pub t_end: Option<f64>,
@@ -40,7 +42,9 @@ pub struct Record {
     pub reason: String,
     pub soft_failure: Option<String>,
     pub steps: u64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub wall_seconds: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub simulated_time: f64,
     pub field_rms: Option<f64>,
     pub u_rms: Option<f64>,
@@ -54,6 +58,12 @@ pub struct Record {
     pub l2: Option<f64>,
     pub linf: Option<f64>,
     pub decay_rate_error: Option<f64>,
+}
+
+/// JSON has no NaN: serde_json writes it as null, which reads back as NaN here, so a record
+/// with an undefined number is still a record and not a missing run rerun forever.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 impl Record {
@@ -297,6 +307,23 @@ impl Store {
             .map_err(|e| fail(e.to_string()))
     }
 
+    /// Removes the temporary files of writers that no longer run (a killed study leaves at
+    /// most one per job: `.KEY.json.partial-PID`). They were never read as results.
+    pub fn sweep(&self) {
+        for e in std::fs::read_dir(&self.dir).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Some((_, pid)) = name.rsplit_once(".partial-") else {
+                continue;
+            };
+            let alive = pid
+                .parse::<u32>()
+                .is_ok_and(|p| Path::new(&format!("/proc/{p}")).exists());
+            if name.starts_with('.') && !alive {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+
     /// Every record in the folder (for `merge` and `report`), sorted by key.
     pub fn all(&self) -> Vec<Record> {
         let mut out: Vec<Record> = std::fs::read_dir(&self.dir)
@@ -342,6 +369,20 @@ mod tests {
     }
 
     /// A stored record reads back equal; a half-written or foreign file reads as missing.
+    #[test]
+    fn sweep_removes_only_dead_writers_temporaries() {
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path());
+        st.put(&record("k1", "steady")).unwrap();
+        let dead = tmp.path().join(".k2.json.partial-4294967295");
+        let live = tmp.path().join(format!(".k3.json.partial-{}", std::process::id()));
+        std::fs::write(&dead, "{").unwrap();
+        std::fs::write(&live, "{").unwrap();
+        st.sweep();
+        assert!(!dead.exists() && live.exists());
+        assert_eq!(st.all().len(), 1, "a temporary is never a record");
+    }
+
     #[test]
     fn records_round_trip_and_junk_is_not_a_result() {
         let tmp = tempfile::tempdir().unwrap();

@@ -1,0 +1,117 @@
+//! Peers' measured points (reference_data/peers/*.csv): another code's wall time and error
+//! on one of our problems, measured side by side on this machine, for the work-precision
+//! figures. Lines starting with `#` say how each was measured.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// One measured peer run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Peer {
+    pub label: String,
+    pub scene: String,
+    pub nx: usize,
+    pub wall_seconds: f64,
+    /// The mean of the u and v centreline RMS errors against our primary reference, as
+    /// `Record::error` scores our own steady runs.
+    pub error: f64,
+}
+
+/// reference_data/peers under the working folder if there, else under the build tree (the
+/// rule the FD cache follows).
+pub fn default_dir() -> PathBuf {
+    let local = Path::new("reference_data");
+    let root = if local.is_dir() {
+        local.to_path_buf()
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_data")
+    };
+    root.join("peers")
+}
+
+/// Every peer row of the CSV files in `dir` (none if the folder does not exist).
+pub fn load(dir: &Path) -> Result<Vec<Peer>> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        out.extend(
+            parse(&std::fs::read_to_string(&f)?).map_err(|message| Error::Reference {
+                path: f.clone(),
+                message,
+            })?,
+        );
+    }
+    Ok(out)
+}
+
+fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+    let head: Vec<&str> = lines.next().ok_or("no header")?.split(',').collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| *h == name)
+            .ok_or(format!("no column '{name}'"))
+    };
+    let (p, s, n, w, u, v) = (
+        col("peer")?,
+        col("scene")?,
+        col("nx")?,
+        col("wall_seconds")?,
+        col("u_rms")?,
+        col("v_rms")?,
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| -> std::result::Result<f64, String> {
+                let x: f64 = f
+                    .get(k)
+                    .ok_or(format!("short row: {l}"))?
+                    .parse()
+                    .map_err(|_| format!("bad number in: {l}"))?;
+                x.is_finite()
+                    .then_some(x)
+                    .ok_or(format!("a finite number is required: {l}"))
+            };
+            Ok(Peer {
+                label: f.get(p).ok_or(format!("short row: {l}"))?.to_string(),
+                scene: f.get(s).ok_or(format!("short row: {l}"))?.to_string(),
+                nx: num(n)? as usize,
+                wall_seconds: num(w)?,
+                error: 0.5 * (num(u)? + num(v)?),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_committed_peer_table_parses() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_data/peers");
+        let peers = load(&dir).unwrap();
+        assert!(peers
+            .iter()
+            .any(|p| p.scene == "cavity-re100" && p.wall_seconds > 0.0));
+    }
+
+    #[test]
+    fn bad_rows_are_refused() {
+        assert!(parse("peer,scene,nx,wall_seconds,u_rms,v_rms\nA,s,1,nan,0.1,0.1").is_err());
+        assert!(parse("peer,scene,nx,wall_seconds,u_rms\nA,s,1,2,0.1").is_err());
+        let ok = parse("# c\npeer,scene,nx,wall_seconds,u_rms,v_rms\nA,s,50,2,0.1,0.3").unwrap();
+        assert!((ok[0].error - 0.2).abs() < 1e-15 && ok[0].nx == 50);
+    }
+}
