@@ -155,6 +155,10 @@ refusals! {
     reference_negative_re_is_refused: ["reference", "--re", "-1", "--out", "o"] => "re = -1";
     reference_odd_grid_is_refused: ["reference", "--re", "100", "--n", "5", "--out", "o"] => "n = 5";
     missing_variant_file_prints_its_cause_once: ["run", "--scene", "stokes-mms", "--variant", "nothere.toml", "--out", "o"] => "nothere.toml";
+    shard_zero_is_refused: ["convergence", "--quick", "--shard", "0/2", "--out", "o"] => "1 <= I <= N";
+    shard_past_its_count_is_refused: ["convergence", "--quick", "--shard", "3/2", "--out", "o"] => "1 <= I <= N";
+    merge_of_a_folder_without_a_store_is_refused: ["merge", "reference_data", "--quick", "--out", "o"] => "holds no result store";
+    vtk_every_zero_is_refused: ["run", "--scene", "stokes-mms", "--vtk", "--every", "0", "--out", "o"] => "every";
 }
 
 /// `--re` on a cavity is scored against the reference for the Re actually run.
@@ -905,4 +909,25 @@ fn vtk_output_parses_and_matches_field_csv() {
         );
         assert_eq!(fields["velocity"][3 * i], r[3]);
     }
+}
+
+/// `--emit-slurm N` writes a job array of N tasks whose task i runs shard i/N, and a merge
+/// that depends on the whole array with afterok; it runs nothing.
+#[test]
+fn emit_slurm_writes_an_array_and_a_dependent_merge() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = sphbench(&["convergence", "--quick", "--out", "s", "--emit-slurm", "3"], tmp.path());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let read = |f: &str| std::fs::read_to_string(tmp.path().join("s/slurm").join(f)).unwrap();
+    let shards = read("shards.sbatch");
+    assert!(shards.contains("#SBATCH --array=1-3"));
+    assert!(shards.contains("--shard \"$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT\""));
+    assert!(shards.contains("convergence --quick"));
+    let merge = read("merge.sbatch");
+    assert!(merge.contains(" merge --quick --out "));
+    for i in 1..=3 {
+        assert!(merge.contains(&format!("/shards/{i}")), "shard {i} merged");
+    }
+    assert!(read("submit.sh").contains("--dependency=afterok:"));
+    assert!(!tmp.path().join("s/store").exists(), "nothing ran");
 }

@@ -192,10 +192,7 @@ pub struct MergeArgs {
 
 /// Copies the records of several stores into one and renders the report there.
 pub fn merge(a: MergeArgs) -> Result<()> {
-    let dir = a.study.dir();
-    claim_dir(&dir, a.study.force).with_context(|| format!("output folder {}", dir.display()))?;
-    let target = store::in_folder(&dir);
-    let mut n = 0;
+    // Every input is checked before the output folder is claimed.
     for d in &a.dirs {
         let from = store::in_folder(d);
         anyhow::ensure!(
@@ -204,7 +201,13 @@ pub fn merge(a: MergeArgs) -> Result<()> {
             d.display(),
             from.dir.display()
         );
-        for r in from.all() {
+    }
+    let dir = a.study.dir();
+    claim_dir(&dir, a.study.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let target = store::in_folder(&dir);
+    let mut n = 0;
+    for d in &a.dirs {
+        for r in store::in_folder(d).all() {
             if target.get(&r.key).is_none() {
                 target
                     .put(&r)
