@@ -916,7 +916,10 @@ fn vtk_output_parses_and_matches_field_csv() {
 #[test]
 fn emit_slurm_writes_an_array_and_a_dependent_merge() {
     let tmp = tempfile::tempdir().unwrap();
-    let o = sphbench(&["convergence", "--quick", "--out", "s", "--emit-slurm", "3"], tmp.path());
+    let o = sphbench(
+        &["convergence", "--quick", "--out", "s", "--emit-slurm", "3"],
+        tmp.path(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let read = |f: &str| std::fs::read_to_string(tmp.path().join("s/slurm").join(f)).unwrap();
     let shards = read("shards.sbatch");

@@ -3,6 +3,7 @@
 //! Errors are explained here (anyhow with context) and printed as one line.
 
 mod list;
+mod race;
 mod reference;
 mod run;
 mod slurm;
@@ -43,6 +44,8 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// Combine the stores of shard output folders and render the report.
     Merge(study::MergeArgs),
+    /// The cheapest configuration reaching the peer's cavity accuracy, on 1 and 2 threads.
+    Race(race::RaceArgs),
 }
 
 /// Where a command writes, with the rule of `output`: created, or replaced when sphbench
@@ -150,6 +153,7 @@ where
         Command::Report(a) => study::report(a),
         Command::Merge(a) => study::merge(a),
         Command::Stability(a) => stability::run(a),
+        Command::Race(a) => race::run(a),
     };
     match r {
         Ok(()) => 0,

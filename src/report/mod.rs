@@ -2,6 +2,7 @@
 
 pub mod convergence_md;
 pub mod markdown;
+pub mod race_md;
 pub mod reference_md;
 pub mod run_output;
 pub mod stability_md;

@@ -187,8 +187,12 @@ mod tests {
         let all = resolved(&QUICK);
         let runs = shard(&all, None);
         let tmp = tempfile::tempdir().unwrap();
-        let (a, b) = (Store::new(tmp.path().join("a")), Store::new(tmp.path().join("b")));
-        let rec = |r: &Resolved| Record::refused(&r.planned, &r.key, "test-revision", &r.variant, "x");
+        let (a, b) = (
+            Store::new(tmp.path().join("a")),
+            Store::new(tmp.path().join("b")),
+        );
+        let rec =
+            |r: &Resolved| Record::refused(&r.planned, &r.key, "test-revision", &r.variant, "x");
         for r in all.iter().rev() {
             a.put(&rec(r)).unwrap();
         }
@@ -202,6 +206,9 @@ mod tests {
         assert_eq!((ma, mb), (0, 0));
         let keys = |v: &[Record]| v.iter().map(|r| r.key.clone()).collect::<Vec<_>>();
         assert_eq!(keys(&ra), keys(&rb));
-        assert_eq!(keys(&ra), runs.iter().map(|r| r.key.clone()).collect::<Vec<_>>());
+        assert_eq!(
+            keys(&ra),
+            runs.iter().map(|r| r.key.clone()).collect::<Vec<_>>()
+        );
     }
 }

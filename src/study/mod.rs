@@ -4,6 +4,7 @@ pub mod convergence;
 pub mod matrix;
 pub mod peers;
 pub mod pool;
+pub mod race;
 pub mod reference;
 pub mod stability;
 pub mod store;

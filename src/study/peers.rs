@@ -13,6 +13,9 @@ pub struct Peer {
     pub scene: String,
     pub nx: usize,
     pub wall_seconds: f64,
+    pub steps: u64,
+    pub u_rms: f64,
+    pub v_rms: f64,
     /// The mean of the u and v centreline RMS errors against our primary reference, as
     /// `Record::error` scores our own steady runs.
     pub error: f64,
@@ -70,6 +73,7 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
         col("u_rms")?,
         col("v_rms")?,
     );
+    let st = col("steps")?;
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
@@ -88,6 +92,9 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
                 scene: f.get(s).ok_or(format!("short row: {l}"))?.to_string(),
                 nx: num(n)? as usize,
                 wall_seconds: num(w)?,
+                steps: num(st)? as u64,
+                u_rms: num(u)?,
+                v_rms: num(v)?,
                 error: 0.5 * (num(u)? + num(v)?),
             })
         })
@@ -109,9 +116,12 @@ mod tests {
 
     #[test]
     fn bad_rows_are_refused() {
-        assert!(parse("peer,scene,nx,wall_seconds,u_rms,v_rms\nA,s,1,nan,0.1,0.1").is_err());
-        assert!(parse("peer,scene,nx,wall_seconds,u_rms\nA,s,1,2,0.1").is_err());
-        let ok = parse("# c\npeer,scene,nx,wall_seconds,u_rms,v_rms\nA,s,50,2,0.1,0.3").unwrap();
+        assert!(
+            parse("peer,scene,nx,steps,wall_seconds,u_rms,v_rms\nA,s,1,1,nan,0.1,0.1").is_err()
+        );
+        assert!(parse("peer,scene,nx,steps,wall_seconds,u_rms\nA,s,1,1,2,0.1").is_err());
+        let ok =
+            parse("# c\npeer,scene,nx,steps,wall_seconds,u_rms,v_rms\nA,s,50,9,2,0.1,0.3").unwrap();
         assert!((ok[0].error - 0.2).abs() < 1e-15 && ok[0].nx == 50);
     }
 }

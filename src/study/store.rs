@@ -375,7 +375,9 @@ mod tests {
         let st = Store::new(tmp.path());
         st.put(&record("k1", "steady")).unwrap();
         let dead = tmp.path().join(".k2.json.partial-4294967295");
-        let live = tmp.path().join(format!(".k3.json.partial-{}", std::process::id()));
+        let live = tmp
+            .path()
+            .join(format!(".k3.json.partial-{}", std::process::id()));
         std::fs::write(&dead, "{").unwrap();
         std::fs::write(&live, "{").unwrap();
         st.sweep();

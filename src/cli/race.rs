@@ -1,0 +1,100 @@
+//! `race`: the cheapest configuration reaching the peer's accuracy, on 1 and 2 threads.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::{progress_bar, Stdout};
+use crate::study::race::{choose, run_config, Target, FULL, PEER_TARGET, QUICK};
+
+#[derive(Args, Debug, Clone)]
+pub struct RaceArgs {
+    /// Two coarse configurations (minutes; they do not reach the target).
+    #[arg(long)]
+    pub quick: bool,
+    /// Report folder (default: reports, or out/race-quick with --quick).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into an existing folder that sphbench did not create.
+    #[arg(long)]
+    pub force: bool,
+    /// Target u error, RMS in units of U (default: the peer's 0.0081).
+    #[arg(long)]
+    pub target_u: Option<f64>,
+    /// Target v error, RMS in units of U (default: the peer's 0.0143).
+    #[arg(long)]
+    pub target_v: Option<f64>,
+}
+
+pub fn run(a: RaceArgs) -> Result<()> {
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(if a.quick { "out/race-quick" } else { "reports" }));
+    let bound = |key: &str, x: Option<f64>, default: f64| -> Result<f64> {
+        let x = x.unwrap_or(default);
+        anyhow::ensure!(
+            x.is_finite() && x > 0.0 && x < 1.0,
+            "invalid value for {key}: {} (allowed: (0, 1), in units of U)",
+            crate::error::short(x)
+        );
+        Ok(x)
+    };
+    let target = Target {
+        u: bound("target-u", a.target_u, PEER_TARGET.u)?,
+        v: bound("target-v", a.target_v, PEER_TARGET.v)?,
+    };
+    crate::output::claim_dir(&dir, a.force)
+        .with_context(|| format!("output folder {}", dir.display()))?;
+    let configs = if a.quick { QUICK } else { FULL };
+    let peers = crate::study::peers::load(&crate::study::peers::default_dir())
+        .context("reading the peers' measured points")?;
+    let pb = progress_bar("race".into());
+    pb.set_length(2 * configs.len() as u64);
+    let mut entries = Vec::new();
+    // One at a time: the wall time is the result.
+    for threads in [1, 2] {
+        for &c in configs {
+            pb.set_message(format!("{} nx={} threads={threads}", c.spec, c.nx));
+            let e = run_config(c, threads, target)
+                .with_context(|| format!("running {} at nx = {}", c.spec, c.nx))?;
+            pb.inc(1);
+            pb.println(format!(
+                "{:>7.1} s  {}  (threads {threads}, {})",
+                e.result.wall_seconds,
+                e.command(),
+                if e.reached {
+                    "reached"
+                } else {
+                    "short of the target"
+                }
+            ));
+            entries.push(e);
+        }
+    }
+    pb.finish_and_clear();
+    choose(&mut entries);
+    let command = format!(
+        "cargo run --release -- race{}{}",
+        if a.quick { " --quick" } else { "" },
+        a.out
+            .as_ref()
+            .map(|o| format!(" --out {}", o.display()))
+            .unwrap_or_default()
+    );
+    let ctx = crate::report::race_md::Context {
+        target,
+        peer: peers.iter().find(|p| p.scene == "cavity-re100"),
+        command: &command,
+        environment: crate::output::environment(),
+    };
+    crate::report::race_md::write(&dir, &entries, &ctx)
+        .with_context(|| format!("writing the race report in {}", dir.display()))?;
+    let chosen = entries.iter().filter(|e| e.chosen).count();
+    Stdout.line(&format!(
+        "{} runs, {chosen} chosen; report written to {}",
+        entries.len(),
+        dir.join("race.md").display()
+    ))
+}

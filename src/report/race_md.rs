@@ -1,0 +1,191 @@
+//! reports/race.md, race.csv and race.svg, from the race's entries and the peer's point.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use polars::prelude::{Column, DataFrame};
+
+use super::markdown::table as md;
+use super::svg::{self, Axes, Series, Style};
+use crate::error::Result;
+use crate::study::peers::Peer;
+use crate::study::race::{Entry, Target};
+
+/// race.csv: one row per configuration and thread count, with the columns.
+pub fn table(entries: &[Entry]) -> Result<DataFrame> {
+    let s = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
+    let o = |f: &dyn Fn(&Entry) -> Option<f64>| entries.iter().map(f).collect::<Vec<_>>();
+    let u = |f: &dyn Fn(&Entry) -> u64| entries.iter().map(f).collect::<Vec<_>>();
+    let b = |f: &dyn Fn(&Entry) -> bool| entries.iter().map(f).collect::<Vec<_>>();
+    let cols = vec![
+        Column::new("scene".into(), s(&|e| e.result.scene.clone())),
+        Column::new("variant".into(), s(&|e| e.config.spec.to_string())),
+        Column::new("nx".into(), u(&|e| e.config.nx as u64)),
+        Column::new("threads".into(), u(&|e| e.threads as u64)),
+        Column::new("wall_seconds".into(), o(&|e| Some(e.result.wall_seconds))),
+        Column::new("steps".into(), u(&|e| e.result.steps)),
+        Column::new("err_u".into(), o(&|e| e.result.errors.u_rms)),
+        Column::new("err_v".into(), o(&|e| e.result.errors.v_rms)),
+        Column::new("reached".into(), b(&|e| e.reached)),
+        Column::new("chosen".into(), b(&|e| e.chosen)),
+        Column::new("status".into(), s(&|e| e.result.status.label().to_string())),
+        Column::new("command".into(), s(&|e| e.command())),
+    ];
+    Ok(DataFrame::new(entries.len(), cols)?)
+}
+
+/// What the report needs besides the entries.
+pub struct Context<'a> {
+    pub target: Target,
+    pub peer: Option<&'a Peer>,
+    pub command: &'a str,
+    pub environment: String,
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:.2}", 100.0 * v))
+        .unwrap_or_else(|| "–".into())
+}
+
+fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
+    entries
+        .iter()
+        .map(|e| {
+            let r = &e.result;
+            let ratio = peer
+                .map(|p| format!("{:.1}×", p.wall_seconds / r.wall_seconds.max(1e-9)))
+                .unwrap_or_default();
+            vec![
+                format!("`{}`", e.config.spec),
+                e.config.nx.to_string(),
+                e.threads.to_string(),
+                format!("{:.1}", r.wall_seconds),
+                ratio,
+                r.steps.to_string(),
+                pct(r.errors.u_rms),
+                pct(r.errors.v_rms),
+                r.status.label().to_string(),
+                if e.chosen {
+                    "**chosen**".into()
+                } else if e.reached {
+                    "reached".into()
+                } else {
+                    String::new()
+                },
+            ]
+        })
+        .collect()
+}
+
+/// Writes race.csv, race.svg and race.md into `dir`.
+pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
+    crate::table::write_csv(&table(entries)?, &dir.join("race.csv"))?;
+    let mut series: Vec<Series> = [1usize, 2]
+        .iter()
+        .map(|&t| {
+            let pts = entries
+                .iter()
+                .filter(|e| e.threads == t)
+                .filter_map(|e| {
+                    let (u, v) = (e.result.errors.u_rms?, e.result.errors.v_rms?);
+                    Some((
+                        e.result.wall_seconds,
+                        (u / ctx.target.u).max(v / ctx.target.v),
+                    ))
+                })
+                .collect();
+            Series::new(
+                format!("sphbench, {t} thread{}", if t > 1 { "s" } else { "" }),
+                pts,
+                Style::Points,
+            )
+        })
+        .collect();
+    if let Some(p) = ctx.peer {
+        series.push(Series::new(
+            format!("{} (measured here)", p.label),
+            vec![(p.wall_seconds, 1.0)],
+            Style::Points,
+        ));
+    }
+    let xs: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .collect();
+    let (lo, hi) = xs
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    series.push(Series::new(
+        "target (error / target = 1)",
+        vec![(lo, 1.0), (hi, 1.0)],
+        Style::Dashed,
+    ));
+    let mut axes = Axes::linear(
+        "cavity-re100: wall time against the worse of u and v error over the target",
+        "wall time (s)",
+        "max(err_u / target_u, err_v / target_v)",
+    );
+    axes.log_x = true;
+    axes.log_y = true;
+    svg::line_chart(&dir.join("race.svg"), &axes, &series)?;
+    std::fs::write(dir.join("race.md"), markdown(entries, ctx))?;
+    Ok(())
+}
+
+fn markdown(entries: &[Entry], ctx: &Context) -> String {
+    let mut out = String::new();
+    let t = ctx.target;
+    let _ = writeln!(out, "# Race: time to a target accuracy on cavity-re100\n");
+    let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs one at a time, nothing else running; wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
+    if let Some(p) = ctx.peer {
+        let _ = writeln!(out, "The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, u {:.2} % and v {:.2} % by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.\n", p.label, p.nx, p.steps, p.wall_seconds, 100.0 * p.u_rms, 100.0 * p.v_rms);
+    }
+    for threads in [1usize, 2] {
+        match entries.iter().find(|e| e.chosen && e.threads == threads) {
+            Some(e) => {
+                let ratio = ctx
+                    .peer
+                    .map(|p| {
+                        format!(
+                            ", {:.1}× sooner than the peer",
+                            p.wall_seconds / e.result.wall_seconds
+                        )
+                    })
+                    .unwrap_or_default();
+                let _ = writeln!(out, "- **{threads} thread{}**: `{}` at nx = {} reaches the target in {:.1} s{ratio} (u {} %, v {} %). Reproduce: `{}`", if threads > 1 { "s" } else { "" }, e.config.spec, e.config.nx, e.result.wall_seconds, pct(e.result.errors.u_rms), pct(e.result.errors.v_rms), e.command());
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "- **{threads} thread{}**: no configuration tried reached the target.",
+                    if threads > 1 { "s" } else { "" }
+                );
+            }
+        }
+    }
+    let _ = writeln!(out);
+    let head: Vec<String> = [
+        "variant",
+        "nx",
+        "threads",
+        "wall (s)",
+        "peer / ours",
+        "steps",
+        "u %",
+        "v %",
+        "status",
+        "",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    md(&mut out, &head, &rows(entries, ctx.peer));
+    let _ = writeln!(out, "![race](race.svg)\n");
+    let _ = writeln!(out, "Environment: {}\n", ctx.environment);
+    let _ = writeln!(
+        out,
+        "Regenerate with `{}`; every row's own command is in race.csv.",
+        ctx.command
+    );
+    out
+}
