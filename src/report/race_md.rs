@@ -52,9 +52,11 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
         .iter()
         .map(|e| {
             let r = &e.result;
+            // A time ratio means something only at the peer's accuracy.
             let ratio = peer
+                .filter(|_| e.reached)
                 .map(|p| format!("{:.1}×", p.wall_seconds / r.wall_seconds.max(1e-9)))
-                .unwrap_or_default();
+                .unwrap_or_else(|| "–".into());
             vec![
                 format!("`{}`", e.config.spec),
                 e.config.nx.to_string(),
@@ -136,7 +138,7 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
     let mut out = String::new();
     let t = ctx.target;
     let _ = writeln!(out, "# Race: time to a target accuracy on cavity-re100\n");
-    let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs one at a time, nothing else running; wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
+    let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
     if let Some(p) = ctx.peer {
         let _ = writeln!(out, "The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, u {:.2} % and v {:.2} % by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.\n", p.label, p.nx, p.steps, p.wall_seconds, 100.0 * p.u_rms, 100.0 * p.v_rms);
     }

@@ -43,6 +43,8 @@ pub const FULL: &[Config] = &[
     c("recommended+kernel=wendland-c4+h_over_dx=2", 24),
     c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 30),
     c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 28),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 30),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 28),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.
