@@ -36,13 +36,5 @@ for round in 2 3; do
     log "start $round: '$(grep -m1 'reused from' "$W/start$round.log")'"
     [ "$reused" -ge "$prev" ] || { log "start $round reused $reused < $prev records on disk"; exit 1; }
 done
-python3 - "$W/killed/convergence.csv" "$W/plain/convergence.csv" <<'PY'
-import csv, sys
-a, b = (list(csv.DictReader(open(p))) for p in sys.argv[1:3])
-assert len(a) == len(b), (len(a), len(b))
-cols = [c for c in a[0] if c != "wall_seconds"]
-bad = [(i, c) for i, (x, y) in enumerate(zip(a, b)) for c in cols if x[c] != y[c]]
-assert not bad, f"{len(bad)} cells differ, first: {bad[:5]}"
-print(f"killed twice and resumed == uninterrupted: {len(a)} rows x {len(cols)} columns (wall_seconds aside)")
-PY
+python3 "$ROOT/scripts/same_csv.py" "$W/killed/convergence.csv" "$W/plain/convergence.csv" "killed twice and resumed == uninterrupted"
 log "ok: outputs in $W"

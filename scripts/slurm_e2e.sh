@@ -86,13 +86,5 @@ log "merge job $merge completed"; tail -n 2 "$W/sharded/slurm/merge.log"
 
 log "the same study unsharded"
 "$B" convergence --quick --out "$W/plain"
-python3 - "$W/sharded/convergence.csv" "$W/plain/convergence.csv" <<'PY'
-import csv, sys
-a, b = (list(csv.DictReader(open(p))) for p in sys.argv[1:3])
-assert len(a) == len(b), (len(a), len(b))
-cols = [c for c in a[0] if c != "wall_seconds"]
-bad = [(i, c) for i, (x, y) in enumerate(zip(a, b)) for c in cols if x[c] != y[c]]
-assert not bad, f"{len(bad)} cells differ, first: {bad[:5]}"
-print(f"merged CSV == unsharded CSV: {len(a)} rows x {len(cols)} columns (wall_seconds aside)")
-PY
+python3 "$ROOT/scripts/same_csv.py" "$W/sharded/convergence.csv" "$W/plain/convergence.csv" "merged CSV == unsharded CSV"
 log "ok: outputs in $W"

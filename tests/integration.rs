@@ -26,6 +26,29 @@ fn variant(spec: &str) -> sphbench::variant::Variant {
     sphbench::variant::load(spec).expect("variant")
 }
 
+/// `sphbench run ARGS --out DIR` from the crate root, which must succeed: the temporary
+/// folder (kept alive by the caller), the output folder in it and its summary.json.
+fn run_ok(args: &[&str]) -> (tempfile::TempDir, PathBuf, serde_json::Value) {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("r");
+    let o = Command::new(bin())
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (tmp, out, summary)
+}
+
 fn go(scene: &str, spec: &str, nx: usize) -> RunResult {
     run(
         &RunRequest::new(scene, variant(spec), nx).unwrap(),
@@ -211,26 +234,14 @@ fn closed_stdout_is_quiet() {
 /// centerline_v.csv over the interior points gives the summary's numbers.
 #[test]
 fn stokes_run_csvs_reproduce_the_reported_error() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("r");
-    let o = Command::new(bin())
-        .args([
-            "run",
-            "--scene",
-            "stokes-mms",
-            "--variant",
-            "paper-adami",
-            "--nx",
-            "20",
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (_tmp, out, summary) = run_ok(&[
+        "--scene",
+        "stokes-mms",
+        "--variant",
+        "paper-adami",
+        "--nx",
+        "20",
+    ]);
     assert_eq!(summary["status"], "steady");
     for (file, key, header) in [
         ("centerline_u.csv", "u_rms", "y,u,u_ref"),
@@ -446,26 +457,7 @@ fn out_never_destroys_what_sphbench_did_not_write() {
 /// and max of |v − v_ref| at every scored time; they must equal summary.json's checkpoints
 /// (to 1e-9) and the RMS must stay below `bound` (units of the problem's velocity scale).
 fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: f64) {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("r");
-    let o = Command::new(bin())
-        .args([
-            "run",
-            "--scene",
-            scene,
-            "--variant",
-            spec,
-            "--nx",
-            nx,
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (_tmp, out, summary) = run_ok(&["--scene", scene, "--variant", spec, "--nx", nx]);
     let text = std::fs::read_to_string(out.join("field.csv")).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t,x,y,u,v,u_ref,v_ref"));
@@ -832,21 +824,19 @@ fn vtu(path: &Path) -> (usize, Vec<f64>, std::collections::HashMap<String, Vec<f
 /// the last fluid frame is field.csv's last time, value for value.
 #[test]
 fn vtk_output_parses_and_matches_field_csv() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("r");
-    let args = ["run", "--scene", "cavity-re100", "--variant", "recommended"];
-    let o = Command::new(bin())
-        .args(args)
-        .args([
-            "--nx", "12", "--t-end", "1", "--vtk", "--every", "250", "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (_tmp, out, summary) = run_ok(&[
+        "--scene",
+        "cavity-re100",
+        "--variant",
+        "recommended",
+        "--nx",
+        "12",
+        "--t-end",
+        "1",
+        "--vtk",
+        "--every",
+        "250",
+    ]);
     let counts = [
         summary["n_fluid"].as_u64().unwrap(),
         summary["n_wall"].as_u64().unwrap(),

@@ -271,6 +271,34 @@ pub fn line_chart_pair(
     })
 }
 
+type Square<'a> = ChartContext<
+    'a,
+    SVGBackend<'a>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// Axes x/L, y/L over the unit square (a small margin round it), for particle figures.
+fn unit_square<'a>(
+    area: &DrawingArea<SVGBackend<'a>, Shift>,
+    title: &str,
+) -> std::result::Result<Square<'a>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(-0.02..1.02, -0.02..1.02)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("x/L")
+        .y_desc("y/L")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
 /// Velocity vectors (x, y, u, v) on the unit square, arrows scaled so the longest is `len`.
 pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result<()> {
     let vmax = arrows
@@ -279,20 +307,7 @@ pub fn quiver(path: &Path, title: &str, arrows: &[[f64; 4]], len: f64) -> Result
         .fold(0.0f64, f64::max)
         .max(f64::MIN_POSITIVE);
     render(path, (640, 640), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(48)
-            .build_cartesian_2d(-0.02..1.02, -0.02..1.02)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("x/L")
-            .y_desc("y/L")
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = unit_square(root, title)?;
         let c = RGBColor(31, 119, 180);
         chart
             .draw_series(arrows.iter().map(|a| {
@@ -345,20 +360,7 @@ pub fn speed_map(path: &Path, title: &str, particles: &[[f64; 4]], dx: f64) -> R
         .max(f64::MIN_POSITIVE);
     render(path, (760, 640), |root| {
         let (plot, bar) = root.split_horizontally(640);
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(title, ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(48)
-            .build_cartesian_2d(-0.02..1.02, -0.02..1.02)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("x/L")
-            .y_desc("y/L")
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = unit_square(&plot, title)?;
         let h = 0.5 * dx;
         chart
             .draw_series(particles.iter().map(|p| {
