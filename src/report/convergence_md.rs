@@ -661,14 +661,20 @@ fn work_precision(
             )
         })
         .collect();
-    let mut series = series;
-    series.extend(peers.iter().filter(|p| p.scene == scene).map(|p| {
-        Series::new(
-            format!("{}, nx = {} (measured here)", p.label, p.nx),
-            vec![(p.wall_seconds, p.error)],
-            Style::Points,
-        )
-    }));
+    // The peer first, so it takes the palette's black and stands out from the variants.
+    let mut all: Vec<Series> = peers
+        .iter()
+        .filter(|p| p.scene == scene)
+        .map(|p| {
+            Series::new(
+                format!("{}, nx = {} (measured here)", p.label, p.nx),
+                vec![(p.wall_seconds, p.error)],
+                Style::Points,
+            )
+        })
+        .collect();
+    all.extend(series);
+    let series = all;
     let name = format!("work_precision_{scene}_{base}.svg");
     let mut axes = Axes::linear(
         format!("{scene}: wall time vs error, variants of {base}"),

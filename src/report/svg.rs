@@ -57,7 +57,9 @@ impl Axes {
     }
 }
 
-const PALETTE: [RGBColor; 8] = [
+/// Black, then Tableau's 10 colours and their light companions (tab20), so a figure of up to
+/// 21 series never repeats a colour.
+const PALETTE: [RGBColor; 21] = [
     RGBColor(0, 0, 0),
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
@@ -66,6 +68,19 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(255, 127, 14),
     RGBColor(140, 86, 75),
     RGBColor(23, 190, 207),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(255, 152, 150),
+    RGBColor(174, 199, 232),
+    RGBColor(152, 223, 138),
+    RGBColor(197, 176, 213),
+    RGBColor(255, 187, 120),
+    RGBColor(196, 156, 148),
+    RGBColor(158, 218, 229),
+    RGBColor(247, 182, 210),
+    RGBColor(199, 199, 199),
+    RGBColor(219, 219, 141),
 ];
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
