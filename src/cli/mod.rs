@@ -105,6 +105,16 @@ pub(crate) fn on_interrupt(store: std::path::PathBuf, command: String) {
     });
 }
 
+/// A line per finished piece of work, above the bar on a terminal, on stderr without one
+/// (indicatif draws nothing, not even `println`, when stderr is not a terminal).
+pub(crate) fn say(pb: &ProgressBar, line: String) {
+    if pb.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        pb.println(line);
+    }
+}
+
 pub(crate) fn progress_bar(label: String) -> ProgressBar {
     let pb = ProgressBar::new(1000);
     pb.set_style(

@@ -60,8 +60,8 @@ pub fn run(a: RaceArgs) -> Result<()> {
             let e = run_config(c, threads, target)
                 .with_context(|| format!("running {} at nx = {}", c.spec, c.nx))?;
             pb.inc(1);
-            pb.println(format!(
-                "{:>7.1} s  {}  (threads {threads}, {})",
+            let line = format!(
+                "{:>7.1} s  {}  ({})",
                 e.result.wall_seconds,
                 e.command(),
                 if e.reached {
@@ -69,7 +69,8 @@ pub fn run(a: RaceArgs) -> Result<()> {
                 } else {
                     "short of the target"
                 }
-            ));
+            );
+            super::say(&pb, line);
             entries.push(e);
         }
     }

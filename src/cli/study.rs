@@ -143,10 +143,9 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     let done = |k: usize, n: usize, r: &Record| {
         pb.set_length(n as u64);
         pb.set_position(k as u64);
-        pb.set_message(format!(
-            "{} {} nx={}: {}",
-            r.scene, r.variant, r.nx, r.status
-        ));
+        let line = format!("{} {} nx={}: {}", r.scene, r.variant, r.nx, r.status);
+        pb.set_message(line.clone());
+        super::say(&pb, format!("[{k}/{n}] {line} ({:.1} s)", r.wall_seconds));
     };
     let records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
     pb.finish_and_clear();
