@@ -10,7 +10,7 @@ Medians from different sessions on a shared machine differ by noise as well as b
 read a ratio as a regression only when it is well outside the spread of the history, and
 confirm it side by side (criterion's --save-baseline / --baseline in one session).
 """
-import csv, json, os, subprocess, sys
+import csv, json, os, subprocess, sys, time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,6 +20,7 @@ COLS = ["revision", "date", "threads", "group", "bench", "nx", "median_ns", "pai
 
 def measure(threads):
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    start = time.time()
     subprocess.run(["cargo", "bench", "--bench", "step"], cwd=ROOT, env=env, check=True,
                    stdout=subprocess.DEVNULL)
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
@@ -29,6 +30,8 @@ def measure(threads):
     date = subprocess.run(["date", "-u", "+%Y-%m-%dT%H:%M"], capture_output=True, text=True).stdout.strip()
     rows = []
     for est in sorted((ROOT / "target/criterion").glob("*/*/*/new/estimates.json")):
+        if est.stat().st_mtime < start:
+            continue  # left by an older bench (a renamed group), not measured now
         bench_json = json.load(open(est.parent / "benchmark.json"))
         median = json.load(open(est))["median"]["point_estimate"]
         pairs = (bench_json.get("throughput") or {}).get("Elements", 0)
