@@ -11,7 +11,8 @@ use crate::error::Result;
 use crate::study::peers::Peer;
 use crate::study::race::{Entry, Target};
 
-/// race.csv: one row per configuration and thread count, with the columns.
+/// race.csv: one row per configuration and thread count, exactly the columns in its
+/// order (the status is in race.md; `reached` implies `steady`).
 pub fn table(entries: &[Entry]) -> Result<DataFrame> {
     let s = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     let o = |f: &dyn Fn(&Entry) -> Option<f64>| entries.iter().map(f).collect::<Vec<_>>();
@@ -28,7 +29,6 @@ pub fn table(entries: &[Entry]) -> Result<DataFrame> {
         Column::new("err_v".into(), o(&|e| e.result.errors.v_rms)),
         Column::new("reached".into(), b(&|e| e.reached)),
         Column::new("chosen".into(), b(&|e| e.chosen)),
-        Column::new("status".into(), s(&|e| e.result.status.label().to_string())),
         Column::new("command".into(), s(&|e| e.command())),
     ];
     Ok(DataFrame::new(entries.len(), cols)?)
