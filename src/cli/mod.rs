@@ -86,7 +86,7 @@ impl std::fmt::Display for Quiet {
 impl std::error::Error for Quiet {}
 
 /// A progress bar on standard error (hidden when it is not a terminal).
-/// On Ctrl-C (SIGINT or SIGTERM): say what is kept and how to resume, then exit with 130.
+/// On Ctrl-C (SIGINT): say what is kept and how to resume, then exit with 130.
 /// Stopping at any moment is safe, because records are renamed into place whole; the runs
 /// in flight are lost and rerun by the same command.
 pub(crate) fn on_interrupt(store: std::path::PathBuf, command: String) {
