@@ -105,6 +105,29 @@ fn render(
         .with_context(|| format!("writing the report in {}", dir.display()))
 }
 
+/// The plan a study folder was run with (`plan.txt`: quick or full), if it says.
+fn recorded_plan(dir: &std::path::Path) -> Option<bool> {
+    match std::fs::read_to_string(dir.join("plan.txt")).ok()?.trim() {
+        "quick" => Some(true),
+        "full" => Some(false),
+        _ => None,
+    }
+}
+
+/// Whether `dirs` hold the quick plan: what they recorded, which `--quick` must not
+/// contradict; `--quick` alone where none recorded a plan.
+fn plan_of(dirs: &[PathBuf], quick_flag: bool) -> Result<bool> {
+    let seen: std::collections::BTreeSet<bool> =
+        dirs.iter().filter_map(|d| recorded_plan(d)).collect();
+    let name = |q: bool| if q { "quick" } else { "full" };
+    match seen.into_iter().collect::<Vec<_>>().as_slice() {
+        [] => Ok(quick_flag),
+        [q] if *q == quick_flag || *q => Ok(*q),
+        [q] => anyhow::bail!("the study folders hold the {} plan: drop --quick", name(*q)),
+        _ => anyhow::bail!("the study folders mix the quick and the full plan"),
+    }
+}
+
 /// Runs what the store lacks, then renders the report (unless sharded).
 pub fn convergence(a: StudyArgs) -> Result<()> {
     let dir = a.dir();
@@ -112,6 +135,14 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     if let Some(n) = a.emit_slurm {
         return super::slurm::emit(&a, &dir, n);
     }
+    anyhow::ensure!(
+        recorded_plan(&dir).is_none_or(|q| q == a.quick),
+        "{} holds a study of the other plan (see its plan.txt): use another --out",
+        dir.display()
+    );
+    let name = if a.quick { "quick\n" } else { "full\n" };
+    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
+        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))?;
     let revision = store::revision();
     let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
     let runs = shard(&all, a.shard);
@@ -165,8 +196,9 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     ))
 }
 
-/// Re-renders the report from the store alone.
-pub fn report(a: StudyArgs) -> Result<()> {
+/// Re-renders the report from the store alone (with the plan the folder recorded).
+pub fn report(mut a: StudyArgs) -> Result<()> {
+    a.quick = plan_of(&[a.dir()], a.quick)?;
     let dir = a.dir();
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
     let revision = store::revision();
@@ -190,7 +222,9 @@ pub struct MergeArgs {
 }
 
 /// Copies the records of several stores into one and renders the report there.
-pub fn merge(a: MergeArgs) -> Result<()> {
+pub fn merge(mut a: MergeArgs) -> Result<()> {
+    // The shards say which plan they ran, so `merge` without --quick renders that plan.
+    a.study.quick = plan_of(&a.dirs, a.study.quick)?;
     // Every input is checked before the output folder is claimed.
     for d in &a.dirs {
         let from = store::in_folder(d);
@@ -216,5 +250,45 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         }
     }
     Stdout.line(&format!("{n} records merged into {}", target.dir.display()))?;
+    let name = if a.study.quick { "quick\n" } else { "full\n" };
+    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
+        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))?;
     report(a.study)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `merge` and `report` take the plan the folders recorded; `--quick` may not contradict it.
+    #[test]
+    fn the_plan_comes_from_the_folders() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = |name: &str, plan: Option<&str>| {
+            let d = tmp.path().join(name);
+            std::fs::create_dir_all(&d).unwrap();
+            if let Some(p) = plan {
+                std::fs::write(d.join("plan.txt"), p).unwrap();
+            }
+            d
+        };
+        let (q1, q2, f, none) = (
+            dir("q1", Some("quick\n")),
+            dir("q2", Some("quick\n")),
+            dir("f", Some("full\n")),
+            dir("n", None),
+        );
+        assert!(
+            plan_of(&[q1.clone(), q2.clone()], false).unwrap(),
+            "quick shards merge as quick without --quick"
+        );
+        assert!(plan_of(&[q1.clone(), none.clone()], true).unwrap());
+        assert!(!plan_of(&[f.clone()], false).unwrap());
+        assert!(
+            plan_of(&[f.clone()], true).is_err(),
+            "--quick on full shards"
+        );
+        assert!(plan_of(&[q1, f], false).is_err(), "mixed plans");
+        assert!(!plan_of(&[none.clone()], false).unwrap() && plan_of(&[none], true).unwrap());
+    }
 }
