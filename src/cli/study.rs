@@ -29,7 +29,7 @@ pub struct StudyArgs {
     /// Run everything again, ignoring stored records.
     #[arg(long)]
     pub fresh: bool,
-    /// Run only shard I of N (1 ≤ I ≤ N): the planned runs whose index is I − 1 modulo N.
+    /// Run only shard I of N (1 ≤ I ≤ N): the distinct runs whose index is I − 1 modulo N.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
     /// Write Slurm batch scripts for N shards into OUT/slurm (a job array and a dependent
