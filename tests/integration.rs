@@ -181,6 +181,9 @@ refusals! {
     shard_zero_is_refused: ["convergence", "--quick", "--shard", "0/2", "--out", "o"] => "1 <= I <= N";
     shard_past_its_count_is_refused: ["convergence", "--quick", "--shard", "3/2", "--out", "o"] => "1 <= I <= N";
     merge_of_a_folder_without_a_store_is_refused: ["merge", "reference_data", "--quick", "--out", "o"] => "holds no result store";
+    jobs_zero_is_refused_before_claiming_the_output: ["stability", "--quick", "--jobs", "0", "--out", "o"] => "jobs: 0";
+    jobs_300_is_refused_before_claiming_the_output: ["convergence", "--quick", "--jobs", "300", "--out", "o"] => "jobs: 300";
+    emit_slurm_zero_is_refused_before_claiming_the_output: ["convergence", "--quick", "--emit-slurm", "0", "--out", "o"] => "emit-slurm: 0";
     vtk_every_zero_is_refused: ["run", "--scene", "stokes-mms", "--vtk", "--every", "0", "--out", "o"] => "every";
 }
 

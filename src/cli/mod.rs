@@ -105,6 +105,19 @@ pub(crate) fn on_interrupt(store: std::path::PathBuf, command: String) {
     });
 }
 
+/// The machine's cores and a study's concurrent runs (`--jobs`, default: the cores).
+pub(crate) fn cores_and_jobs(jobs: Option<usize>) -> anyhow::Result<(usize, usize)> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let jobs = jobs.unwrap_or(cores);
+    anyhow::ensure!(
+        (1..=256).contains(&jobs),
+        "invalid value for jobs: {jobs} (allowed: 1..=256)"
+    );
+    Ok((cores, jobs))
+}
+
 /// A line per finished piece of work, above the bar on a terminal, on stderr without one
 /// (indicatif draws nothing, not even `println`, when stderr is not a terminal).
 pub(crate) fn say(pb: &ProgressBar, line: String) {

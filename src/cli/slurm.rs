@@ -15,11 +15,8 @@ fn quoted(p: &Path) -> String {
     format!("'{}'", p.display().to_string().replace('\'', r"'\''"))
 }
 
+/// `n` (1..=10000, checked by the caller before it claims `dir`) shards.
 pub fn emit(a: &StudyArgs, dir: &Path, n: usize) -> Result<()> {
-    anyhow::ensure!(
-        (1..=10_000).contains(&n),
-        "invalid value for emit-slurm: {n} (allowed: 1..=10000 shards)"
-    );
     let cwd = std::env::current_dir().context("reading the working folder")?;
     let bin = std::env::current_exe().context("locating the sphbench binary")?;
     let out = cwd.join(dir);

@@ -25,18 +25,12 @@ pub struct StabilityArgs {
 }
 
 pub fn run(a: StabilityArgs) -> Result<()> {
+    // Checked before the output folder is claimed: bad input leaves nothing behind.
+    let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
     crate::output::claim_dir(&a.out, a.force)
         .with_context(|| format!("output folder {}", a.out.display()))?;
     let plan = if a.quick { &QUICK } else { &FULL };
     let all = tasks(plan);
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    let jobs = a.jobs.unwrap_or(cores);
-    anyhow::ensure!(
-        (1..=256).contains(&jobs),
-        "invalid value for jobs: {jobs} (allowed: 1..=256)"
-    );
     let pb = progress_bar("stability".into());
     pb.set_length(all.len() as u64);
     let work = |k: usize| run_task(&all[k]);

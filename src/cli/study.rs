@@ -131,6 +131,14 @@ fn plan_of(dirs: &[PathBuf], quick_flag: bool) -> Result<bool> {
 /// Runs what the store lacks, then renders the report (unless sharded).
 pub fn convergence(a: StudyArgs) -> Result<()> {
     let dir = a.dir();
+    // Checked before the output folder is claimed: bad input leaves nothing behind.
+    let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
+    if let Some(n) = a.emit_slurm {
+        anyhow::ensure!(
+            (1..=10_000).contains(&n),
+            "invalid value for emit-slurm: {n} (allowed: 1..=10000 shards)"
+        );
+    }
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
     if let Some(n) = a.emit_slurm {
         return super::slurm::emit(&a, &dir, n);
@@ -156,14 +164,6 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         distinct - reused
     ))?;
     super::on_interrupt(st.dir.clone(), a.command());
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
-    let jobs = a.jobs.unwrap_or(cores);
-    anyhow::ensure!(
-        (1..=256).contains(&jobs),
-        "invalid value for jobs: {jobs} (allowed: 1..=256)"
-    );
     let how = Execution {
         jobs,
         threads: cores,
