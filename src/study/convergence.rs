@@ -212,3 +212,51 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod concurrency {
+    use super::*;
+    use crate::study::matrix::{plan, QUICK};
+
+    /// convergence.csv of `runs` executed on `jobs` workers into a fresh store, wall times
+    /// zeroed (they are the only column that may differ).
+    fn csv_with(runs: &[&Resolved], jobs: usize, dir: &std::path::Path) -> String {
+        let store = Store::new(dir.join(format!("store-{jobs}")));
+        let how = Execution {
+            jobs,
+            threads: 2,
+            fresh: true,
+            shard: None,
+        };
+        let mut recs = execute(runs, &store, how, "test-revision", &|_, _, _| {}).unwrap();
+        recs.iter_mut().for_each(|r| r.wall_seconds = 0.0);
+        let path = dir.join(format!("convergence-{jobs}.csv"));
+        crate::table::write_csv(&crate::report::convergence_md::table(&recs).unwrap(), &path)
+            .unwrap();
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    /// The speed issue's check: two concurrent workers (one thread each) and one serial
+    /// worker (two threads) give the same CSV, although the runs end in a different order.
+    /// The runs are the quick plan's stokes-mms ones at nx = 20 (a fraction of a second
+    /// each), steady and failed ones alike.
+    #[test]
+    fn concurrent_and_serial_studies_write_the_same_csv() {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        let all = resolve(&plan(&QUICK), "test-revision").unwrap();
+        let runs: Vec<&Resolved> = all
+            .iter()
+            .filter(|r| r.planned.scene == "stokes-mms" && r.planned.nx == 20)
+            .take(8)
+            .collect();
+        assert!(runs.len() >= 4, "only {} runs picked", runs.len());
+        let tmp = tempfile::tempdir().unwrap();
+        let serial = csv_with(&runs, 1, tmp.path());
+        let concurrent = csv_with(&runs, 2, tmp.path());
+        assert_eq!(serial.lines().count(), runs.len() + 1);
+        assert_eq!(serial, concurrent);
+    }
+}
