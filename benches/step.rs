@@ -4,6 +4,9 @@
 //! neighbour pairs within the support (each fluid pair counted for both particles, plus
 //! fluid–wall pairs), the count the speed issue's 20.3 pairs per particle refer to.
 
+#[path = "support/naive.rs"]
+mod naive;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sphbench::problem;
 use sphbench::run::executor;
@@ -58,5 +61,5 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, naive::bench);
 criterion_main!(benches);

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Tracked benchmarks: runs `cargo bench --bench step` on 1 thread and on all threads,
 appends the criterion medians of this revision to reports/bench/history.csv, and prints
-each benchmark's ratio to the last committed revision in the file.
+each benchmark's ratio to the last committed revision in the file, and the ratios measured
+within this run: paper-adami against the naive fused loop (`naive/fused_gather`), and all
+threads against one.
 
     python3 scripts/bench_history.py            # run, record, compare
     python3 scripts/bench_history.py --compare  # compare the last two revisions only
@@ -60,6 +62,20 @@ def compare(rows):
                   f"{float(r['median_ns']) / base[key(r)]:.3f}")
 
 
+def ratios(new):
+    """The issue's within-run ratios: paper-adami against the naive fused loop (same bench
+    run, same thread count; the naive loop is serial), and all threads against one."""
+    t = {(r["threads"], r["group"], r["bench"], r["nx"]): float(r["pairs_per_s"] or 0) for r in new}
+    for (th, g, b, nx), rate in sorted(t.items()):
+        naive = t.get((th, "naive", "fused_gather", nx))
+        if g == "paper-adami" and naive:
+            print(f"  {th} thread(s) paper-adami/{b}/{nx}: {rate:.3g} pairs/s = {rate / naive:.2f}x "
+                  f"the naive loop ({naive:.3g}) of the same run")
+        one = t.get(("1", g, b, nx)) if th != "1" else None
+        if one and g != "naive":
+            print(f"  {g}/{b}/{nx}: {th} threads {rate / one:.2f}x one thread")
+
+
 def main():
     rows = list(csv.DictReader(open(HIST))) if HIST.exists() else []
     if "--compare" not in sys.argv:
@@ -75,6 +91,7 @@ def main():
         for r in new:
             print(f"{r['threads']} thread(s) {r['group']}/{r['bench']}/{r['nx']}: "
                   f"{float(r['median_ns']) / 1e6:.3f} ms, {r['pairs_per_s']} pairs/s")
+        ratios([{k: str(v) for k, v in r.items()} for r in new])
     compare(rows)
 
 
