@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::{progress_bar, Stdout};
-use crate::study::stability::{run_task, tasks, FULL, QUICK};
+use crate::study::stability::{run_task, tasks, Limit, Row, FULL, QUICK};
 
 #[derive(Args, Debug, Clone)]
 pub struct StabilityArgs {
@@ -34,7 +34,24 @@ pub fn run(a: StabilityArgs) -> Result<()> {
     let pb = progress_bar("stability".into());
     pb.set_length(all.len() as u64);
     let work = |k: usize| run_task(&all[k]);
-    let done = |k: usize, _: usize, _: &_| pb.set_position(k as u64);
+    // A line per finished task (a bisection or a list of points), with its last outcome.
+    let done = |k: usize, n: usize, r: &(Vec<Row>, Option<Limit>)| {
+        pb.set_position(k as u64);
+        if let Some(last) = r.0.last() {
+            let secs: f64 = r.0.iter().map(|x| x.wall_seconds).sum();
+            super::say(
+                &pb,
+                format!(
+                    "[{k}/{n}] {} {} {}: {} runs, last {} ({secs:.1} s)",
+                    last.case,
+                    last.variant,
+                    last.axis,
+                    r.0.len(),
+                    last.outcome
+                ),
+            );
+        }
+    };
     let results = crate::study::pool::run_all(all.len(), jobs, cores, &work, &done)
         .context("running the stability study")?;
     pb.finish_and_clear();

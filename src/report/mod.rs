@@ -5,6 +5,7 @@ pub mod markdown;
 pub mod race_md;
 pub mod reference_md;
 pub mod run_output;
+pub mod stability_maps;
 pub mod stability_md;
 pub mod svg;
 pub mod vtk;

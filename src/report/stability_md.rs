@@ -6,6 +6,7 @@ use std::path::Path;
 use polars::prelude::{Column, DataFrame};
 
 use super::markdown::{first_seen, table as md};
+use super::stability_maps as maps;
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::study::stability::{survives, Limit, Row, INFLECTIONS};
@@ -64,7 +65,7 @@ pub fn table(rows: &[Row]) -> Result<DataFrame> {
 
 /// The limits of one axis: variants × (case, nx), "survives up to a, fails at b (why)".
 fn limits(out: &mut String, lims: &[Limit], axis: &str) {
-    let here: Vec<&Limit> = lims.iter().filter(|l| l.axis == axis).collect();
+    let here: Vec<&Limit> = own(lims).filter(|l| l.axis == axis).collect();
     let variants = first_seen(here.iter().map(|l| l.variant.as_str()));
     let mut cells: Vec<(&str, usize)> = Vec::new();
     for l in &here {
@@ -99,8 +100,17 @@ fn limits(out: &mut String, lims: &[Limit], axis: &str) {
     md(out, &head, &body);
 }
 
+/// The limits at each variant's own h/Δx from an unperturbed start (the maps' per-h/Δx
+/// limits are drawn in their own section).
+fn own(lims: &[Limit]) -> impl Iterator<Item = &Limit> {
+    lims.iter()
+        .filter(|l| l.h_over_dx.is_none() && l.eps == 0.0)
+}
+
 /// stability_limits.csv: variant, case, nx and the largest surviving CFL and Fourier number.
 fn limits_table(lims: &[Limit]) -> Result<DataFrame> {
+    let lims: Vec<Limit> = own(lims).cloned().collect();
+    let lims = &lims[..];
     let mut keys: Vec<(&str, &str, usize)> = Vec::new();
     for l in lims {
         if !keys.contains(&(l.variant.as_str(), l.case.as_str(), l.nx)) {
@@ -215,6 +225,8 @@ fn eps_figure(dir: &Path, rows: &[Row], case: &str) -> Result<String> {
 /// Variants ranked by their stability margin: the smallest surviving CFL number over every
 /// bisected case (a limit at the top of the range counts as the top), and the same for Fo.
 fn margins(out: &mut String, lims: &[Limit]) {
+    let lims: Vec<Limit> = own(lims).cloned().collect();
+    let lims = &lims[..];
     let variants = first_seen(lims.iter().map(|l| l.variant.as_str()));
     let worst = |v: &str, axis: &str| {
         lims.iter()
@@ -366,6 +378,7 @@ pub fn write(
     let _ = writeln!(out, "## Limits in the acoustic CFL number C (Δt = C h/(c + max|v|)), bisected to ±2 % in [0.05, 2] (2 is the top of the key's range)\n");
     let _ = writeln!(out, "A run survives when no hard failure stopped it within its end time (soft failures do not count against it here; they are in stability.csv). Every row of stability.csv carries the `sphbench run` command that reproduces it; `stability_limits.csv` lists the largest surviving numbers.\n");
     let _ = writeln!(out, "Each cell: the largest C that survived and the smallest that failed (with the failure). Other step limits stay at their defaults, so where the viscous limit binds the acoustic number stops mattering (the `binding` column of stability.csv says which limit set most steps).\n");
+    let _ = writeln!(out, "**In short.** {}\n", maps::summary(rows, lims));
     limits(&mut out, lims, "cfl");
     let _ = writeln!(
         out,
@@ -373,6 +386,7 @@ pub fn write(
     );
     limits(&mut out, lims, "fourier");
     margins(&mut out, lims);
+    maps::cfl_vs_nx(&mut out, dir, lims)?;
     let _ = writeln!(
         out,
         "## Initial disorder, sound speed, h/Δx, Re and resolution\n"
@@ -400,7 +414,10 @@ pub fn write(
         outcomes(&mut out, rows, "default", case, |_| "default".into());
     }
     pairing(&mut out, dir, rows)?;
-    let _ = writeln!(out, "## Disorder growth\n\nstability.csv holds, per run, the fitted growth rate (per time unit, over the second half of the run) of ln(density spread) and of ln(max kernel-sum deviation), and the minimum pair distance (in Δx) reached.\n");
+    maps::h_cfl(&mut out, dir, rows, lims)?;
+    maps::cfl_fourier(&mut out, dir, rows)?;
+    maps::re_eps(&mut out, dir, rows)?;
+    maps::growth(&mut out, dir, rows)?;
     let _ = writeln!(
         out,
         "## How to rerun\n\n```\n{command}\n```\n\nMachine: {env}."

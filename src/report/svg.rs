@@ -204,21 +204,52 @@ fn legend_height(series: &[Series], width: u32) -> u32 {
     12 + 20 * legend_rows(series, width as i32 - 24).len() as u32
 }
 
+/// A filled rectangle of a map: its x and y extents and a value in [0, 1], coloured from
+/// dark blue (0) to yellow (1).
+#[derive(Clone, Debug)]
+pub struct Cell {
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+    pub value: f64,
+}
+
 fn chart_on(
     area: &DrawingArea<SVGBackend, Shift>,
     axes: &Axes,
+    series: &[Series],
+) -> std::result::Result<(), String> {
+    chart_with_cells(area, axes, &[], series)
+}
+
+/// A chart whose cells are drawn under its series; the ranges cover both.
+fn chart_with_cells(
+    area: &DrawingArea<SVGBackend, Shift>,
+    axes: &Axes,
+    cells: &[Cell],
     series: &[Series],
 ) -> std::result::Result<(), String> {
     let (w, h) = area.dim_in_pixel();
     let (root, strip) = area.split_vertically(h - legend_height(series, w));
     legend_on(&strip, series)?;
     let root = &root;
+    let corners = |f: fn(&Cell) -> (f64, f64)| {
+        cells.iter().flat_map(move |c| {
+            let (a, b) = f(c);
+            [a, b]
+        })
+    };
     let xr = range(
-        series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .chain(corners(|c| c.x)),
         axes.log_x,
     );
     let yr = range(
-        series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .chain(corners(|c| c.y)),
         axes.log_y,
     );
     let mut b = ChartBuilder::on(root);
@@ -233,8 +264,15 @@ fn chart_on(
                 .configure_mesh()
                 .x_desc(axes.x_label.as_str())
                 .y_desc(axes.y_label.as_str())
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .light_line_style(WHITE.mix(0.0))
                 .draw()
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(cells.iter().map(|c| {
+                    Rectangle::new([(c.x.0, c.y.0), (c.x.1, c.y.1)], ramp(c.value).filled())
+                }))
                 .map_err(|e| e.to_string())?;
             draw_series(&mut chart, series)
         }};
@@ -246,6 +284,25 @@ fn chart_on(
         }
         (true, false) => finish!(b.build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)),
         (false, true) => finish!(b.build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())),
+    }
+}
+
+/// A tick label with at most four significant digits (log axes otherwise print the full
+/// binary expansion, 0.30000000000000004).
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.1e}")
     }
 }
 
@@ -269,6 +326,13 @@ fn render(
 pub fn line_chart(path: &Path, axes: &Axes, series: &[Series]) -> Result<()> {
     render(path, (720, 440 + legend_height(series, 720)), |root| {
         chart_on(root, axes, series)
+    })
+}
+
+/// A map: coloured cells (see [`Cell`]) with line series drawn over them.
+pub fn map_chart(path: &Path, axes: &Axes, cells: &[Cell], series: &[Series]) -> Result<()> {
+    render(path, (720, 480 + legend_height(series, 720)), |root| {
+        chart_with_cells(root, axes, cells, series)
     })
 }
 
@@ -408,4 +472,20 @@ pub fn speed_map(path: &Path, title: &str, particles: &[[f64; 4]], dx: f64) -> R
         e(bar.draw(&Text::new("|u|/U", (x0, top - 24), font.clone())))?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ticks_are_short() {
+        let t = super::tick;
+        assert_eq!(t(0.30000000000000004), "0.3");
+        assert_eq!(t(0.25), "0.25");
+        assert_eq!(t(2.0), "2");
+        assert_eq!(t(1234.4), "1234");
+        assert_eq!(t(12.345), "12.35");
+        assert_eq!(t(0.0), "0");
+        assert_eq!(t(2.5e-5), "2.5e-5");
+        assert_eq!(t(-0.125), "-0.125");
+    }
 }

@@ -59,6 +59,10 @@ pub struct Row {
     pub density_growth: Option<f64>,
     pub kernel_growth: Option<f64>,
     pub min_pair: Option<f64>,
+    /// (t in time units, min pair distance, mean nearest-neighbour distance, max kernel-sum
+    /// deviation, density spread) per sample, for the disorder growth curves.
+    #[serde(skip)]
+    pub series: Vec<[f64; 5]>,
 }
 
 /// The null test: every moving wall stopped, the energy expected to stay at rest.
@@ -176,6 +180,19 @@ pub fn run_point(variant: &str, c: &StressCase, axis: &str, p: &Point) -> Result
             density_growth: growth(&s(|x| x.density_spread)),
             kernel_growth: growth(&s(|x| x.kernel_sum)),
             min_pair: r.series.iter().map(|x| x.min_pair).reduce(f64::min),
+            series: r
+                .series
+                .iter()
+                .map(|x| {
+                    [
+                        x.t / tu,
+                        x.min_pair,
+                        x.mean_nn,
+                        x.kernel_sum,
+                        x.density_spread,
+                    ]
+                })
+                .collect(),
         }
     };
     match run_case(&case, &v, &options, &mut |_| {}) {
@@ -259,6 +276,18 @@ pub struct Plan {
     /// The pairing map: every kernel over this h/Δx grid on the null test, started with a
     /// small disorder so that a pairing mode has something to grow from.
     pub pairing_h: &'static [f64],
+    /// The h/Δx × CFL maps (null test, ε = 0.05, every seed): the kernels, and the grid.
+    /// Each h/Δx also gets its CFL limit bisected (seed 1).
+    pub map_kernels: &'static [&'static str],
+    pub map_h: &'static [f64],
+    pub map_cfl: &'static [f64],
+    /// The CFL × Fourier maps on cavity-re1 and stokes-mms (variants × grid).
+    pub cf_variants: &'static [&'static str],
+    pub cf_cfl: &'static [f64],
+    pub cf_fourier: &'static [f64],
+    /// Survival over Re × ε on the cavity with the transport velocity, without it and
+    /// with δ-SPH.
+    pub re_eps_variants: &'static [&'static str],
 }
 
 /// The kernels' inflection points in h/Δx: beyond them the nearest neighbours sit inside
@@ -313,6 +342,22 @@ pub const FULL: Plan = Plan {
     re: &[1.0, 100.0, 400.0, 1000.0],
     resolutions: &[16, 24, 32],
     pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
+    map_kernels: &["cubic", "quintic", "wendland-c2", "wendland-c4", "gaussian"],
+    map_h: &[1.0, 1.3, 1.6, 2.0, 2.5],
+    map_cfl: &[0.1, 0.25, 0.5, 1.0, 2.0],
+    cf_variants: &[
+        "recommended",
+        "paper-nearest",
+        "recommended+viscosity=monaghan",
+        "recommended+kernel=cubic",
+    ],
+    cf_cfl: &[0.1, 0.25, 0.5, 1.0, 2.0],
+    cf_fourier: &[0.05, 0.1, 0.25, 0.5, 1.0, 2.0],
+    re_eps_variants: &[
+        "recommended",
+        "recommended+density=summation",
+        "recommended+density=continuity-delta",
+    ],
 };
 
 pub const QUICK: Plan = Plan {
@@ -339,17 +384,29 @@ pub const QUICK: Plan = Plan {
     re: &[1.0, 100.0],
     resolutions: &[12, 16, 24],
     pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
+    map_kernels: &["cubic", "wendland-c2"],
+    map_h: &[1.0, 1.5, 2.0, 2.5],
+    map_cfl: &[0.25, 0.5, 1.0, 2.0],
+    cf_variants: &["recommended", "recommended+viscosity=monaghan"],
+    cf_cfl: &[0.25, 0.5, 1.0, 2.0],
+    cf_fourier: &[0.1, 0.25, 0.5, 1.0, 2.0],
+    re_eps_variants: &[
+        "recommended",
+        "recommended+density=summation",
+        "recommended+density=continuity-delta",
+    ],
 };
 
 /// One unit of work: a bisection or a list of points, run in order on one worker.
 pub enum Task {
+    /// Bisects `axis` (cfl or fourier) from `base`, which holds the other axis values.
     Bisect {
         variant: &'static str,
         case: StressCase,
         axis: &'static str,
         lo: f64,
         hi: f64,
-        nx: usize,
+        base: Point,
     },
     Points {
         variant: &'static str,
@@ -375,21 +432,15 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
                     std::slice::from_ref(&plan.nx)
                 };
                 for &nx in nxs {
-                    out.push(Task::Bisect {
-                        variant,
-                        case: *c,
-                        axis: "cfl",
-                        lo: 0.05,
-                        hi: 2.0,
-                        nx,
-                    });
+                    let base = Point { nx, ..base };
+                    out.push(bisect_cfl(variant, *c, base));
                     out.push(Task::Bisect {
                         variant,
                         case: *c,
                         axis: "fourier",
                         lo: 0.01,
                         hi: 2.0,
-                        nx,
+                        base,
                     });
                 }
             } else {
@@ -475,13 +526,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
     }
     let null = plan.cases.iter().find(|c| c.name == "null-box").copied();
     for (kernel, _) in INFLECTIONS.iter().filter(|_| null.is_some()) {
-        let variant: &'static str = match *kernel {
-            "cubic" => "recommended+kernel=cubic",
-            "quintic" => "recommended+kernel=quintic",
-            "gaussian" => "recommended+kernel=gaussian",
-            "wendland-c2" => "recommended+kernel=wendland-c2",
-            _ => "recommended+kernel=wendland-c4",
-        };
+        let variant = kernel_variant(kernel);
         let pts = plan
             .pairing_h
             .iter()
@@ -501,6 +546,127 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             });
         }
     }
+    out.extend(map_tasks(plan));
+    out
+}
+
+/// `recommended` with each kernel, for the per-kernel maps.
+const KERNEL_VARIANTS: &[(&str, &str)] = &[
+    ("cubic", "recommended+kernel=cubic"),
+    ("quintic", "recommended+kernel=quintic"),
+    ("gaussian", "recommended+kernel=gaussian"),
+    ("wendland-c2", "recommended+kernel=wendland-c2"),
+    ("wendland-c4", "recommended+kernel=wendland-c4"),
+];
+
+/// The variant of `kernel` in [`KERNEL_VARIANTS`] (the plans name only those kernels; an
+/// unknown one falls back to its own override spelled out, which then fails to load with a
+/// clear error rather than running a different kernel).
+pub fn kernel_variant(kernel: &str) -> &'static str {
+    KERNEL_VARIANTS
+        .iter()
+        .find(|(k, _)| *k == kernel)
+        .map(|(_, v)| *v)
+        .unwrap_or("recommended+kernel=unknown")
+}
+
+/// The CFL bisection from `base` over [0.05, 2].
+fn bisect_cfl(variant: &'static str, case: StressCase, base: Point) -> Task {
+    Task::Bisect {
+        variant,
+        case,
+        axis: "cfl",
+        lo: 0.05,
+        hi: 2.0,
+        base,
+    }
+}
+
+/// The map tasks: h/Δx × CFL per kernel on the null test (every seed, and a bisected limit
+/// per h/Δx), CFL × Fourier on cavity-re1 and stokes-mms, Re × ε on the cavity.
+fn map_tasks(plan: &Plan) -> Vec<Task> {
+    let find = |n: &str| plan.cases.iter().find(|c| c.name == n).copied();
+    let mut out = Vec::new();
+    let base = Point {
+        nx: plan.nx,
+        ..Default::default()
+    };
+    if let Some(null) = find("null-box") {
+        for k in plan.map_kernels {
+            let variant = kernel_variant(k);
+            for &h in plan.map_h {
+                let at_h = Point {
+                    h_over_dx: Some(h),
+                    eps: 0.05,
+                    ..base
+                };
+                let points = plan
+                    .map_cfl
+                    .iter()
+                    .flat_map(|&c| {
+                        plan.seeds.iter().map(move |&seed| Point {
+                            cfl: Some(c),
+                            seed,
+                            ..at_h
+                        })
+                    })
+                    .collect();
+                out.push(Task::Points {
+                    variant,
+                    case: null,
+                    axis: "h-cfl",
+                    points,
+                });
+                out.push(bisect_cfl(variant, null, Point { seed: 1, ..at_h }));
+            }
+        }
+    }
+    for c in ["cavity-re1", "stokes-mms"].into_iter().filter_map(find) {
+        for &variant in plan.cf_variants {
+            let points = plan
+                .cf_cfl
+                .iter()
+                .flat_map(|&cfl| {
+                    plan.cf_fourier.iter().map(move |&fo| Point {
+                        cfl: Some(cfl),
+                        fourier: Some(fo),
+                        ..base
+                    })
+                })
+                .collect();
+            out.push(Task::Points {
+                variant,
+                case: c,
+                axis: "cfl-fourier",
+                points,
+            });
+        }
+    }
+    if let Some(cav) = find("cavity-re100") {
+        for &variant in plan.re_eps_variants {
+            let points = plan
+                .re
+                .iter()
+                .flat_map(|&re| {
+                    plan.eps.iter().flat_map(move |&eps| {
+                        let seeds: &[u64] = if eps == 0.0 { &[0] } else { plan.seeds };
+                        seeds.iter().map(move |&seed| Point {
+                            re: Some(re),
+                            eps,
+                            seed,
+                            ..base
+                        })
+                    })
+                })
+                .collect();
+            out.push(Task::Points {
+                variant,
+                case: cav,
+                axis: "re-eps",
+                points,
+            });
+        }
+    }
     out
 }
 
@@ -511,6 +677,10 @@ pub struct Limit {
     pub case: String,
     pub axis: String,
     pub nx: usize,
+    /// Set for the per-h/Δx limits of the maps (None: the variant's own h/Δx), and the
+    /// initial disorder the bisection started from.
+    pub h_over_dx: Option<f64>,
+    pub eps: f64,
     pub survived: Option<f64>,
     pub failed: Option<f64>,
     /// The outcome at the failing end.
@@ -538,20 +708,17 @@ pub fn run_task(t: &Task) -> Result<(Vec<Row>, Option<Limit>)> {
             axis,
             lo,
             hi,
-            nx,
+            base,
         } => {
-            let nx = *nx;
             let mut run = |x: f64| {
                 let p = match *axis {
                     "cfl" => Point {
                         cfl: Some(x),
-                        nx,
-                        ..Default::default()
+                        ..*base
                     },
                     _ => Point {
                         fourier: Some(x),
-                        nx,
-                        ..Default::default()
+                        ..*base
                     },
                 };
                 run_point(variant, case, axis, &p)
@@ -567,7 +734,9 @@ pub fn run_task(t: &Task) -> Result<(Vec<Row>, Option<Limit>)> {
                 variant: variant.to_string(),
                 case: case.name.into(),
                 axis: axis.to_string(),
-                nx,
+                nx: base.nx,
+                h_over_dx: base.h_over_dx,
+                eps: base.eps,
                 survived: a,
                 failed: b,
                 failure,
@@ -604,6 +773,7 @@ mod tests {
                 density_growth: None,
                 kernel_growth: None,
                 min_pair: None,
+                series: Vec::new(),
             })
         }
     }
