@@ -19,6 +19,20 @@ pub struct StressCase {
     pub t_end: f64,
     /// The lid stopped and the energy expected to stay at rest.
     pub at_rest: bool,
+    /// The shorter horizon of the bisections, maps and sweeps (a step size past its limit
+    /// blows up within a few acoustic times); the unperturbed runs and the pairing map run
+    /// to `t_end`.
+    pub t_probe: f64,
+}
+
+impl StressCase {
+    /// The case cut to its probe horizon.
+    pub fn probe(self) -> Self {
+        Self {
+            t_end: self.t_probe,
+            ..self
+        }
+    }
 }
 
 /// The axis values of one run.
@@ -279,6 +293,8 @@ pub struct Plan {
     /// The h/Δx × CFL maps (null test, ε = 0.05, every seed): the kernels, and the grid.
     /// Each h/Δx also gets its CFL limit bisected (seed 1).
     pub map_kernels: &'static [&'static str],
+    /// Resolution of the maps and the pairing runs.
+    pub map_nx: usize,
     pub map_h: &'static [f64],
     pub map_cfl: &'static [f64],
     /// The CFL × Fourier maps on cavity-re1 and stokes-mms (variants × grid).
@@ -301,12 +317,18 @@ pub const INFLECTIONS: &[(&str, f64)] = &[
     ("wendland-c4", 2.12),
 ];
 
-const fn case(name: &'static str, problem: &'static str, t_end: f64, at_rest: bool) -> StressCase {
+const fn case(
+    name: &'static str,
+    problem: &'static str,
+    (t_end, t_probe): (f64, f64),
+    at_rest: bool,
+) -> StressCase {
     StressCase {
         name,
         problem,
         t_end,
         at_rest,
+        t_probe,
     }
 }
 
@@ -319,12 +341,12 @@ pub const FULL: Plan = Plan {
         "recommended+density=continuity-delta",
     ],
     cases: &[
-        case("null-box", "cavity-re100", 50.0, true),
-        case("cavity-re100", "cavity-re100", 50.0, false),
-        case("cavity-re1", "cavity-re1", 2.0, false),
-        case("stokes-mms", "stokes-mms", 0.3, false),
-        case("taylor-green", "taylor-green", 2.0, false),
-        case("poiseuille", "poiseuille", 1.0, false),
+        case("null-box", "cavity-re100", (50.0, 10.0), true),
+        case("cavity-re100", "cavity-re100", (50.0, 10.0), false),
+        case("cavity-re1", "cavity-re1", (2.0, 0.5), false),
+        case("stokes-mms", "stokes-mms", (0.3, 0.3), false),
+        case("taylor-green", "taylor-green", (2.0, 1.0), false),
+        case("poiseuille", "poiseuille", (1.0, 1.0), false),
     ],
     bisected: &[
         "null-box",
@@ -332,17 +354,17 @@ pub const FULL: Plan = Plan {
         "cavity-re1",
         "stokes-mms",
         "taylor-green",
-        "poiseuille",
     ],
     nx: 24,
     eps: &[0.0, 0.05, 0.1, 0.2, 0.3],
-    seeds: &[1, 2, 3],
+    seeds: &[1, 2],
     c_over_u: &[5.0, 10.0, 20.0, 40.0],
     h_over_dx: &[1.0, 1.3, 1.6, 2.0, 2.5],
     re: &[1.0, 100.0, 400.0, 1000.0],
     resolutions: &[16, 24, 32],
     pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
     map_kernels: &["cubic", "quintic", "wendland-c2", "wendland-c4", "gaussian"],
+    map_nx: 16,
     map_h: &[1.0, 1.3, 1.6, 2.0, 2.5],
     map_cfl: &[0.1, 0.25, 0.5, 1.0, 2.0],
     cf_variants: &[
@@ -368,12 +390,12 @@ pub const QUICK: Plan = Plan {
         "recommended+kernel=cubic",
     ],
     cases: &[
-        case("null-box", "cavity-re100", 3.0, true),
-        case("cavity-re100", "cavity-re100", 3.0, false),
-        case("cavity-re1", "cavity-re1", 0.5, false),
-        case("stokes-mms", "stokes-mms", 0.2, false),
-        case("taylor-green", "taylor-green", 1.0, false),
-        case("poiseuille", "poiseuille", 0.3, false),
+        case("null-box", "cavity-re100", (3.0, 3.0), true),
+        case("cavity-re100", "cavity-re100", (3.0, 3.0), false),
+        case("cavity-re1", "cavity-re1", (0.5, 0.5), false),
+        case("stokes-mms", "stokes-mms", (0.2, 0.2), false),
+        case("taylor-green", "taylor-green", (1.0, 1.0), false),
+        case("poiseuille", "poiseuille", (0.3, 0.3), false),
     ],
     bisected: &["null-box", "cavity-re100", "cavity-re1", "stokes-mms"],
     nx: 16,
@@ -385,6 +407,7 @@ pub const QUICK: Plan = Plan {
     resolutions: &[12, 16, 24],
     pairing_h: &[1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5],
     map_kernels: &["cubic", "wendland-c2"],
+    map_nx: 16,
     map_h: &[1.0, 1.5, 2.0, 2.5],
     map_cfl: &[0.25, 0.5, 1.0, 2.0],
     cf_variants: &["recommended", "recommended+viscosity=monaghan"],
@@ -433,10 +456,10 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
                 };
                 for &nx in nxs {
                     let base = Point { nx, ..base };
-                    out.push(bisect_cfl(variant, *c, base));
+                    out.push(bisect_cfl(variant, c.probe(), base));
                     out.push(Task::Bisect {
                         variant,
-                        case: *c,
+                        case: c.probe(),
                         axis: "fourier",
                         lo: 0.01,
                         hi: 2.0,
@@ -459,13 +482,22 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             continue;
         };
         for c in [cav, null, tg] {
-            let pts = plan.eps.iter().flat_map(|&eps| {
-                let seeds: &[u64] = if eps == 0.0 { &[0] } else { plan.seeds };
-                seeds.iter().map(move |&seed| Point { eps, seed, ..base })
-            });
+            // The unperturbed start runs long (its samples are the growth curves); the
+            // perturbed ones to the probe horizon.
             out.push(Task::Points {
                 variant,
                 case: c,
+                axis: "eps",
+                points: vec![base],
+            });
+            let pts = plan.eps.iter().filter(|&&e| e > 0.0).flat_map(|&eps| {
+                plan.seeds
+                    .iter()
+                    .map(move |&seed| Point { eps, seed, ..base })
+            });
+            out.push(Task::Points {
+                variant,
+                case: c.probe(),
                 axis: "eps",
                 points: pts.collect(),
             });
@@ -480,7 +512,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             .collect();
         out.push(Task::Points {
             variant,
-            case: cav,
+            case: cav.probe(),
             axis: "c_over_u",
             points: pts,
         });
@@ -494,7 +526,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             .collect();
         out.push(Task::Points {
             variant,
-            case: null,
+            case: null.probe(),
             axis: "h_over_dx",
             points: pts,
         });
@@ -508,7 +540,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             .collect();
         out.push(Task::Points {
             variant,
-            case: cav,
+            case: cav.probe(),
             axis: "re",
             points: pts,
         });
@@ -519,7 +551,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
             .collect();
         out.push(Task::Points {
             variant,
-            case: cav,
+            case: cav.probe(),
             axis: "nx",
             points: pts,
         });
@@ -534,6 +566,7 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
                 h_over_dx: Some(h),
                 eps: 0.05,
                 seed: 1,
+                nx: plan.map_nx,
                 ..base
             })
             .collect();
@@ -582,16 +615,16 @@ fn bisect_cfl(variant: &'static str, case: StressCase, base: Point) -> Task {
     }
 }
 
-/// The map tasks: h/Δx × CFL per kernel on the null test (every seed, and a bisected limit
+/// The map tasks, at the probe horizon and `map_nx`: h/Δx × CFL per kernel on the null test (every seed, and a bisected limit
 /// per h/Δx), CFL × Fourier on cavity-re1 and stokes-mms, Re × ε on the cavity.
 fn map_tasks(plan: &Plan) -> Vec<Task> {
     let find = |n: &str| plan.cases.iter().find(|c| c.name == n).copied();
     let mut out = Vec::new();
     let base = Point {
-        nx: plan.nx,
+        nx: plan.map_nx,
         ..Default::default()
     };
-    if let Some(null) = find("null-box") {
+    if let Some(null) = find("null-box").map(StressCase::probe) {
         for k in plan.map_kernels {
             let variant = kernel_variant(k);
             for &h in plan.map_h {
@@ -621,7 +654,11 @@ fn map_tasks(plan: &Plan) -> Vec<Task> {
             }
         }
     }
-    for c in ["cavity-re1", "stokes-mms"].into_iter().filter_map(find) {
+    for c in ["cavity-re1", "stokes-mms"]
+        .into_iter()
+        .filter_map(find)
+        .map(StressCase::probe)
+    {
         for &variant in plan.cf_variants {
             let points = plan
                 .cf_cfl
@@ -642,7 +679,7 @@ fn map_tasks(plan: &Plan) -> Vec<Task> {
             });
         }
     }
-    if let Some(cav) = find("cavity-re100") {
+    if let Some(cav) = find("cavity-re100").map(StressCase::probe) {
         for &variant in plan.re_eps_variants {
             let points = plan
                 .re
