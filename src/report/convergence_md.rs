@@ -488,12 +488,14 @@ fn departures(out: &mut String, rows: &[Record]) {
     md(out, &head, &body);
 }
 
-/// Temporal order per integrator from the Δt-halving runs: p = log2((E₁ − E₂)/(E₂ − E₃)).
-fn temporal(out: &mut String, rows: &[Record]) {
-    let t: Vec<&Record> = rows.iter().filter(|r| r.family == "temporal").collect();
+/// Temporal order per integrator from the Δt-halving runs of one family:
+/// p = log2((E₁ − E₂)/(E₂ − E₃)).
+fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consistent: bool) {
+    let t: Vec<&Record> = rows.iter().filter(|r| r.family == family).collect();
     if t.is_empty() {
         return;
     }
+    let _ = writeln!(out, "### {scheme}\n");
     let mut integ: Vec<&str> = t.iter().map(|r| r.integrator.as_str()).collect();
     integ.dedup();
     let head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"].map(String::from);
@@ -532,36 +534,53 @@ fn temporal(out: &mut String, rows: &[Record]) {
         };
         body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
     }
-    let _ = writeln!(out, "taylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls.\n");
     md(out, &head, &body);
     let falls = t.iter().all(|r| r.l2.is_some());
-    let grows: Vec<&str> = integ_growing(&t);
-    let _ = writeln!(
-        out,
-        "{}\n",
-        if !falls {
-            "Some runs did not complete; see the table.".to_string()
-        } else if grows.is_empty() {
-            "Every integrator's error falls as Δt is halved.".to_string()
-        } else {
-            format!("The L2 error grows as Δt is halved for {}: the error at this resolution is set by something that accumulates per step or per unit time (particle disorder at the stagnation points), not by the time-integration error, so these numbers are not a temporal order.", grows.join(", "))
-        }
-    );
+    let (orders, not): (Vec<_>, Vec<_>) = converging(&t).into_iter().partition(|x| x.1.is_some());
+    let mut say = Vec::new();
+    if !falls {
+        say.push("Some runs did not complete; see the table.".to_string());
+    }
+    if !consistent {
+        say.push(
+            "These are not temporal orders: the scheme itself changes with Δt (above).".into(),
+        );
+    } else if !orders.is_empty() {
+        let list: Vec<String> = orders
+            .iter()
+            .map(|(i, p)| format!("{i} {:.2}", p.unwrap_or(f64::NAN)))
+            .collect();
+        say.push(format!("The differences shrink geometrically for {}: these are temporal orders (the spatial error, which sets most of the L2 itself, cancels in the differences).", list.join(", ")));
+    }
+    if consistent && !not.is_empty() {
+        let list: Vec<&str> = not.iter().map(|x| x.0).collect();
+        say.push(format!("For {} the differences do not shrink by at least 1.4× per halving (or change sign): the error is set by something that accumulates per step or per unit time, not by the time-integration error, so those numbers are not a temporal order.", list.join(", ")));
+    }
+    let _ = writeln!(out, "{}\n", say.join(" "));
 }
 
-/// Integrators whose L2 error grows from Δt to Δt/4.
-fn integ_growing<'a>(t: &[&'a Record]) -> Vec<&'a str> {
-    let mut out: Vec<&str> = Vec::new();
+/// Per integrator: the observed order where the successive differences E₁ − E₂, E₂ − E₃ have
+/// one sign and shrink by at least 1.4× (an order above 0.5), else None.
+fn converging<'a>(t: &[&'a Record]) -> Vec<(&'a str, Option<f64>)> {
+    let mut out: Vec<(&str, Option<f64>)> = Vec::new();
     for r in t {
+        if out.iter().any(|x| x.0 == r.integrator) {
+            continue;
+        }
         let mut e: Vec<(f64, f64)> = t
             .iter()
             .filter(|x| x.integrator == r.integrator)
             .filter_map(|x| Some((x.dt?, x.l2?)))
             .collect();
         e.sort_by(|a, b| b.0.total_cmp(&a.0));
-        if e.len() == 3 && e[2].1 > e[0].1 && !out.contains(&r.integrator.as_str()) {
-            out.push(&r.integrator);
-        }
+        let order = match e.as_slice() {
+            [a, b, c] => {
+                let (d1, d2) = (a.1 - b.1, b.1 - c.1);
+                (d1 * d2 > 0.0 && (d1 / d2).abs() >= 1.4).then(|| (d1 / d2).abs().log2())
+            }
+            _ => None,
+        };
+        out.push((&r.integrator, order));
     }
     out
 }
@@ -747,8 +766,21 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     }
     let _ = writeln!(out, "## The smallest departure from the paper\n");
     departures(&mut out, rows);
-    let _ = writeln!(out, "## Temporal order\n");
-    temporal(&mut out, rows);
+    let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
+    temporal(
+        &mut out,
+        rows,
+        "temporal",
+        "`recommended` (with the transport velocity)",
+        false,
+    );
+    temporal(
+        &mut out,
+        rows,
+        "temporal-no-tvf",
+        "`recommended+density=summation` (without the transport velocity)",
+        true,
+    );
     let _ = writeln!(out, "## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())
@@ -785,5 +817,41 @@ mod tests {
             with("d", "degenerate", 0.0),
         ];
         assert_eq!(ranks(&rows), vec![Some(2), None, Some(1), Some(2), None]);
+    }
+
+    /// The order is read only from differences of one sign that shrink: second order from
+    /// errors whose differences quarter, none from a plateau, none from a sign change.
+    #[test]
+    fn temporal_orders_need_shrinking_differences() {
+        let base: Record = serde_json::from_str(&serde_json::json!({
+            "key": "k", "revision": "r", "scene": "taylor-green", "spec": "s", "variant": "v", "nx": 16,
+            "base": "b", "family": "temporal", "member": "m", "kernel": "quintic", "density": "d", "viscosity": "v",
+            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": 1.0, "t_end": 0.2,
+            "status": "completed", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
+            "simulated_time": 0.2, "field_rms": null, "u_rms": null, "v_rms": null, "u_rms_ghia": null,
+            "v_rms_ghia": null, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": 0.1,
+            "linf": null, "decay_rate_error": null
+        }).to_string()).unwrap();
+        let run = |integ: &str, dt: f64, l2: f64| Record {
+            integrator: integ.into(),
+            dt: Some(dt),
+            l2: Some(l2),
+            ..base.clone()
+        };
+        let rows = vec![
+            run("second", 1.0, 0.5 + 0.16),
+            run("second", 0.5, 0.5 + 0.04),
+            run("second", 0.25, 0.5 + 0.01),
+            run("plateau", 1.0, 0.30),
+            run("plateau", 0.5, 0.35),
+            run("plateau", 0.25, 0.40),
+            run("sign", 1.0, 0.30),
+            run("sign", 0.5, 0.20),
+            run("sign", 0.25, 0.25),
+        ];
+        let refs: Vec<&Record> = rows.iter().collect();
+        let got = converging(&refs);
+        assert!((got[0].1.unwrap() - 2.0).abs() < 1e-9, "{got:?}");
+        assert_eq!((got[1].1, got[2].1), (None, None));
     }
 }

@@ -180,23 +180,28 @@ pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
 
 /// The temporal-order runs: taylor-green at `nx` to t = 0.2 L/U with a fixed Δt₀, Δt₀/2,
 /// Δt₀/4, where Δt₀ = 0.2 h/(c + U) at h = Δx, c = 10U: inside every integrator's acoustic
-/// limit (0.25 h/(c + U) is the adaptive rule's).
+/// limit (0.25 h/(c + U) is the adaptive rule's). Once with `recommended` (family
+/// `temporal`) and once without its transport velocity (`temporal-no-tvf`): the transport
+/// velocity moves particles with ṽ = v + ½Δt â, a correction that itself shrinks with Δt, so
+/// with it the halving changes the scheme as well as its time error.
 pub fn temporal(nx: usize) -> Vec<Planned> {
     let dt0 = 0.2 / (nx as f64 * 11.0);
     let mut out = Vec::new();
-    for integ in registry::names(Family::Integrator) {
-        for k in 0..3 {
-            let mut p = planned(
-                "taylor-green",
-                format!("recommended+integrator={integ}"),
-                nx,
-                "recommended",
-                "temporal",
-                &format!("{integ}@dt/{}", 1u32 << k),
-            );
-            p.dt = Some(dt0 / f64::from(1u32 << k));
-            p.t_end = Some(0.2);
-            out.push(p);
+    for (family, extra) in [("temporal", ""), ("temporal-no-tvf", "+density=summation")] {
+        for integ in registry::names(Family::Integrator) {
+            for k in 0..3 {
+                let mut p = planned(
+                    "taylor-green",
+                    format!("recommended{extra}+integrator={integ}"),
+                    nx,
+                    "recommended",
+                    family,
+                    &format!("{integ}@dt/{}", 1u32 << k),
+                );
+                p.dt = Some(dt0 / f64::from(1u32 << k));
+                p.t_end = Some(0.2);
+                out.push(p);
+            }
         }
     }
     out
