@@ -20,15 +20,21 @@ HIST = ROOT / "reports/bench/history.csv"
 COLS = ["revision", "date", "threads", "group", "bench", "nx", "median_ns", "pairs", "pairs_per_s"]
 
 
-def measure(threads):
-    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
-    start = time.time()
-    subprocess.run(["cargo", "bench", "--bench", "step"], cwd=ROOT, env=env, check=True,
-                   stdout=subprocess.DEVNULL)
+def revision():
+    """HEAD, read once before any bench runs (a commit made meanwhile must not split one
+    measurement into two revisions), with +dirty when src or benches differ from it."""
     rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                          text=True, check=True).stdout.strip()
     dirty = subprocess.run(["git", "status", "--porcelain", "src", "benches"], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
+    return rev + ("+dirty" if dirty else "")
+
+
+def measure(threads, rev):
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    start = time.time()
+    subprocess.run(["cargo", "bench", "--bench", "step"], cwd=ROOT, env=env, check=True,
+                   stdout=subprocess.DEVNULL)
     date = subprocess.run(["date", "-u", "+%Y-%m-%dT%H:%M"], capture_output=True, text=True).stdout.strip()
     rows = []
     for est in sorted((ROOT / "target/criterion").glob("*/*/*/new/estimates.json")):
@@ -38,7 +44,7 @@ def measure(threads):
         median = json.load(open(est))["median"]["point_estimate"]
         pairs = (bench_json.get("throughput") or {}).get("Elements", 0)
         group, bench, nx = est.parts[-5], est.parts[-4], est.parts[-3]
-        rows.append(dict(revision=rev + ("+dirty" if dirty else ""), date=date, threads=threads,
+        rows.append(dict(revision=rev, date=date, threads=threads,
                          group=group, bench=bench, nx=nx, median_ns=f"{median:.0f}", pairs=pairs,
                          pairs_per_s=f"{pairs / median * 1e9:.4g}" if pairs else ""))
     return rows
@@ -79,7 +85,8 @@ def ratios(new):
 def main():
     rows = list(csv.DictReader(open(HIST))) if HIST.exists() else []
     if "--compare" not in sys.argv:
-        new = measure(1) + measure(os.cpu_count() or 1)
+        rev = revision()
+        new = measure(1, rev) + measure(os.cpu_count() or 1, rev)
         rows += [{k: str(v) for k, v in r.items()} for r in new]
         HIST.parent.mkdir(parents=True, exist_ok=True)
         tmp = HIST.with_suffix(".tmp")
