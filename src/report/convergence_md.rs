@@ -695,13 +695,12 @@ fn work_precision(
     all.extend(series);
     let series = all;
     let name = format!("work_precision_{scene}_{base}.svg");
-    let mut axes = Axes::linear(
+    let axes = Axes::linear(
         format!("{scene}: wall time vs error, variants of {base}"),
         "wall time (s)",
         "error (units of U)",
-    );
-    axes.log_x = true;
-    axes.log_y = true;
+    )
+    .logs(true, true);
     svg::line_chart(&dir.join(&name), &axes, &series)?;
     Ok(Some(name))
 }

@@ -122,13 +122,12 @@ pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
         vec![(lo, 1.0), (hi, 1.0)],
         Style::Dashed,
     ));
-    let mut axes = Axes::linear(
+    let axes = Axes::linear(
         "cavity-re100: wall time against the worse of u and v error over the target",
         "wall time (s)",
         "max(err_u / target_u, err_v / target_v)",
-    );
-    axes.log_x = true;
-    axes.log_y = true;
+    )
+    .logs(true, true);
     svg::line_chart(&dir.join("race.svg"), &axes, &series)?;
     std::fs::write(dir.join("race.md"), markdown(entries, ctx))?;
     Ok(())

@@ -34,6 +34,11 @@ fn extents(values: &[f64], log: bool) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The rows that satisfy `keep`.
+fn pick<'a>(rows: &[&'a Row], keep: impl Fn(&Row) -> bool) -> Vec<&'a Row> {
+    rows.iter().filter(|r| keep(r)).copied().collect()
+}
+
 /// Sorted distinct values of `f` over `rows`.
 fn axis_values(rows: &[&Row], f: impl Fn(&Row) -> Option<f64>) -> Vec<f64> {
     let mut v: Vec<f64> = first_seen(rows.iter().filter_map(|r| f(r)));
@@ -125,31 +130,20 @@ pub fn h_cfl(out: &mut String, dir: &Path, rows: &[Row], lims: &[Limit]) -> Resu
             ),
         ];
         let name = format!("stability_map_h_cfl_{kernel}.svg");
-        let mut axes = Axes::linear(
+        let axes = Axes::linear(
             format!("{kernel}: share of seeds surviving"),
             "h/Δx",
             "CFL number C",
-        );
-        axes.log_y = true;
+        )
+        .logs(false, true);
         svg::map_chart(&dir.join(&name), &axes, &cells, &series)?;
         let _ = writeln!(out, "![{kernel}]({name})\n");
         let cell = |h: f64| {
-            let at: Vec<&Row> = of
-                .iter()
-                .filter(|r| r.point.h_over_dx == Some(h))
-                .copied()
-                .collect();
+            let at = pick(&of, |r| r.point.h_over_dx == Some(h));
             let all_ok = axis_values(&at, |r| r.point.cfl)
                 .into_iter()
-                .filter(|&c| {
-                    surviving(
-                        &at.iter()
-                            .filter(|r| r.point.cfl == Some(c))
-                            .copied()
-                            .collect::<Vec<_>>(),
-                    ) == 1.0
-                })
-                .fold(None, |m: Option<f64>, c| Some(m.map_or(c, |m| m.max(c))));
+                .filter(|&c| surviving(&pick(&at, |r| r.point.cfl == Some(c))) == 1.0)
+                .reduce(f64::max);
             let lim = limit
                 .iter()
                 .find(|p| p.0 == h)
@@ -199,12 +193,12 @@ pub fn cfl_fourier(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
                 surviving,
             );
             let name = format!("stability_map_cfl_fourier_{case}_{}.svg", slug(v));
-            let mut axes = Axes::linear(
+            let axes = Axes::linear(
                 format!("{case}, {v}: survived"),
                 "Fourier number Fo",
                 "CFL number C",
-            );
-            (axes.log_x, axes.log_y) = (true, true);
+            )
+            .logs(true, true);
             svg::map_chart(&dir.join(&name), &axes, &cells, &[])?;
             let _ = writeln!(out, "![{case} {v}]({name})\n");
             let failed: Vec<String> = of
@@ -275,12 +269,12 @@ pub fn re_eps(out: &mut String, dir: &Path, rows: &[Row]) -> Result<()> {
             surviving,
         );
         let name = format!("stability_map_re_eps_{}.svg", slug(v));
-        let mut axes = Axes::linear(
+        let axes = Axes::linear(
             format!("{v}: share of seeds surviving"),
             "initial disorder ε (Δx)",
             "Re",
-        );
-        axes.log_y = true;
+        )
+        .logs(false, true);
         svg::map_chart(&dir.join(&name), &axes, &cells, &[])?;
         let _ = writeln!(out, "![{v}]({name})\n");
         for re in axis_values(&of, |r| r.point.re) {

@@ -55,6 +55,15 @@ impl Axes {
             log_y: false,
         }
     }
+
+    /// The same axes with a log scale on x and/or y.
+    pub fn logs(self, log_x: bool, log_y: bool) -> Self {
+        Self {
+            log_x,
+            log_y,
+            ..self
+        }
+    }
 }
 
 /// Black, then Tableau's 10 colours and their light companions (tab20), so a figure of up to
