@@ -719,7 +719,9 @@ fn every_soft_failure_type_is_recorded() {
 /// - 5a861fa (problems refactor): bit-identical to f0b4ef3;
 /// - af02761 (Verlet-list pair loop): summation order changed, values moved in the last digits;
 /// - the step rule from the state (c + max|v|, per-operator Fourier number), MLS probes,
-///   the 0.3 density bound and the rolling steady window: every value moved.
+///   the 0.3 density bound and the rolling steady window: every value moved;
+/// - the Re ≤ 10 cavity windows of 0.5 L²/ν: cavity-re1 `recommended` now steady at 1.5
+///   L²/ν (was not-steady at the 2 L²/ν cap), the other rows unchanged.
 #[test]
 fn paper_cases_are_pinned() {
     let pins: &[(&str, &str, u64, &str, [Option<f64>; 3])] = PINS;
@@ -763,9 +765,9 @@ const PINS: &[Pin] = &[
     (
         "cavity-re1",
         "recommended",
-        7313,
-        "not-steady",
-        [None, Some(0.012235553244907306), Some(0.008213503309392103)],
+        5477,
+        "steady",
+        [None, Some(0.007844808391896092), Some(0.006669000046446445)],
     ),
     ("cavity-re100", "paper", 5, "failed", [None, None, None]),
     (

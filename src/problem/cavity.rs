@@ -39,18 +39,28 @@ impl Cavity {
 
 /// When the flow is steady: the window means of the probe velocities change by less than
 /// `STEADY_TOL` U (RMS over the scored points) from one window to the next. Stokes-like
-/// flows (Re ≤ 10) settle on L²/ν, with windows of 0.1 L²/ν (many acoustic periods, and
-/// long enough to average the particle-disorder noise near the lid corners); convective ones over tens of
+/// flows (Re ≤ 10) settle on L²/ν, with windows of 0.5 L²/ν; convective ones over tens of
 /// L/U, with windows of 2 L/U and a cap growing with Re. Returns the rule and the lid ramp.
+///
+/// Why 0.5 L²/ν at Re ≤ 10: the rule compares the change of the window means with their
+/// batch-means noise, which is honest only if a batch outlasts the particle-disorder
+/// correlation time. At Re = 1 the particles move about 0.1 L per 0.1 L²/ν, so with windows
+/// of 0.1 L²/ν the eight batches were correlated: the window means of recommended at
+/// nx = 20-40 changed by 2× the noise they claimed while the kinetic energy had been flat
+/// (±2 %) since 0.2 L²/ν, and 79 of the 97 distinct runs that did not fail reached the cap
+/// (convergence.csv at src-6455d9b72264a5da).
 fn steady_rule(re: f64, length: f64, lid: f64, nu: f64) -> (SteadyRule, f64) {
     if re <= 10.0 {
         let td = length * length / nu;
         let rule = SteadyRule {
-            window: 0.1 * td,
-            // The slowest Stokes mode of the box decays as e^{-~50 t ν/L²}: 1e-4 by 0.2 L²/ν.
-            t_min: 0.5 * td,
+            window: 0.5 * td,
+            // The slowest Stokes mode of the box decays as e^{-~50 t ν/L²}: 1e-4 by 0.2 L²/ν,
+            // so windows from 0.5 L²/ν on are past the start-up. The first comparison of two
+            // such windows is at 1.5 L²/ν (the window holding the start-up has a batch noise
+            // many times the steady one, which would pass any change).
+            t_min: 1.5 * td,
             tol: STEADY_TOL,
-            t_max: 2.0 * td,
+            t_max: 3.0 * td,
         };
         // One acoustic crossing L/c at c = 10U.
         (rule, 0.1 * length / lid)

@@ -92,10 +92,13 @@ pub fn execute(
     done: &(dyn Fn(usize, usize, &Record) + Sync),
 ) -> Result<Vec<Record>> {
     let mut seen = std::collections::HashSet::new();
-    let missing: Vec<usize> = (0..runs.len())
+    let mut missing: Vec<usize> = (0..runs.len())
         .filter(|&i| seen.insert(runs[i].key.as_str()))
         .filter(|&i| how.fresh || store.get(&runs[i].key).is_none())
         .collect();
+    // Largest nx first (a run's cost grows as nx³), so that the longest runs do not start
+    // last and leave one worker idle; the records still come back in plan order.
+    missing.sort_by_key(|&i| std::cmp::Reverse(runs[i].planned.nx));
     let work = |k: usize| -> Result<Record> {
         let rec = run_one(runs[missing[k]], revision);
         store.put(&rec)?;

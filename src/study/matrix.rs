@@ -37,6 +37,8 @@ pub struct Size {
     pub factorial: bool,
     /// Largest number of departures combined in the paper search.
     pub departures: usize,
+    /// The first base on the convective cavities beyond Re = 100: (problem, nx).
+    pub high_re: &'static [(&'static str, usize)],
 }
 
 pub const FULL: Size = Size {
@@ -50,6 +52,11 @@ pub const FULL: Size = Size {
     h_over_dx_nx: &[20, 40],
     factorial: true,
     departures: 4,
+    high_re: &[
+        ("cavity-re400", 50),
+        ("cavity-re1000", 50),
+        ("cavity-re1000", 100),
+    ],
 };
 
 pub const QUICK: Size = Size {
@@ -63,6 +70,7 @@ pub const QUICK: Size = Size {
     h_over_dx_nx: &[16],
     factorial: false,
     departures: 1,
+    high_re: &[],
 };
 
 /// The single departures from the paper's printed scheme the search combines: the choices
@@ -106,16 +114,32 @@ fn planned(
     }
 }
 
+/// Members run a second time at a smaller step, with the step they take: their default step
+/// sits at their own stability edge. δ-SPH continuity's bisected CFL limit on cavity-re100
+/// is 0.32, 0.31 and 0.27 at nx = 16, 24 and 32 (reports/stability.md), so at the default
+/// C = 0.25 it fails the cavity from nx = 40 on; C = 0.15 is inside that limit. Both rows
+/// are kept: the failure at the default step is a property of the member too, and the
+/// wall-time ratio shows what the smaller step costs.
+const AT_SMALLER_STEP: &[(Family, &str, &str)] =
+    &[(Family::Density, "continuity-delta", "cfl=0.15")];
+
 /// Every member of every family, and h/Δx per kernel, around `base`: (family, member, spec).
 pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)> {
     let mut out = vec![("base".to_string(), "base".to_string(), base.to_string())];
     for family in Family::ALL {
         for name in registry::names(family) {
-            out.push((
-                family.key().into(),
-                name.into(),
-                format!("{base}+{}={name}", family.key()),
-            ));
+            let spec = format!("{base}+{}={name}", family.key());
+            out.push((family.key().into(), name.into(), spec.clone()));
+            for &(_, _, step) in AT_SMALLER_STEP
+                .iter()
+                .filter(|(f, n, _)| *f == family && *n == name)
+            {
+                out.push((
+                    family.key().into(),
+                    format!("{name}+{step}"),
+                    format!("{spec}+{step}"),
+                ));
+            }
         }
     }
     for kernel in registry::names(Family::Kernel) {
@@ -257,6 +281,11 @@ pub fn plan(size: &Size) -> Vec<Planned> {
         }
     }
     out.extend(temporal(if size.factorial { 32 } else { 16 }));
+    if let Some(first) = size.bases.first() {
+        for &(scene, nx) in size.high_re {
+            out.push(planned(scene, first.to_string(), nx, first, "base", "base"));
+        }
+    }
     for base in size.bases.iter().skip(1) {
         out.extend(base_matrix(size, base, false));
     }
