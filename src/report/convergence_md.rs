@@ -234,9 +234,6 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         .iter()
         .filter(|r| r.base == base && r.dt.is_none())
         .collect();
-    let mut cells: Vec<(&str, usize)> = of_base.iter().map(|r| (r.scene.as_str(), r.nx)).collect();
-    cells.sort();
-    cells.dedup();
     let base_row = |scene: &str, nx| {
         of_base
             .iter()
@@ -262,6 +259,15 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         if members.is_empty() {
             continue;
         }
+        // Columns where the family ran (the h/Δx sweep has its own resolutions; the
+        // cavities beyond Re = 100 have the base alone).
+        let mut cells: Vec<(&str, usize)> = of_base
+            .iter()
+            .filter(|r| r.family == family)
+            .map(|r| (r.scene.as_str(), r.nx))
+            .collect();
+        cells.sort();
+        cells.dedup();
         let _ = writeln!(out, "#### {family} around `{base}`\n");
         let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why.\n");
         let head: Vec<String> = std::iter::once("member".to_string())
@@ -388,6 +394,56 @@ fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
             body.push(vec![format!("`{base}`"), scene.to_string(), list, order]);
         }
     }
+    md(out, &head, &body);
+}
+
+/// The first base on every cavity Ghia tabulates: the error against the FD reference beside
+/// the error against Ghia's table, at every nx.
+fn against_ghia(out: &mut String, rows: &[Record], base: &str) {
+    let mut here: Vec<&Record> = rows
+        .iter()
+        .filter(|r| r.base == base && r.family == "base" && r.u_rms_ghia.is_some())
+        .collect();
+    here.sort_by(|a, b| (a.scene.as_str(), a.nx).cmp(&(b.scene.as_str(), b.nx)));
+    here.dedup_by(|a, b| a.key == b.key);
+    if here.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "## `{base}` against the FD reference and against Ghia\n\nRMS over Ghia's interior points, in % of U. The FD reference is the Richardson extrapolation of sphbench's own n = 128 and 256 solutions (reports/reference.md); Ghia, Ghia & Shin 1982 is a 129 × 129 multigrid solution printed to five decimals, so where the errors are small the two columns differ by Ghia's own error.\n");
+    let head = [
+        "problem",
+        "nx",
+        "status",
+        "u vs FD",
+        "v vs FD",
+        "u vs Ghia",
+        "v vs Ghia",
+        "± (SE)",
+        "steps",
+        "wall s",
+    ]
+    .map(String::from);
+    let body: Vec<Vec<String>> = here
+        .iter()
+        .map(|r| {
+            vec![
+                r.scene.clone(),
+                r.nx.to_string(),
+                if counts(r) {
+                    r.status.clone()
+                } else {
+                    short_reason(r)
+                },
+                pct(r.u_rms),
+                pct(r.v_rms),
+                pct(r.u_rms_ghia),
+                pct(r.v_rms_ghia),
+                pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b))),
+                r.steps.to_string(),
+                format!("{:.1}", r.wall_seconds),
+            ]
+        })
+        .collect();
     md(out, &head, &body);
 }
 
@@ -716,6 +772,9 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     statuses(&mut out, rows);
     let _ = writeln!(out, "## Rankings\n");
     rankings(&mut out, rows, &rank);
+    if let Some(first) = bases.first() {
+        against_ghia(&mut out, rows, first);
+    }
     let _ = writeln!(out, "## Observed orders of the bases\n");
     orders(&mut out, rows, bases);
     let _ = writeln!(out, "## One factor at a time\n");
