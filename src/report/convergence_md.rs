@@ -912,4 +912,43 @@ mod tests {
         assert!((got[0].1.unwrap() - 2.0).abs() < 1e-9, "{got:?}");
         assert_eq!((got[1].1, got[2].1), (None, None));
     }
+
+    /// A family's table has a column only where that family ran: the base's extra problems
+    /// (cavity-re1000 here) and the h/Δx sweep's resolutions do not add empty columns, and
+    /// the Ghia table lists the base on every cavity that has Ghia's numbers.
+    #[test]
+    fn family_columns_follow_the_family_and_ghia_sits_beside_fd() {
+        let base: Record = serde_json::from_str(&serde_json::json!({
+            "key": "k", "revision": "r", "scene": "cavity-re100", "spec": "s", "variant": "v", "nx": 20,
+            "base": "b", "family": "base", "member": "base", "kernel": "quintic", "density": "d", "viscosity": "v",
+            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": null, "t_end": null,
+            "status": "steady", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
+            "simulated_time": 1.0, "field_rms": null, "u_rms": 0.02, "v_rms": 0.02, "u_rms_ghia": 0.03,
+            "v_rms_ghia": 0.01, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": null,
+            "linf": null, "decay_rate_error": null
+        }).to_string()).unwrap();
+        let row = |key: &str, scene: &str, nx: usize, family: &str, member: &str| Record {
+            key: key.into(),
+            scene: scene.into(),
+            nx,
+            family: family.into(),
+            member: member.into(),
+            ..base.clone()
+        };
+        let rows = vec![
+            row("a", "cavity-re100", 20, "base", "base"),
+            row("b", "cavity-re100", 20, "kernel", "cubic"),
+            row("c", "cavity-re1000", 100, "base", "base"),
+        ];
+        let mut out = String::new();
+        family_tables(&mut out, &rows, "b");
+        assert!(out.contains("| member | cavity-re100 20 |\n"), "{out}");
+        assert!(!out.contains("cavity-re1000"), "{out}");
+        let mut g = String::new();
+        against_ghia(&mut g, &rows, "b");
+        assert!(
+            g.contains("| cavity-re1000 | 100 | steady | 2.000 % | 2.000 % | 3.000 % | 1.000 % |"),
+            "{g}"
+        );
+    }
 }

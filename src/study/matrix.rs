@@ -114,8 +114,8 @@ fn planned(
     }
 }
 
-/// Members run a second time at a smaller step, with the step they take: their default step
-/// sits at their own stability edge. δ-SPH continuity's bisected CFL limit on cavity-re100
+/// Members the family also runs with a smaller step (the override beside each), because
+/// their default step sits at their own stability edge. δ-SPH continuity's bisected CFL limit on cavity-re100
 /// is 0.32, 0.31 and 0.27 at nx = 16, 24 and 32 (reports/stability.md), so at the default
 /// C = 0.25 it fails the cavity from nx = 40 on; C = 0.15 is inside that limit. Both rows
 /// are kept: the failure at the default step is a property of the member too, and the
