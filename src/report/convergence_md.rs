@@ -122,6 +122,11 @@ fn pct(x: Option<f64>) -> String {
         .unwrap_or_else(|| "–".into())
 }
 
+/// The `± (SE)` cell: the larger of the u and v standard errors.
+fn se(r: &Record) -> String {
+    pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b)))
+}
+
 /// A short reason for a table cell.
 fn short_reason(r: &Record) -> String {
     let why: String = r
@@ -209,7 +214,7 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
                     pct(r.error()),
                     pct(r.u_rms),
                     pct(r.v_rms),
-                    pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b))),
+                    se(r),
                     format!("{:.1}", r.wall_seconds),
                 ]
             })
@@ -438,7 +443,7 @@ fn against_ghia(out: &mut String, rows: &[Record], base: &str) {
                 pct(r.v_rms),
                 pct(r.u_rms_ghia),
                 pct(r.v_rms_ghia),
-                pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b))),
+                se(r),
                 r.steps.to_string(),
                 format!("{:.1}", r.wall_seconds),
             ]
