@@ -122,13 +122,16 @@ impl Rolling {
         }
     }
 
-    fn window(&self) -> Option<Window> {
-        let n = self.buf.len();
-        let (t0, first) = self.buf.front()?;
-        let m = first.len();
+    /// Mean, spread and SE of the samples of the last `span` seconds.
+    fn window(&self, span: f64) -> Option<Window> {
+        let t_last = self.buf.back()?.0;
+        let from = self.buf.partition_point(|(t, _)| *t < t_last - span);
+        let buf: Vec<&[[f64; 2]]> = self.buf.range(from..).map(|(_, v)| &v[..]).collect();
+        let (n, first) = (buf.len(), self.buf.get(from)?);
+        let m = first.1.len();
         let mut mean = vec![[0.0f64; 2]; m];
-        for (_, v) in &self.buf {
-            for (a, b) in mean.iter_mut().zip(v) {
+        for v in &buf {
+            for (a, b) in mean.iter_mut().zip(*v) {
                 a[0] += b[0];
                 a[1] += b[1];
             }
@@ -138,8 +141,8 @@ impl Rolling {
             a[1] /= n as f64;
         }
         let mut var = vec![[0.0f64; 2]; m];
-        for (_, v) in &self.buf {
-            for ((s, b), mu) in var.iter_mut().zip(v).zip(&mean) {
+        for v in &buf {
+            for ((s, b), mu) in var.iter_mut().zip(*v).zip(&mean) {
                 s[0] += (b[0] - mu[0]).powi(2);
                 s[1] += (b[1] - mu[1]).powi(2);
             }
@@ -149,41 +152,41 @@ impl Rolling {
             .map(|s| [(s[0] / n as f64).sqrt(), (s[1] / n as f64).sqrt()])
             .collect();
         Some(Window {
-            start: *t0,
+            start: first.0,
             samples: n,
-            sem: self.batch_sem(&mean),
+            sem: batch_sem(&buf, &mean),
             mean,
-            last: self.buf.back()?.1.clone(),
+            last: buf[n - 1].to_vec(),
             spread,
         })
     }
+}
 
-    /// SE of the window mean: the sample deviation of the batch means over √BATCHES.
-    fn batch_sem(&self, mean: &[[f64; 2]]) -> Vec<[f64; 2]> {
-        let n = self.buf.len();
-        let per = n / BATCHES;
-        let mut var = vec![[0.0f64; 2]; mean.len()];
-        if per == 0 {
-            return var;
-        }
-        for b in 0..BATCHES {
-            let mut bm = vec![[0.0f64; 2]; mean.len()];
-            for (_, v) in self.buf.iter().skip(b * per).take(per) {
-                for (a, x) in bm.iter_mut().zip(v) {
-                    a[0] += x[0] / per as f64;
-                    a[1] += x[1] / per as f64;
-                }
-            }
-            for ((s, a), mu) in var.iter_mut().zip(&bm).zip(mean) {
-                s[0] += (a[0] - mu[0]).powi(2);
-                s[1] += (a[1] - mu[1]).powi(2);
-            }
-        }
-        let k = (BATCHES * (BATCHES - 1)) as f64;
-        var.iter()
-            .map(|s| [(s[0] / k).sqrt(), (s[1] / k).sqrt()])
-            .collect()
+/// SE of the window mean: the sample deviation of the batch means over √BATCHES.
+fn batch_sem(buf: &[&[[f64; 2]]], mean: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let n = buf.len();
+    let per = n / BATCHES;
+    let mut var = vec![[0.0f64; 2]; mean.len()];
+    if per == 0 {
+        return var;
     }
+    for b in 0..BATCHES {
+        let mut bm = vec![[0.0f64; 2]; mean.len()];
+        for v in buf.iter().skip(b * per).take(per) {
+            for (a, x) in bm.iter_mut().zip(*v) {
+                a[0] += x[0] / per as f64;
+                a[1] += x[1] / per as f64;
+            }
+        }
+        for ((s, a), mu) in var.iter_mut().zip(&bm).zip(mean) {
+            s[0] += (a[0] - mu[0]).powi(2);
+            s[1] += (a[1] - mu[1]).powi(2);
+        }
+    }
+    let k = (BATCHES * (BATCHES - 1)) as f64;
+    var.iter()
+        .map(|s| [(s[0] / k).sqrt(), (s[1] / k).sqrt()])
+        .collect()
 }
 
 /// The soft-failure bounds of a case (issue 10).
@@ -306,8 +309,10 @@ pub fn drive(
         ke_min: f64::INFINITY,
     };
     let window_len = rule.map(|r| r.window).unwrap_or(t_end / 20.0);
+    let fixed_end = matches!(mode, Mode::Until(_));
+    let score_len = rule.map_or(window_len, |r| scored_span(&r, fixed_end.then_some(t_end)));
     let mut rolling = Rolling {
-        span: window_len,
+        span: score_len,
         buf: VecDeque::new(),
     };
     let sample_every = window_len / SAMPLES_PER_WINDOW;
@@ -345,7 +350,7 @@ pub fn drive(
             residual: None,
         });
         if let Err(f) = r {
-            return finish(out, Some(f), monitor, rolling);
+            return finish(out, Some(f), monitor, rolling, score_len);
         }
         monitor.observe(ex, true);
         observer.step(ex, true);
@@ -363,23 +368,40 @@ pub fn drive(
         if let Err(f) = ex.advance_until(t_end, &mut |ex| {
             each(ex, &mut rolling, &mut monitor, observer)
         }) {
-            return finish(out, Some(f), monitor, rolling);
+            return finish(out, Some(f), monitor, rolling, score_len);
         }
-        return finish(out, None, monitor, rolling);
+        return finish(out, None, monitor, rolling, score_len);
     };
-    // Steady windows: stop when the window means change by less than the tolerance, or by
-    // less than twice the noise of that change (a drift the sampling cannot resolve).
-    let mut previous: Option<Window> = None;
+    // Steady windows: the rule is met when the window means change by less than the
+    // tolerance, or by less than twice the noise of that change (a drift the sampling cannot
+    // resolve). The run then goes on until the scored span, which ends with the window that
+    // met the rule, is `rule.score` long.
+    let mut stop_at: Option<f64> = None;
     let mut t_next = ex.time + rule.window;
+    let mut previous: Option<Window> = None;
     loop {
-        let target = t_next.min(rule.t_max);
+        // The cap ends the search for a steady state, not the scored span after it.
+        let target = t_next.min(stop_at.unwrap_or(rule.t_max));
         if let Err(f) = ex.advance_until(target, &mut |ex| {
             each(ex, &mut rolling, &mut monitor, observer)
         }) {
-            return finish(out, Some(f), monitor, rolling);
+            return finish(out, Some(f), monitor, rolling, score_len);
         }
         t_next += rule.window;
-        let now = rolling.window().unwrap_or_default();
+        let ended = |t: f64| ex.time >= t * (1.0 - 1e-12);
+        if stop_at.is_some_and(ended) {
+            return finish(out, None, monitor, rolling, score_len);
+        }
+        if let Some(t) = stop_at {
+            observer.progress(Progress {
+                step: ex.step,
+                time: ex.time,
+                t_max: t,
+                residual: out.residual,
+            });
+            continue;
+        }
+        let now = rolling.window(rule.window).unwrap_or_default();
         if let Some(prev) = &previous {
             out.residual = Some(change(&now.mean, &prev.mean, scored) / u0);
             let noise = 2.0 * noise(&now.sem, &prev.sem, scored) / u0;
@@ -397,11 +419,26 @@ pub fn drive(
             .zip(out.resolution)
             .is_some_and(|(r, tol)| r < tol)
             && ex.time >= rule.t_min.max(ex.settings.wall_ramp);
-        let fixed_end = matches!(mode, Mode::Until(_));
-        if (settled && !fixed_end) || ex.time >= rule.t_max * (1.0 - 1e-12) {
+        if settled && !fixed_end {
+            out.steady = Some(true);
+            stop_at = Some(ex.time + score_len - rule.window);
+            if stop_at.is_some_and(ended) {
+                return finish(out, None, monitor, rolling, score_len);
+            }
+        } else if ended(rule.t_max) {
             out.steady = Some(settled);
-            return finish(out, None, monitor, rolling);
+            return finish(out, None, monitor, rolling, score_len);
         }
+    }
+}
+
+/// The span a steady run is scored over: `rule.score`, or for a fixed end the part of it
+/// after `rule.t_min` (the earliest time the flow may be steady), but at least one window.
+fn scored_span(rule: &SteadyRule, fixed_end: Option<f64>) -> f64 {
+    let s = rule.score.max(rule.window);
+    match fixed_end {
+        Some(t) => s.min(t - rule.t_min).max(rule.window),
+        None => s,
     }
 }
 
@@ -451,10 +488,34 @@ fn noise(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
     (s / n.max(1) as f64).sqrt()
 }
 
-fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Rolling) -> Driven {
+/// The driven run, scored over the last `span` seconds of samples.
+fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Rolling, span: f64) -> Driven {
     out.failure = failure;
     out.soft = m.soft;
     out.series = m.series;
-    out.window = r.window();
+    out.window = r.window(span);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scored_span_stays_after_the_earliest_steady_time() {
+        let rule = SteadyRule {
+            window: 2.0,
+            t_min: 23.0,
+            tol: 1e-3,
+            t_max: 37.0,
+            score: 24.0,
+        };
+        assert_eq!(scored_span(&rule, None), 24.0);
+        assert_eq!(scored_span(&rule, Some(92.0)), 24.0);
+        assert_eq!(scored_span(&rule, Some(30.0)), 7.0);
+        // Before t_min, one window as before.
+        assert_eq!(scored_span(&rule, Some(10.0)), 2.0);
+        let short = SteadyRule { score: 0.5, ..rule };
+        assert_eq!(scored_span(&short, None), 2.0);
+    }
 }

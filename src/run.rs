@@ -654,10 +654,10 @@ fn status(d: &Driven, p: &Profiles) -> (Status, String) {
     }
     match d.steady {
         Some(false) => {
-            let r = d.residual.map(crate::error::short).unwrap_or_default();
+            let r = d.residual.unwrap_or(f64::NAN);
             return (
                 Status::NotSteady,
-                format!("reached the time cap with a window change of {r} U"),
+                format!("reached the time cap with a window change of {r:.4} U"),
             );
         }
         Some(true) => {

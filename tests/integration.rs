@@ -721,13 +721,21 @@ fn every_soft_failure_type_is_recorded() {
 /// - the step rule from the state (c + max|v|, per-operator Fourier number), MLS probes,
 ///   the 0.3 density bound and the rolling steady window: every value moved;
 /// - the Re ≤ 10 cavity windows of 0.5 L²/ν: cavity-re1 `recommended` now steady at 1.5
-///   L²/ν (was not-steady at the 2 L²/ν cap), the other rows unchanged.
+///   L²/ν (was not-steady at the 2 L²/ν cap), the other rows unchanged;
+/// - the Re > 10 cavity errors scored over 24 L/U after the steady verdict: cavity-re100
+///   `recommended` runs on from 24 to 46 L/U (20965 → 40219 steps), its errors move from
+///   1.949 / 1.424 % to 2.081 / 1.404 %; the other rows unchanged.
 #[test]
 fn paper_cases_are_pinned() {
     let pins: &[(&str, &str, u64, &str, [Option<f64>; 3])] = PINS;
     let mut got = Vec::new();
     for &(scene, name, ..) in pins {
         let r = go(scene, name, 20);
+        if (scene, name) == ("cavity-re100", "recommended") {
+            // Scored over the 24 L/U that end with the run, after the verdict.
+            let [a, b] = r.window.unwrap();
+            assert!((b - a - 24.0).abs() < 0.05 && b > 24.0, "window {a}-{b}");
+        }
         let e = &r.errors;
         let first = e.field_rms.or(r.checkpoints.first().map(|c| c.l2));
         got.push((
@@ -773,9 +781,9 @@ const PINS: &[Pin] = &[
     (
         "cavity-re100",
         "recommended",
-        20965,
+        40219,
         "steady",
-        [None, Some(0.01949493425988519), Some(0.014235682067060686)],
+        [None, Some(0.020807232028488255), Some(0.014041467902413918)],
     ),
     (
         "taylor-green",

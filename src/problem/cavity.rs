@@ -49,6 +49,14 @@ impl Cavity {
 /// nx = 20-40 changed by 2× the noise they claimed while the kinetic energy had been flat
 /// (±2 %) since 0.2 L²/ν, and 79 of the 97 distinct runs that did not fail reached the cap
 /// (convergence.csv at src-6455d9b72264a5da).
+///
+/// Why the errors at Re > 10 are scored over 24 L/U, not over the 2 L/U window that met the
+/// rule: the probe noise of a steady SPH cavity (1.6 % of U per probe for recommended at
+/// nx = 40, Re = 100) holds an acoustic part with a period of about 0.25 L/U and a slow part
+/// advected round the vortex, so one 2 L/U mean moves the RMS errors by 0.1-0.2 % of U from
+/// window to window (0.54 % at 24 L/U, 0.64 % at 48, 0.82 % at 60 in u). Over 24 L/U the
+/// spans ending at 46, 92 and 120 L/U give 0.626, 0.657, 0.649 % in u and 0.553, 0.571,
+/// 0.590 % in v (probe samples of one 120 L/U run); 12 L/U still moved them by 0.07 %.
 fn steady_rule(re: f64, length: f64, lid: f64, nu: f64) -> (SteadyRule, f64) {
     if re <= 10.0 {
         let td = length * length / nu;
@@ -61,6 +69,7 @@ fn steady_rule(re: f64, length: f64, lid: f64, nu: f64) -> (SteadyRule, f64) {
             t_min: 1.5 * td,
             tol: STEADY_TOL,
             t_max: 3.0 * td,
+            score: 0.5 * td,
         };
         // One acoustic crossing L/c at c = 10U.
         (rule, 0.1 * length / lid)
@@ -73,6 +82,7 @@ fn steady_rule(re: f64, length: f64, lid: f64, nu: f64) -> (SteadyRule, f64) {
             t_min: (20.0 + 0.03 * re) * tc,
             tol: STEADY_TOL,
             t_max: (30.0 + 0.07 * re) * tc,
+            score: 24.0 * tc,
         };
         (rule, 1.0 * tc)
     }

@@ -76,6 +76,7 @@ impl Problem for Couette {
                     t_min: 0.5 * td,
                     tol: 1e-4,
                     t_max: 2.0 * td,
+                    score: 0.05 * td,
                 }),
             },
             reference: Reference {

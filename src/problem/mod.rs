@@ -138,6 +138,9 @@ pub struct SteadyRule {
     pub t_min: f64,
     pub tol: f64,
     pub t_max: f64,
+    /// The span the errors are scored over, ending with the window that met the rule (the
+    /// run goes on for it); `window` when the window mean is precise enough.
+    pub score: f64,
 }
 
 /// How a run of the case ends.

@@ -105,6 +105,7 @@ impl Problem for Poiseuille {
                     t_min: 0.5 * td,
                     tol: 1e-4,
                     t_max: 2.0 * td,
+                    score: 0.05 * td,
                 }),
             },
             reference: Reference {

@@ -107,6 +107,7 @@ impl Problem for StokesMms {
                 t_min: 0.1 * td,
                 tol: 1e-3,
                 t_max: 2.0 * td,
+                score: 0.02 * td,
             }),
             reference: Reference {
                 source: "exact manufactured solution".into(),
