@@ -772,7 +772,7 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     let rank = ranks(rows);
     let mut out = String::new();
     let _ = writeln!(out, "# Convergence and variant matrix\n");
-    let _ = writeln!(out, "{} runs (code revision `{}`){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the window mean.\n", rows.len(), ctx.revision, if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
+    let _ = writeln!(out, "{} runs (code revision `{}`){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
     let _ = writeln!(out, "## Statuses\n");
     statuses(&mut out, rows);
     let _ = writeln!(out, "## Rankings\n");
