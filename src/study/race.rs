@@ -33,7 +33,8 @@ const fn c(spec: &'static str, nx: usize) -> Config {
 /// the target (Wendland C4 at h/Δx 1.6–2 at nx = 40) towards coarser resolutions, where a
 /// wider kernel buys accuracy per particle, and a lower sound speed (fewer acoustic steps,
 /// more compressibility error). The losers stay in the table: they show where the target
-/// stops being reached.
+/// stops being reached. The nx = 24-26 and c/U = 4 rows were added when the cavity errors
+/// came to be scored over 24 L/U after the steady verdict, which doubled each run's time.
 pub const FULL: &[Config] = &[
     c("recommended", 40),
     c("recommended+kernel=wendland-c4+h_over_dx=1.6", 40),
@@ -45,6 +46,10 @@ pub const FULL: &[Config] = &[
     c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 28),
     c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 30),
     c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 28),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 26),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 24),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 28),
+    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 26),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.
