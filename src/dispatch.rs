@@ -1,13 +1,13 @@
 //! The one match over a variant's families: it picks the monomorphised pair loop and hands
 //! it to the executor as a trait object. Nothing else in the crate is generic over the
-//! scheme, so the build compiles 5 kernels × 4 density forms × 2 viscous operators = 40
+//! scheme, so the build compiles 5 kernels × 5 density forms × 2 viscous operators = 50
 //! pair loops and one of everything else.
 
 use crate::kernel::{CubicSpline, Gaussian, Kernel, QuinticSpline, WendlandC2, WendlandC4};
 use crate::particles::Walls;
 use crate::registry::{DensityKind, KernelKind, ViscosityKind};
 use crate::scheme::density::{
-    Continuity, ContinuityDeltaSph, DensityForm, Summation, SummationTvf,
+    Continuity, ContinuityDeltaSph, ContinuityTvf, DensityForm, Summation, SummationTvf,
 };
 use crate::scheme::viscosity::{MonaghanLaminar, Morris};
 use crate::solver::{PairLoop, Params, Physics, WallModel};
@@ -36,6 +36,7 @@ fn with_kernel<K: Kernel>(
             with_density::<K, ContinuityDeltaSph>(v, params, walls, wall)
         }
         DensityKind::SummationTvf => with_density::<K, SummationTvf>(v, params, walls, wall),
+        DensityKind::ContinuityTvf => with_density::<K, ContinuityTvf>(v, params, walls, wall),
     }
 }
 
@@ -85,5 +86,6 @@ pub fn density_flags(v: &Variant) -> (bool, bool) {
         DensityKind::Summation => flags::<Summation>(),
         DensityKind::ContinuityDeltaSph => flags::<ContinuityDeltaSph>(),
         DensityKind::SummationTvf => flags::<SummationTvf>(),
+        DensityKind::ContinuityTvf => flags::<ContinuityTvf>(),
     }
 }

@@ -65,6 +65,7 @@ pub enum DensityKind {
     Summation,
     ContinuityDeltaSph,
     SummationTvf,
+    ContinuityTvf,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -140,6 +141,9 @@ pub static COMPONENTS: &[Component] = &[
     component!(Density, "summation-tvf", Value::Density(DensityKind::SummationTvf),
         "summation density, particles advected with the transport velocity (background pressure c^2 rho0)",
         "Adami, Hu & Adams 2013"),
+    component!(Density, "continuity-tvf", Value::Density(DensityKind::ContinuityTvf),
+        "continuity plus delta-SPH diffusion (the EDAC pressure equation), particles advected with the transport velocity",
+        "Adami, Hu & Adams 2013; Ramachandran & Puri 2019"),
     component!(Viscosity, "morris", Value::Viscosity(ViscosityKind::Morris),
         "sum m_b (mu_a+mu_b) v_ab (r.gradW)/(rho_a rho_b (r^2+eta^2)), mu = rho nu",
         "Morris, Fox & Zhu 1997"),

@@ -457,9 +457,15 @@ fn out_never_destroys_what_sphbench_did_not_write() {
 }
 
 /// Runs a transient problem through the CLI and recomputes, from field.csv alone, the RMS
-/// and max of |v − v_ref| at every scored time; they must equal summary.json's checkpoints
-/// (to 1e-9) and the RMS must stay below `bound` (units of the problem's velocity scale).
-fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: f64) {
+/// and max of |v − v_ref| at every scored time over the error scale; they must equal
+/// summary.json's checkpoints (to 1e-9) and the RMS must stay below `bound`. Returns
+/// summary.json.
+fn transient_csv_agrees_and_is_within(
+    scene: &str,
+    spec: &str,
+    nx: &str,
+    bound: f64,
+) -> serde_json::Value {
     let (_tmp, out, summary) = run_ok(&["--scene", scene, "--variant", spec, "--nx", nx]);
     let text = std::fs::read_to_string(out.join("field.csv")).unwrap();
     let mut lines = text.lines();
@@ -483,8 +489,15 @@ fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: 
         by_t.len(),
         "one block of field.csv per scored time"
     );
+    // Taylor–Green's errors are relative to max|v_exact(t)| = U exp(−8π²t/Re); the
+    // channels' scale, u_max(∞) or the plate speed, is 1 in field.csv's units.
+    let re = summary["reynolds"].as_f64().unwrap();
+    let scale = |t: f64| match scene {
+        "taylor-green" => (-8.0 * std::f64::consts::PI.powi(2) * t / re).exp(),
+        _ => 1.0,
+    };
     for (cp, (t, sq, max, n)) in cps.iter().zip(&by_t) {
-        let l2 = (sq / *n as f64).sqrt();
+        let (l2, max) = ((sq / *n as f64).sqrt() / scale(*t), max / scale(*t));
         let (want, want_max) = (cp["l2"].as_f64().unwrap(), cp["linf"].as_f64().unwrap());
         assert!(
             (l2 - want).abs() <= 1e-9 * want.max(1e-12),
@@ -496,6 +509,7 @@ fn transient_csv_agrees_and_is_within(scene: &str, spec: &str, nx: &str, bound: 
         );
         assert!(l2 < bound, "{scene} t {t}: L2 {l2} above {bound}");
     }
+    summary
 }
 
 /// Poiseuille from rest at Morris' Re, 20 particles across: measured L2 0.12 %, 0.21 %,
@@ -510,6 +524,19 @@ fn poiseuille_is_within_1_percent_of_the_series() {
 #[test]
 fn couette_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("couette", "recommended", "20", 0.01);
+}
+
+/// Taylor–Green at Re = 100, nx = 50, with the pressure integrated (`recommended-moving`):
+/// measured L2 0.82 % and 1.45 % of max|v_exact| at t = 1 and 2, kinetic-energy decay-rate
+/// errors 0.49 % and 0.79 %. `recommended` (summed density) gives 32 % and 33 % here.
+#[test]
+fn taylor_green_with_the_integrated_pressure_is_within_2_percent_at_nx50() {
+    let summary =
+        transient_csv_agrees_and_is_within("taylor-green", "recommended-moving", "50", 0.02);
+    for cp in summary["checkpoints"].as_array().unwrap() {
+        let e = cp["decay_rate_error"].as_f64().unwrap();
+        assert!(e.abs() < 0.02, "t {}: decay-rate error {e}", cp["t"]);
+    }
 }
 
 fn executor_of(scene: &str, spec: &str, nx: usize) -> sphbench::executor::Executor {

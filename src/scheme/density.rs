@@ -8,7 +8,7 @@ pub trait DensityForm: Copy + Send + Sync + 'static {
     const SUMMATION: bool;
     /// Adds the δ-SPH density diffusion term to dρ/dt.
     const DIFFUSION: bool = false;
-    /// Moves particles with the Adami 2013 transport velocity (needs summation density).
+    /// Moves particles with the Adami 2013 transport velocity.
     const TRANSPORT: bool = false;
 }
 
@@ -56,5 +56,26 @@ pub struct SummationTvf;
 impl DensityForm for SummationTvf {
     const NAME: &'static str = "summation-tvf";
     const SUMMATION: bool = true;
+    const TRANSPORT: bool = true;
+}
+
+/// The transport velocity of Adami, Hu & Adams 2013 with a pressure that follows the flow,
+/// not the particles: ρ, so p = EOS(ρ), is integrated by continuity with the δ-SPH diffusion
+/// of [`ContinuityDeltaSph`]. That is the pressure equation of the EDAC scheme of
+/// Ramachandran & Puri 2019 (Comput. Fluids 179:579), dp/dt = −ρc²∇·v + ν_e∇²p, which is
+/// c² times this dρ/dt for ν_e = δhc. Why: with summed density the pressure answers every
+/// deformation of the particle arrangement. On the Taylor–Green vortex the straining at the
+/// hyperbolic points changes the summed density by a few percent, ten times the flow's own
+/// δρ/ρ₀ = p/(ρ₀c²) ≈ 0.005, and that noise takes 70 % of the kinetic energy by t = 1.
+/// Measured there (nx = 50): it needs the predictor–corrector (with the lagged kick–drift–kick
+/// it fails before t = 1.4) and a background pressure of 16c²ρ₀, which pushes the particles
+/// back to a uniform arrangement faster than the vortex strains them; 24c²ρ₀ is unstable.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContinuityTvf;
+
+impl DensityForm for ContinuityTvf {
+    const NAME: &'static str = "continuity-tvf";
+    const SUMMATION: bool = false;
+    const DIFFUSION: bool = true;
     const TRANSPORT: bool = true;
 }

@@ -33,9 +33,9 @@ pub struct Params {
     pub c2: f64,
     pub nu: f64,
     pub eos: Eos,
-    /// δ of the δ-SPH density diffusion (used by `ContinuityDeltaSph` only).
+    /// δ of the δ-SPH density diffusion (`ContinuityDeltaSph` and `ContinuityTvf`).
     pub delta_sph: f64,
-    /// Background pressure p_b of the transport velocity (`SummationTvf` only).
+    /// Background pressure p_b of the transport velocity (`SummationTvf` and `ContinuityTvf`).
     pub background_pressure: f64,
     /// Uniform body acceleration g seen by the Adami wall pressure (eq. 27).
     pub gravity: [f64; 2],

@@ -39,6 +39,10 @@ pub struct Size {
     pub departures: usize,
     /// The first base on the convective cavities beyond Re = 100: (problem, nx).
     pub high_re: &'static [(&'static str, usize)],
+    /// One family around the first base at a finer transient resolution: (family, problem,
+    /// nx). The density forms differ most on taylor-green, and nx = 20 is too coarse there
+    /// to tell the forms' own error from the resolution's.
+    pub family_fine: &'static [(&'static str, &'static str, usize)],
 }
 
 pub const FULL: Size = Size {
@@ -57,6 +61,7 @@ pub const FULL: Size = Size {
         ("cavity-re1000", 50),
         ("cavity-re1000", 100),
     ],
+    family_fine: &[("density", "taylor-green", 50)],
 };
 
 pub const QUICK: Size = Size {
@@ -71,6 +76,7 @@ pub const QUICK: Size = Size {
     factorial: false,
     departures: 1,
     high_re: &[],
+    family_fine: &[("density", "taylor-green", 32)],
 };
 
 /// The single departures from the paper's printed scheme the search combines: the choices
@@ -114,14 +120,24 @@ fn planned(
     }
 }
 
-/// Members the family also runs with a smaller step (the override beside each), because
-/// their default step sits at their own stability edge. δ-SPH continuity's bisected CFL limit on cavity-re100
-/// is 0.32, 0.31 and 0.27 at nx = 16, 24 and 32 (reports/stability.md), so at the default
-/// C = 0.25 it fails the cavity from nx = 40 on; C = 0.15 is inside that limit. Both rows
-/// are kept: the failure at the default step is a property of the member too, and the
-/// wall-time ratio shows what the smaller step costs.
-const AT_SMALLER_STEP: &[(Family, &str, &str)] =
-    &[(Family::Density, "continuity-delta", "cfl=0.15")];
+/// Members the family also runs with the settings they need (the override beside each),
+/// because at the base's settings they sit at, or past, their own stability edge. Both rows
+/// are kept: the failure at the base's settings is a property of the member too, and the
+/// wall-time ratio shows what the settings cost.
+/// - δ-SPH continuity's bisected CFL limit on cavity-re100 is 0.32, 0.31 and 0.27 at
+///   nx = 16, 24 and 32 (reports/stability.md), so at the default C = 0.25 it fails the
+///   cavity from nx = 40 on; C = 0.15 is inside that limit.
+/// - The transport velocity with an integrated pressure fails taylor-green with the lagged
+///   kick–drift–kick; it needs the predictor–corrector and p_b = 16c²ρ₀
+///   (`scheme::density::ContinuityTvf`), as `variants/recommended-moving.toml` sets.
+const COMPANIONS: &[(Family, &str, &str)] = &[
+    (Family::Density, "continuity-delta", "cfl=0.15"),
+    (
+        Family::Density,
+        "continuity-tvf",
+        "integrator=predictor-corrector+tvf_background=16",
+    ),
+];
 
 /// Every member of every family, and h/Δx per kernel, around `base`: (family, member, spec).
 pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)> {
@@ -130,14 +146,14 @@ pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)
         for name in registry::names(family) {
             let spec = format!("{base}+{}={name}", family.key());
             out.push((family.key().into(), name.into(), spec.clone()));
-            for &(_, _, step) in AT_SMALLER_STEP
+            for &(_, _, extra) in COMPANIONS
                 .iter()
                 .filter(|(f, n, _)| *f == family && *n == name)
             {
                 out.push((
                     family.key().into(),
-                    format!("{name}+{step}"),
-                    format!("{spec}+{step}"),
+                    format!("{name}+{extra}"),
+                    format!("{spec}+{extra}"),
                 ));
             }
         }
@@ -252,6 +268,11 @@ fn base_matrix(size: &Size, base: &str, first: bool) -> Vec<Planned> {
             for (family, member, spec) in members.iter().filter(|m| m.0 != "h_over_dx") {
                 out.push(planned(scene, spec.clone(), nx, base, family, member));
             }
+        }
+    }
+    for &(fam, scene, nx) in size.family_fine.iter().filter(|_| first) {
+        for (family, member, spec) in members.iter().filter(|m| m.0 == "base" || m.0 == fam) {
+            out.push(planned(scene, spec.clone(), nx, base, family, member));
         }
     }
     out
