@@ -490,10 +490,11 @@ fn transient_csv_agrees_and_is_within(
         "one block of field.csv per scored time"
     );
     // Taylor–Green's errors are relative to max|v_exact(t)| = U exp(−8π²t/Re); the
-    // channels' scale, u_max(∞) or the plate speed, is 1 in field.csv's units.
+    // channels' scale, u_max(∞) or the plate speed, is 1 in field.csv's units. (By name:
+    // summary.json does not write the error scale per checkpoint.)
     let re = summary["reynolds"].as_f64().unwrap();
     let scale = |t: f64| match scene {
-        "taylor-green" => (-8.0 * std::f64::consts::PI.powi(2) * t / re).exp(),
+        s if s.starts_with("taylor-green") => (-8.0 * std::f64::consts::PI.powi(2) * t / re).exp(),
         _ => 1.0,
     };
     for (cp, (t, sq, max, n)) in cps.iter().zip(&by_t) {
