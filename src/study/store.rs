@@ -195,11 +195,12 @@ pub fn revision() -> String {
 
 /// Source text without what a formatter may change: whitespace, commas (trailing ones come
 /// and go), `use` and `mod x;` declarations (reordered) and the braces of match-arm and
-/// closure bodies. A `cargo fmt` keeps the store valid; any
-/// change to a token that matters does not.
+/// closure bodies; and without the unit tests, which cannot change a result. A `cargo fmt`
+/// or a test edit keeps the store valid; any change to a token that matters does not.
 fn canonical(src: &str) -> String {
+    let src = without_tests(src);
     let mut out = String::with_capacity(src.len());
-    let mut rest = src;
+    let mut rest = src.as_str();
     while let Some(i) = find_use(rest) {
         out.push_str(&rest[..i]);
         rest = rest[i..].find(';').map_or("", |j| &rest[i + j + 1..]);
@@ -210,6 +211,49 @@ fn canonical(src: &str) -> String {
         .filter(|c| !c.is_whitespace() && *c != ',')
         .collect();
     drop_arm_braces(&flat)
+}
+
+/// The text without its `#[cfg(test)] mod tests { … }` blocks (braces counted outside
+/// string and character literals).
+fn without_tests(src: &str) -> String {
+    const OPEN: &str = "#[cfg(test)]\nmod tests {";
+    let mut out = String::with_capacity(src.len());
+    let mut rest = src;
+    while let Some(i) = rest.find(OPEN) {
+        out.push_str(&rest[..i]);
+        let body = &rest[i + OPEN.len() - 1..];
+        rest = &body[block_len(body)..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The length in bytes of the `{ … }` block `s` starts with (all of `s` if it never closes).
+fn block_len(s: &str) -> usize {
+    let b = s.as_bytes();
+    let (mut depth, mut i) = (0usize, 0);
+    while i < b.len() {
+        match b[i] {
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+            }
+            // '{' and '}' as character literals.
+            b'\'' if i + 2 < b.len() && b[i + 2] == b'\'' => i += 2,
+            b'{' => depth += 1,
+            b'}' => {
+                depth -= 1;
+                if depth == 0 {
+                    return i + 1;
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    b.len()
 }
 
 /// `=>{…}` becomes `=>…` and `|x|{…}` becomes `|x|…`: a formatter adds and removes the
@@ -269,7 +313,8 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
             if !["report", "cli", "study"].contains(&name.to_string_lossy().as_ref()) {
                 collect(&p, out);
             }
-        } else if p.extension().is_some_and(|x| x == "rs") {
+        } else if p.extension().is_some_and(|x| x == "rs") && name != "tests.rs" {
+            // `tests.rs` holds a `#[cfg(test)] mod tests;` (the test guards it).
             out.push(p);
         }
     }
@@ -424,6 +469,37 @@ mod tests {
         p.family = "other".into();
         assert_eq!(k, key(&p, &v, "r1"));
     }
+    /// A test edit keeps the revision, code after a test module still counts, and every
+    /// `tests.rs` the revision skips is a test module.
+    #[test]
+    fn revision_ignores_unit_tests() {
+        let code = "fn f() -> u8 { 1 }\n";
+        let tests = "#[cfg(test)]\nmod tests {\n    #[test]\n    fn t() { let s = \"}\"; let c = '{'; assert!(s.len() == 1 && c != '}'); }\n}\n";
+        let a = format!("{code}{tests}fn g() {{}}\n");
+        let b = format!("{code}{}fn g() {{}}\n", tests.replace("== 1", "== 2"));
+        assert_eq!(canonical(&a), canonical(&b));
+        assert_ne!(canonical(&a), canonical(&a.replace("fn g() {}", "fn g() { h() }")));
+        let mut files = Vec::new();
+        collect(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut files);
+        let mut all = Vec::new();
+        collect_all(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut all);
+        for t in all.iter().filter(|p| p.ends_with("tests.rs")) {
+            let parent = std::fs::read_to_string(t.with_file_name("mod.rs")).unwrap();
+            assert!(parent.contains("#[cfg(test)]\nmod tests;"), "{}", t.display());
+            assert!(!files.contains(t));
+        }
+    }
+
+    fn collect_all(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            if e.path().is_dir() {
+                collect_all(&e.path(), out);
+            } else {
+                out.push(e.path());
+            }
+        }
+    }
+
     /// A reformat keeps the revision; a changed token does not.
     #[test]
     fn revision_ignores_formatting_only() {
