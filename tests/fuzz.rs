@@ -63,7 +63,7 @@ const NASTY: &[&str] = &[
     "quintic",
     "adami",
     "paper",
-    "recommended",
+    "recommended-summation",
     "monaghan",
     "summation-tvf",
 ];
@@ -233,7 +233,7 @@ fn ten_thousand_mutations_never_panic_or_write_outside_their_folder() {
         std::fs::write(&file, mutate_file(&mut rng, &texts[pick])).unwrap();
         let variants = vec![
             file.to_string_lossy().into_owned(),
-            "recommended".into(),
+            "recommended-summation".into(),
             "paper+h_over_dx=1.6".into(),
         ];
         let mut args = base_args(&mut rng, &variants);

@@ -310,11 +310,11 @@ fn unstable_run_is_a_typed_failure_not_a_crash() {
     }
 }
 
-/// The recommended variant on a coarse cavity at Re = 100 against Ghia's interior points and
+/// `recommended-summation` on a coarse cavity at Re = 100 against Ghia's interior points and
 /// the FD reference: within 3 % of U, and the two references agree to Ghia's own error.
 #[test]
-fn recommended_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
-    let r = go("cavity-re100", "recommended", 20);
+fn recommended_summation_cavity_re100_is_within_3_percent_of_ghia_at_nx20() {
+    let r = go("cavity-re100", "recommended-summation", 20);
     assert_ne!(r.status, Status::Failed, "{}", r.reason);
     let (u, v) = (r.errors.u_rms_ghia.unwrap(), r.errors.v_rms_ghia.unwrap());
     assert!(u < 0.03 && v < 0.03, "u {u} v {v}");
@@ -337,7 +337,7 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
         match &r.failure {
             Some(f) => {
                 assert!(
-                    !["paper-adami", "recommended", "recommended-no-tvf"].contains(&name.as_str()),
+                    !["paper-adami", "recommended", "recommended-summation", "recommended-no-tvf"].contains(&name.as_str()),
                     "{name} failed: {f}"
                 );
                 assert!(f.to_string().contains("step"), "{name}: {f}");
@@ -513,27 +513,28 @@ fn transient_csv_agrees_and_is_within(
     summary
 }
 
-/// Poiseuille from rest at Morris' Re, 20 particles across: measured L2 0.12 %, 0.21 %,
-/// 0.33 %, 0.55 % at t = 0.01-0.2 L²/ν and 0.82 % at the steady state (L∞ 1.00 %).
+/// Poiseuille from rest at Morris' Re, 20 particles across, `recommended`: measured L2
+/// 0.11 %, 0.19 %, 0.29 %, 0.52 % at t = 0.01-0.2 L²/ν and 0.82 % at the steady state
+/// (L∞ 0.99 %).
 #[test]
 fn poiseuille_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("poiseuille", "recommended", "20", 0.01);
 }
 
-/// Couette start-up, 20 particles across: measured L2 0.32 %, 0.18 %, 0.16 %, 0.11 % at
-/// t = 0.01-0.2 L²/ν and 0.06 % at the steady state (L∞ at most 0.86 %).
+/// Couette start-up, 20 particles across, `recommended`: measured L2 0.47 %, 0.22 %,
+/// 0.19 %, 0.13 % at t = 0.01-0.2 L²/ν and 0.02 % at the steady state (L∞ 1.28 % at
+/// t = 0.01, the plate's impulsive start, and at most 0.38 % after).
 #[test]
 fn couette_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("couette", "recommended", "20", 0.01);
 }
 
-/// Taylor–Green at Re = 100, nx = 50, with the pressure integrated (`recommended-moving`):
-/// measured L2 0.82 % and 1.45 % of max|v_exact| at t = 1 and 2, kinetic-energy decay-rate
-/// errors 0.49 % and 0.79 %. `recommended` (summed density) gives 32 % and 33 % here.
+/// Taylor–Green at Re = 100, nx = 50, with `recommended` (the pressure integrated): measured
+/// L2 0.82 % and 1.45 % of max|v_exact| at t = 1 and 2, kinetic-energy decay-rate errors
+/// 0.49 % and 0.79 %. `recommended-summation` (summed density) gives 32 % and 33 % here.
 #[test]
-fn taylor_green_with_the_integrated_pressure_is_within_2_percent_at_nx50() {
-    let summary =
-        transient_csv_agrees_and_is_within("taylor-green", "recommended-moving", "50", 0.02);
+fn recommended_taylor_green_is_within_2_percent_at_nx50() {
+    let summary = transient_csv_agrees_and_is_within("taylor-green", "recommended", "50", 0.02);
     for cp in summary["checkpoints"].as_array().unwrap() {
         let e = cp["decay_rate_error"].as_f64().unwrap();
         assert!(e.abs() < 0.02, "t {}: decay-rate error {e}", cp["t"]);
@@ -551,7 +552,7 @@ fn executor_of(scene: &str, spec: &str, nx: usize) -> sphbench::executor::Execut
 #[test]
 fn periodic_flow_conserves_momentum() {
     for integrator in ["kdk-lagged", "symplectic-euler", "predictor-corrector"] {
-        let spec = format!("recommended+integrator={integrator}+density=continuity");
+        let spec = format!("recommended-summation+integrator={integrator}+density=continuity");
         let mut ex = executor_of("taylor-green", &spec, 16);
         let mom = |ex: &sphbench::executor::Executor| {
             let f = &ex.fluid;
@@ -581,7 +582,7 @@ fn results_do_not_depend_on_the_thread_count() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut ex = executor_of("cavity-re100", "recommended", 24);
+            let mut ex = executor_of("cavity-re100", "recommended-summation", 24);
             for _ in 0..300 {
                 ex.advance().unwrap();
             }
@@ -595,7 +596,7 @@ fn results_do_not_depend_on_the_thread_count() {
 /// stability issue, briefly, for the summation and the continuity forms.
 #[test]
 fn fluid_at_rest_stays_at_rest() {
-    for spec in ["recommended+lid_start=impulsive", "paper-adami"] {
+    for spec in ["recommended-summation+lid_start=impulsive", "paper-adami"] {
         let p = sphbench::problem::lookup("cavity-re100").unwrap();
         let mut case = sphbench::problem::case(p, 16, None).unwrap();
         sphbench::study::stability::make_null(&mut case);
@@ -617,7 +618,7 @@ fn fluid_at_rest_stays_at_rest() {
 /// outside the box, a speed of 100 U, a step cap; typed, with the particle, never a panic.
 #[test]
 fn every_hard_failure_type_is_typed() {
-    let fresh = || executor_of("cavity-re100", "recommended", 12);
+    let fresh = || executor_of("cavity-re100", "recommended-summation", 12);
     let mut ex = fresh();
     ex.fluid.u[5] = f64::NAN;
     // The NaN spreads to the neighbours within the step; any of them may be found first.
@@ -649,7 +650,7 @@ fn every_hard_failure_type_is_typed() {
         "step cap"
     );
     // The density bound: crossed on the first step by construction.
-    let r = go("cavity-re100", "recommended+density_bound=1e-6", 12);
+    let r = go("cavity-re100", "recommended-summation+density_bound=1e-6", 12);
     assert!(
         matches!(r.failure, Some(Failure::Density { step: 1, .. })),
         "{:?}",
@@ -692,7 +693,7 @@ fn every_soft_failure_type_is_recorded() {
             &rest,
             &[
                 "--variant",
-                "recommended",
+                "recommended-summation",
                 "--perturb",
                 "0.2",
                 "--seed",
@@ -704,7 +705,7 @@ fn every_soft_failure_type_is_recorded() {
             &rest,
             &[
                 "--variant",
-                "recommended+density=continuity",
+                "recommended-summation+density=continuity",
                 "--perturb",
                 "0.3",
                 "--seed",
@@ -716,7 +717,7 @@ fn every_soft_failure_type_is_recorded() {
             &rest,
             &[
                 "--variant",
-                "recommended+density=continuity+kernel=wendland-c2+h_over_dx=0.8",
+                "recommended-summation+density=continuity+kernel=wendland-c2+h_over_dx=0.8",
             ],
             "kernel-consistency",
         ),
@@ -724,7 +725,7 @@ fn every_soft_failure_type_is_recorded() {
             &rest,
             &[
                 "--variant",
-                "recommended",
+                "recommended-summation",
                 "--perturb",
                 "0.02",
                 "--seed",
@@ -759,7 +760,7 @@ fn paper_cases_are_pinned() {
     let mut got = Vec::new();
     for &(scene, name, ..) in pins {
         let r = go(scene, name, 20);
-        if (scene, name) == ("cavity-re100", "recommended") {
+        if (scene, name) == ("cavity-re100", "recommended-summation") {
             // Scored over the 24 L/U that end with the run, after the verdict.
             let [a, b] = r.window.unwrap();
             assert!((b - a - 24.0).abs() < 0.05 && b > 24.0, "window {a}-{b}");
@@ -788,7 +789,7 @@ const PINS: &[Pin] = &[
     ("stokes-mms", "paper", 1, "failed", [None, None, None]),
     (
         "stokes-mms",
-        "recommended",
+        "recommended-summation",
         512,
         "steady",
         [
@@ -800,7 +801,7 @@ const PINS: &[Pin] = &[
     ("cavity-re1", "paper", 22, "failed", [None, None, None]),
     (
         "cavity-re1",
-        "recommended",
+        "recommended-summation",
         5477,
         "steady",
         [None, Some(0.007844808391896092), Some(0.006669000046446445)],
@@ -808,7 +809,7 @@ const PINS: &[Pin] = &[
     ("cavity-re100", "paper", 5, "failed", [None, None, None]),
     (
         "cavity-re100",
-        "recommended",
+        "recommended-summation",
         40219,
         "steady",
         [None, Some(0.020807232028488255), Some(0.014041467902413918)],
@@ -822,7 +823,7 @@ const PINS: &[Pin] = &[
     ),
     (
         "taylor-green",
-        "recommended",
+        "recommended-summation",
         1658,
         "completed",
         [Some(0.30142453027219246), None, None],
@@ -830,7 +831,7 @@ const PINS: &[Pin] = &[
     ("poiseuille", "paper", 3, "failed", [None, None, None]),
     (
         "poiseuille",
-        "recommended",
+        "recommended-summation",
         3040,
         "steady",
         [
@@ -869,7 +870,7 @@ fn vtk_output_parses_and_matches_field_csv() {
         "--scene",
         "cavity-re100",
         "--variant",
-        "recommended",
+        "recommended-summation",
         "--nx",
         "12",
         "--t-end",

@@ -101,7 +101,7 @@ fn render(
         environment: crate::output::environment(),
         peers: &peers,
     };
-    crate::report::convergence_md::write(dir, records, a.size().bases, &ctx)
+    crate::report::convergence_md::write(dir, records, a.size().bases, a.size().scored, &ctx)
         .with_context(|| format!("writing the report in {}", dir.display()))
 }
 

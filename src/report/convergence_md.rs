@@ -402,7 +402,7 @@ fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
     md(out, &head, &body);
 }
 
-/// The first base on every cavity Ghia tabulates: the error against the FD reference beside
+/// A base on every cavity Ghia tabulates: the error against the FD reference beside
 /// the error against Ghia's table, at every nx.
 fn against_ghia(out: &mut String, rows: &[Record], base: &str) {
     let mut here: Vec<&Record> = rows
@@ -767,7 +767,15 @@ fn work_precision(
 }
 
 /// Writes convergence.md, convergence.csv and the figures into `dir`.
-pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Result<()> {
+/// `bases` vary one factor at a time; `scored` are scored as the first base is, without
+/// families.
+pub fn write(
+    dir: &Path,
+    rows: &[Record],
+    bases: &[&str],
+    scored: &[&str],
+    ctx: &Context,
+) -> Result<()> {
     crate::table::write_csv(&table(rows)?, &dir.join("convergence.csv"))?;
     let rank = ranks(rows);
     let mut out = String::new();
@@ -777,11 +785,12 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     statuses(&mut out, rows);
     let _ = writeln!(out, "## Rankings\n");
     rankings(&mut out, rows, &rank);
-    if let Some(first) = bases.first() {
-        against_ghia(&mut out, rows, first);
+    let headline: Vec<&str> = bases.iter().take(1).chain(scored).copied().collect();
+    for base in &headline {
+        against_ghia(&mut out, rows, base);
     }
     let _ = writeln!(out, "## Observed orders of the bases\n");
-    orders(&mut out, rows, bases);
+    orders(&mut out, rows, &[bases, scored].concat());
     let _ = writeln!(out, "## One factor at a time\n");
     for base in bases {
         let _ = writeln!(out, "### Around `{base}`\n");
@@ -829,19 +838,19 @@ pub fn write(dir: &Path, rows: &[Record], bases: &[&str], ctx: &Context) -> Resu
     }
     let _ = writeln!(out, "## The smallest departure from the paper\n");
     departures(&mut out, rows);
-    let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
+    let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended-summation` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
     temporal(
         &mut out,
         rows,
         "temporal",
-        "`recommended` (with the transport velocity)",
+        "`recommended-summation` (with the transport velocity)",
         false,
     );
     temporal(
         &mut out,
         rows,
         "temporal-no-tvf",
-        "`recommended+density=summation` (without the transport velocity)",
+        "`recommended-summation+density=summation` (without the transport velocity)",
         true,
     );
     let _ = writeln!(out, "## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);

@@ -273,12 +273,12 @@ fn margins(out: &mut String, lims: &[Limit]) {
     );
     let fo = |v: &str| {
         lims.iter()
-            .filter(|l| l.variant.starts_with(v) && l.axis == "fourier" && l.case == "stokes-mms")
+            .filter(|l| l.variant == v && l.axis == "fourier" && l.case == "stokes-mms")
             .filter_map(|l| l.survived)
             .next()
     };
     if let (Some(m), Some(g)) = (
-        fo("recommended"),
+        fo("recommended-summation"),
         lims.iter()
             .filter(|l| {
                 l.variant.contains("viscosity=monaghan")

@@ -43,6 +43,11 @@ pub struct Size {
     /// nx). The density forms differ most on taylor-green, and nx = 20 is too coarse there
     /// to tell the forms' own error from the resolution's.
     pub family_fine: &'static [(&'static str, &'static str, usize)],
+    /// Variants scored as the first base is, on every problem, resolution and high-Re
+    /// cavity, without families of their own: the project's recommendation, which is not
+    /// the base the families vary (`recommended` is a density family member of
+    /// `recommended-summation` with two settings, so most of its runs share a record).
+    pub scored: &'static [&'static str],
 }
 
 pub const FULL: Size = Size {
@@ -50,7 +55,7 @@ pub const FULL: Size = Size {
     nx: &[20, 30, 40],
     transient: &["taylor-green", "poiseuille", "couette"],
     transient_nx: &[20],
-    bases: &["recommended", "paper-nearest"],
+    bases: &["recommended-summation", "paper-nearest"],
     other_nx: &[20, 30],
     h_over_dx: &[1.0, 1.3, 1.6, 2.0],
     h_over_dx_nx: &[20, 40],
@@ -62,6 +67,7 @@ pub const FULL: Size = Size {
         ("cavity-re1000", 100),
     ],
     family_fine: &[("density", "taylor-green", 50)],
+    scored: &["recommended"],
 };
 
 pub const QUICK: Size = Size {
@@ -69,7 +75,7 @@ pub const QUICK: Size = Size {
     nx: &[16, 24],
     transient: &["taylor-green", "poiseuille"],
     transient_nx: &[16],
-    bases: &["recommended"],
+    bases: &["recommended-summation"],
     other_nx: &[],
     h_over_dx: &[1.3],
     h_over_dx_nx: &[16],
@@ -77,6 +83,7 @@ pub const QUICK: Size = Size {
     departures: 1,
     high_re: &[],
     family_fine: &[("density", "taylor-green", 32)],
+    scored: &["recommended"],
 };
 
 /// The single departures from the paper's printed scheme the search combines: the choices
@@ -129,7 +136,7 @@ fn planned(
 ///   cavity from nx = 40 on; C = 0.15 is inside that limit.
 /// - The transport velocity with an integrated pressure fails taylor-green with the lagged
 ///   kick–drift–kick; it needs the predictor–corrector and p_b = 16c²ρ₀
-///   (`scheme::density::ContinuityTvf`), as `variants/recommended-moving.toml` sets.
+///   (`scheme::density::ContinuityTvf`): with them it is `variants/recommended.toml`.
 const COMPANIONS: &[(Family, &str, &str)] = &[
     (Family::Density, "continuity-delta", "cfl=0.15"),
     (
@@ -220,7 +227,7 @@ pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
 
 /// The temporal-order runs: taylor-green at `nx` to t = 0.2 L/U with a fixed Δt₀, Δt₀/2,
 /// Δt₀/4, where Δt₀ = 0.2 h/(c + U) at h = Δx, c = 10U: inside every integrator's acoustic
-/// limit (0.25 h/(c + U) is the adaptive rule's). Once with `recommended` (family
+/// limit (0.25 h/(c + U) is the adaptive rule's). Once with `recommended-summation` (family
 /// `temporal`) and once without its transport velocity (`temporal-no-tvf`): the transport
 /// velocity moves particles with ṽ = v + ½Δt â, a correction that itself shrinks with Δt, so
 /// with it the halving changes the scheme as well as its time error.
@@ -232,9 +239,9 @@ pub fn temporal(nx: usize) -> Vec<Planned> {
             for k in 0..3 {
                 let mut p = planned(
                     "taylor-green",
-                    format!("recommended{extra}+integrator={integ}"),
+                    format!("recommended-summation{extra}+integrator={integ}"),
                     nx,
-                    "recommended",
+                    "recommended-summation",
                     family,
                     &format!("{integ}@dt/{}", 1u32 << k),
                 );
@@ -278,13 +285,32 @@ fn base_matrix(size: &Size, base: &str, first: bool) -> Vec<Planned> {
     out
 }
 
+/// A variant's own rows (family `base`) wherever the first base has them: the steady
+/// problems at `nx`, the transient ones at `transient_nx` and at the `family_fine`
+/// resolutions.
+fn base_rows(size: &Size, spec: &str) -> Vec<Planned> {
+    let row = |scene, nx| planned(scene, spec.to_string(), nx, spec, "base", "base");
+    let mut out = Vec::new();
+    for &scene in size.scenes {
+        out.extend(size.nx.iter().rev().map(|&nx| row(scene, nx)));
+    }
+    for &scene in size.transient {
+        out.extend(size.transient_nx.iter().map(|&nx| row(scene, nx)));
+    }
+    out.extend(size.family_fine.iter().map(|&(_, scene, nx)| row(scene, nx)));
+    out
+}
+
 /// The whole plan of a study size, in the order it runs: the first base's matrix (the
-/// figures the report leads with), the departure search, the temporal order, the other
-/// bases, the factorial.
+/// figures the report leads with), the scored variants, the departure search, the
+/// temporal order, the high-Re cavities, the other bases, the factorial.
 pub fn plan(size: &Size) -> Vec<Planned> {
     let mut out = Vec::new();
     if let Some(first) = size.bases.first() {
         out.extend(base_matrix(size, first, true));
+    }
+    for spec in size.scored {
+        out.extend(base_rows(size, spec));
     }
     for k in 1..=size.departures {
         for set in departure_sets(k) {
@@ -302,9 +328,9 @@ pub fn plan(size: &Size) -> Vec<Planned> {
         }
     }
     out.extend(temporal(if size.factorial { 32 } else { 16 }));
-    if let Some(first) = size.bases.first() {
+    for spec in size.bases.iter().take(1).chain(size.scored) {
         for &(scene, nx) in size.high_re {
-            out.push(planned(scene, first.to_string(), nx, first, "base", "base"));
+            out.push(planned(scene, spec.to_string(), nx, spec, "base", "base"));
         }
     }
     for base in size.bases.iter().skip(1) {
@@ -332,7 +358,7 @@ mod tests {
 
     #[test]
     fn one_factor_covers_every_member_and_every_spec_loads() {
-        let m = one_factor("recommended", &[1.0, 2.0]);
+        let m = one_factor("recommended-summation", &[1.0, 2.0]);
         for family in Family::ALL {
             for name in registry::names(family) {
                 assert!(

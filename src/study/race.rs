@@ -35,27 +35,30 @@ const fn c(spec: &'static str, nx: usize) -> Config {
 /// more compressibility error). The losers stay in the table: they show where the target
 /// stops being reached. The nx = 24-26 and c/U = 4 rows were added when the cavity errors
 /// came to be scored over 24 L/U after the steady verdict, which doubled each run's time.
+/// `recommended` itself at nx = 30 is the coarsest resolution where it reaches the target
+/// (0.79 % and 0.86 %), with two rate evaluations per step.
 pub const FULL: &[Config] = &[
-    c("recommended", 40),
-    c("recommended+kernel=wendland-c4+h_over_dx=1.6", 40),
-    c("recommended+kernel=wendland-c4+h_over_dx=2", 32),
-    c("recommended+kernel=wendland-c4+h_over_dx=2", 30),
-    c("recommended+kernel=wendland-c4+h_over_dx=2", 28),
-    c("recommended+kernel=wendland-c4+h_over_dx=2", 24),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 30),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 28),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 30),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 28),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 26),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 24),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 28),
-    c("recommended+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 26),
+    c("recommended", 30),
+    c("recommended-summation", 40),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=1.6", 40),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 32),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 30),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 28),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 24),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 30),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 28),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 30),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 28),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 26),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 24),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 28),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 26),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.
 pub const QUICK: &[Config] = &[
-    c("recommended", 16),
-    c("recommended+kernel=wendland-c4+h_over_dx=2", 16),
+    c("recommended-summation", 16),
+    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 16),
 ];
 
 /// One configuration run on `threads` threads.

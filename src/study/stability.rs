@@ -334,11 +334,11 @@ const fn case(
 
 pub const FULL: Plan = Plan {
     variants: &[
-        "recommended",
+        "recommended-summation",
         "paper-nearest",
-        "recommended+viscosity=monaghan",
-        "recommended+kernel=cubic",
-        "recommended+density=continuity-delta",
+        "recommended-summation+viscosity=monaghan",
+        "recommended-summation+kernel=cubic",
+        "recommended-summation+density=continuity-delta",
     ],
     cases: &[
         case("null-box", "cavity-re100", (50.0, 10.0), true),
@@ -368,26 +368,26 @@ pub const FULL: Plan = Plan {
     map_h: &[1.0, 1.3, 1.6, 2.0, 2.5],
     map_cfl: &[0.1, 0.25, 0.5, 1.0, 2.0],
     cf_variants: &[
-        "recommended",
+        "recommended-summation",
         "paper-nearest",
-        "recommended+viscosity=monaghan",
-        "recommended+kernel=cubic",
+        "recommended-summation+viscosity=monaghan",
+        "recommended-summation+kernel=cubic",
     ],
     cf_cfl: &[0.1, 0.25, 0.5, 1.0, 2.0],
     cf_fourier: &[0.05, 0.1, 0.25, 0.5, 1.0, 2.0],
     re_eps_variants: &[
-        "recommended",
-        "recommended+density=summation",
-        "recommended+density=continuity-delta",
+        "recommended-summation",
+        "recommended-summation+density=summation",
+        "recommended-summation+density=continuity-delta",
     ],
 };
 
 pub const QUICK: Plan = Plan {
     variants: &[
-        "recommended",
+        "recommended-summation",
         "paper-nearest",
-        "recommended+viscosity=monaghan",
-        "recommended+kernel=cubic",
+        "recommended-summation+viscosity=monaghan",
+        "recommended-summation+kernel=cubic",
     ],
     cases: &[
         case("null-box", "cavity-re100", (3.0, 3.0), true),
@@ -410,13 +410,13 @@ pub const QUICK: Plan = Plan {
     map_nx: 16,
     map_h: &[1.0, 1.5, 2.0, 2.5],
     map_cfl: &[0.25, 0.5, 1.0, 2.0],
-    cf_variants: &["recommended", "recommended+viscosity=monaghan"],
+    cf_variants: &["recommended-summation", "recommended-summation+viscosity=monaghan"],
     cf_cfl: &[0.25, 0.5, 1.0, 2.0],
     cf_fourier: &[0.1, 0.25, 0.5, 1.0, 2.0],
     re_eps_variants: &[
-        "recommended",
-        "recommended+density=summation",
-        "recommended+density=continuity-delta",
+        "recommended-summation",
+        "recommended-summation+density=summation",
+        "recommended-summation+density=continuity-delta",
     ],
 };
 
@@ -583,13 +583,13 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
     out
 }
 
-/// `recommended` with each kernel, for the per-kernel maps.
+/// `recommended-summation` with each kernel, for the per-kernel maps.
 const KERNEL_VARIANTS: &[(&str, &str)] = &[
-    ("cubic", "recommended+kernel=cubic"),
-    ("quintic", "recommended+kernel=quintic"),
-    ("gaussian", "recommended+kernel=gaussian"),
-    ("wendland-c2", "recommended+kernel=wendland-c2"),
-    ("wendland-c4", "recommended+kernel=wendland-c4"),
+    ("cubic", "recommended-summation+kernel=cubic"),
+    ("quintic", "recommended-summation+kernel=quintic"),
+    ("gaussian", "recommended-summation+kernel=gaussian"),
+    ("wendland-c2", "recommended-summation+kernel=wendland-c2"),
+    ("wendland-c4", "recommended-summation+kernel=wendland-c4"),
 ];
 
 /// The variant of `kernel` in [`KERNEL_VARIANTS`] (the plans name only those kernels; an
@@ -600,7 +600,7 @@ pub fn kernel_variant(kernel: &str) -> &'static str {
         .iter()
         .find(|(k, _)| *k == kernel)
         .map(|(_, v)| *v)
-        .unwrap_or("recommended+kernel=unknown")
+        .unwrap_or("recommended-summation+kernel=unknown")
 }
 
 /// The CFL bisection from `base` over [0.05, 2].

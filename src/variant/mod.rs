@@ -516,7 +516,9 @@ mod tests {
         let v = load(&f.to_string_lossy()).unwrap();
         assert_eq!(v.name, "mine");
         assert_eq!(v.viscosity, ViscosityKind::Monaghan);
-        assert_eq!(v.density, DensityKind::SummationTvf);
+        // Two levels of base: recommended sets the density, recommended-summation the kernel.
+        assert_eq!(v.density, DensityKind::ContinuityTvf);
+        assert_eq!(v.kernel, KernelKind::Quintic);
         let g = dir.path().join("loop.toml");
         std::fs::write(&g, format!("name = \"loop\"\nbase = \"{}\"\n", g.display())).unwrap();
         assert!(load(&g.to_string_lossy())
