@@ -337,7 +337,13 @@ fn every_variant_runs_the_coarse_mms_or_fails_with_a_reason() {
         match &r.failure {
             Some(f) => {
                 assert!(
-                    !["paper-adami", "recommended", "recommended-summation", "recommended-no-tvf"].contains(&name.as_str()),
+                    ![
+                        "paper-adami",
+                        "recommended",
+                        "recommended-summation",
+                        "recommended-no-tvf"
+                    ]
+                    .contains(&name.as_str()),
                     "{name} failed: {f}"
                 );
                 assert!(f.to_string().contains("step"), "{name}: {f}");
@@ -650,7 +656,11 @@ fn every_hard_failure_type_is_typed() {
         "step cap"
     );
     // The density bound: crossed on the first step by construction.
-    let r = go("cavity-re100", "recommended-summation+density_bound=1e-6", 12);
+    let r = go(
+        "cavity-re100",
+        "recommended-summation+density_bound=1e-6",
+        12,
+    );
     assert!(
         matches!(r.failure, Some(Failure::Density { step: 1, .. })),
         "{:?}",

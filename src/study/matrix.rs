@@ -45,8 +45,7 @@ pub struct Size {
     pub family_fine: &'static [(&'static str, &'static str, usize)],
     /// Variants scored as the first base is, on every problem, resolution and high-Re
     /// cavity, without families of their own: the project's recommendation, which is not
-    /// the base the families vary (`recommended` is a density family member of
-    /// `recommended-summation` with two settings, so most of its runs share a record).
+    /// the base the families vary (its families, about 450 runs at its cost, are not planned).
     pub scored: &'static [&'static str],
 }
 
@@ -297,7 +296,11 @@ fn base_rows(size: &Size, spec: &str) -> Vec<Planned> {
     for &scene in size.transient {
         out.extend(size.transient_nx.iter().map(|&nx| row(scene, nx)));
     }
-    out.extend(size.family_fine.iter().map(|&(_, scene, nx)| row(scene, nx)));
+    out.extend(
+        size.family_fine
+            .iter()
+            .map(|&(_, scene, nx)| row(scene, nx)),
+    );
     out
 }
 

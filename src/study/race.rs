@@ -35,8 +35,8 @@ const fn c(spec: &'static str, nx: usize) -> Config {
 /// more compressibility error). The losers stay in the table: they show where the target
 /// stops being reached. The nx = 24-26 and c/U = 4 rows were added when the cavity errors
 /// came to be scored over 24 L/U after the steady verdict, which doubled each run's time.
-/// `recommended` itself at nx = 30 is the coarsest resolution where it reaches the target
-/// (0.79 % and 0.86 %), with two rate evaluations per step.
+/// `recommended` itself reaches the target at nx = 30 (0.79 % and 0.86 %; at nx = 20 it is at
+/// 2.29 % and 1.56 %), with two rate evaluations per step.
 pub const FULL: &[Config] = &[
     c("recommended", 30),
     c("recommended-summation", 40),
@@ -45,14 +45,38 @@ pub const FULL: &[Config] = &[
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 30),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 28),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 24),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 30),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7", 28),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 30),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 28),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 26),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5", 24),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 28),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4", 26),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7",
+        30,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7",
+        28,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
+        30,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
+        28,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
+        26,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
+        24,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
+        28,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
+        26,
+    ),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.

@@ -410,7 +410,10 @@ pub const QUICK: Plan = Plan {
     map_nx: 16,
     map_h: &[1.0, 1.5, 2.0, 2.5],
     map_cfl: &[0.25, 0.5, 1.0, 2.0],
-    cf_variants: &["recommended-summation", "recommended-summation+viscosity=monaghan"],
+    cf_variants: &[
+        "recommended-summation",
+        "recommended-summation+viscosity=monaghan",
+    ],
     cf_cfl: &[0.25, 0.5, 1.0, 2.0],
     cf_fourier: &[0.1, 0.25, 0.5, 1.0, 2.0],
     re_eps_variants: &[

@@ -478,14 +478,24 @@ mod tests {
         let a = format!("{code}{tests}fn g() {{}}\n");
         let b = format!("{code}{}fn g() {{}}\n", tests.replace("== 1", "== 2"));
         assert_eq!(canonical(&a), canonical(&b));
-        assert_ne!(canonical(&a), canonical(&a.replace("fn g() {}", "fn g() { h() }")));
+        assert_ne!(
+            canonical(&a),
+            canonical(&a.replace("fn g() {}", "fn g() { h() }"))
+        );
         let mut files = Vec::new();
-        collect(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut files);
+        collect(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
+            &mut files,
+        );
         let mut all = Vec::new();
         collect_all(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut all);
         for t in all.iter().filter(|p| p.ends_with("tests.rs")) {
             let parent = std::fs::read_to_string(t.with_file_name("mod.rs")).unwrap();
-            assert!(parent.contains("#[cfg(test)]\nmod tests;"), "{}", t.display());
+            assert!(
+                parent.contains("#[cfg(test)]\nmod tests;"),
+                "{}",
+                t.display()
+            );
             assert!(!files.contains(t));
         }
     }
