@@ -162,6 +162,36 @@ impl Rolling {
     }
 }
 
+/// The probe samples: the line probes at every sample, the dense ones at every
+/// [`DENSE_EVERY`]-th.
+struct Samples {
+    lines: Rolling,
+    dense: Rolling,
+    taken: usize,
+}
+
+impl Samples {
+    fn new(span: f64) -> Self {
+        let r = || Rolling {
+            span,
+            buf: VecDeque::new(),
+        };
+        Samples {
+            lines: r(),
+            dense: r(),
+            taken: 0,
+        }
+    }
+
+    fn push(&mut self, ex: &Executor, lines: &[[f64; 2]], dense: &[[f64; 2]]) {
+        self.lines.push(ex.time, ex.sample(lines));
+        if self.taken % DENSE_EVERY == 0 {
+            self.dense.push(ex.time, ex.sample(dense));
+        }
+        self.taken += 1;
+    }
+}
+
 /// SE of the window mean: the sample deviation of the batch means over √BATCHES.
 fn batch_sem(buf: &[&[[f64; 2]]], mean: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let n = buf.len();
@@ -279,6 +309,19 @@ impl Monitor {
 /// Probe samples per window and diagnostics per run, roughly.
 const SAMPLES_PER_WINDOW: f64 = 200.0;
 const DIAGNOSTICS_PER_RUN: f64 = 200.0;
+/// The dense plot lines are sampled at every this many probe samples. They only draw the
+/// profiles, and at every sample they cost more than the step itself (258 fitted points
+/// against 34 on the cavity: 18 % of a run's time on one thread, measured with perf).
+const DENSE_EVERY: usize = 10;
+
+/// The probe points of a run: `points[..lines]` lie on the reference lines (sampled at every
+/// probe sample; `scored` marks those in the error norm), the rest draw the dense profiles.
+#[derive(Clone, Copy)]
+pub struct Probes<'a> {
+    pub points: &'a [[f64; 2]],
+    pub scored: &'a [bool],
+    pub lines: usize,
+}
 
 /// Runs `ex` on `case` as `mode` asks. `probes` are sampled into the window; `on_window`
 /// reports progress.
@@ -286,10 +329,11 @@ pub fn drive(
     ex: &mut Executor,
     case: &Case,
     mode: &Mode,
-    probes: &[[f64; 2]],
-    scored: &[bool],
+    probes: Probes,
     observer: &mut dyn Observer,
 ) -> Driven {
+    let (lines, dense_points) = probes.points.split_at(probes.lines);
+    let scored = &probes.scored[..probes.lines];
     let (rule, checkpoints, t_end) = plan(case, mode);
     let u0 = case.velocity_scale;
     let c = ex.settings.step.c;
@@ -311,10 +355,7 @@ pub fn drive(
     let window_len = rule.map(|r| r.window).unwrap_or(t_end / 20.0);
     let fixed_end = matches!(mode, Mode::Until(_));
     let score_len = rule.map_or(window_len, |r| scored_span(&r, fixed_end.then_some(t_end)));
-    let mut rolling = Rolling {
-        span: score_len,
-        buf: VecDeque::new(),
-    };
+    let mut rolling = Samples::new(score_len);
     let sample_every = window_len / SAMPLES_PER_WINDOW;
     let mut next_sample = 0.0;
     let mut out = Driven {
@@ -332,10 +373,10 @@ pub fn drive(
     monitor.observe(ex, true);
     observer.step(ex, true);
     let mut each =
-        |ex: &mut Executor, rolling: &mut Rolling, monitor: &mut Monitor, o: &mut dyn Observer| {
+        |ex: &mut Executor, rolling: &mut Samples, monitor: &mut Monitor, o: &mut dyn Observer| {
             if ex.time >= next_sample {
                 next_sample = ex.time + sample_every;
-                rolling.push(ex.time, ex.sample(probes));
+                rolling.push(ex, lines, dense_points);
             }
             monitor.observe(ex, false);
             o.step(ex, false);
@@ -360,7 +401,7 @@ pub fn drive(
             y: ex.fluid.y.clone(),
             u: ex.fluid.u.clone(),
             v: ex.fluid.v.clone(),
-            probes: ex.sample(probes),
+            probes: ex.sample(probes.points),
         });
     }
     let Some(rule) = rule else {
@@ -401,7 +442,7 @@ pub fn drive(
             });
             continue;
         }
-        let now = rolling.window(rule.window).unwrap_or_default();
+        let now = rolling.lines.window(rule.window).unwrap_or_default();
         if let Some(prev) = &previous {
             out.residual = Some(change(&now.mean, &prev.mean, scored) / u0);
             let noise = 2.0 * noise(&now.sem, &prev.sem, scored) / u0;
@@ -488,12 +529,21 @@ fn noise(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
     (s / n.max(1) as f64).sqrt()
 }
 
-/// The driven run, scored over the last `span` seconds of samples.
-fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Rolling, span: f64) -> Driven {
+/// The driven run, scored over the last `span` seconds of samples: the window of the line
+/// probes, with the dense probes' window after them.
+fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Samples, span: f64) -> Driven {
     out.failure = failure;
     out.soft = m.soft;
     out.series = m.series;
-    out.window = r.window(span);
+    out.window = r.lines.window(span).map(|mut w| {
+        if let Some(d) = r.dense.window(span) {
+            w.mean.extend(d.mean);
+            w.last.extend(d.last);
+            w.spread.extend(d.spread);
+            w.sem.extend(d.sem);
+        }
+        w
+    });
     out
 }
 

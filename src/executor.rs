@@ -2,12 +2,13 @@
 //! step size, the time integration and the hard checks after every step. What a run does
 //! with it (steady windows, a fixed end, scored checkpoints) is in `driver`.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Failure;
 use crate::particles::Fluid;
 use crate::problem::BodyForce;
-use crate::solver::Physics;
+use crate::solver::{Physics, PAR_MIN};
 
 /// The explicit time integrator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -149,12 +150,19 @@ impl Executor {
         let factor = self.wall_factor(t);
         self.physics.rates(&mut self.fluid, factor);
         if !matches!(self.settings.body_force, BodyForce::None) {
-            let f = &mut self.fluid;
-            for i in 0..f.len() {
-                if let Some(g) = self.settings.body_force.at(f.x[i], f.y[i]) {
-                    f.rate[i][0] += g[0];
-                    f.rate[i][1] += g[1];
+            let (f, force) = (&mut self.fluid, &self.settings.body_force);
+            let add = |(r, (&x, &y)): (&mut [f64; 5], (&f64, &f64))| {
+                if let Some(g) = force.at(x, y) {
+                    r[0] += g[0];
+                    r[1] += g[1];
                 }
+            };
+            // A manufactured forcing costs a few transcendentals per particle.
+            if f.len() < PAR_MIN {
+                f.rate.iter_mut().zip(f.x.iter().zip(&f.y)).for_each(add);
+            } else {
+                let at = f.x.par_iter().zip(&f.y);
+                f.rate.par_iter_mut().zip(at).for_each(add);
             }
         }
         self.rates_fresh = true;

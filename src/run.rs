@@ -438,7 +438,12 @@ pub fn run_case(
         Some(t) => Mode::Until(t * case.time_unit),
         None => Mode::Case,
     };
-    let driven = driver::drive(&mut ex, case, &mode, &pts, &scored, observer);
+    let probes = driver::Probes {
+        points: &pts,
+        scored: &scored,
+        lines: n_lines,
+    };
+    let driven = driver::drive(&mut ex, case, &mode, probes, observer);
     observer.step(&ex, true);
     let wall_seconds = t0.elapsed().as_secs_f64();
     Ok(result(case, v, options, &ex, driven, n_lines, wall_seconds))

@@ -18,6 +18,8 @@
 //!   its pairs reach); the buffers are then summed per particle in chunk order. The result is
 //!   the same bits on any number of threads.
 
+use rayon::prelude::*;
+
 use crate::neighbors::CellGrid;
 
 /// Pair lanes per group of the pair loop (two SSE2 vectors); a row may end with one half
@@ -44,6 +46,13 @@ impl Rows {
         self.start.push(0);
     }
 
+    /// Empty rows, ready for [`Rows::end_row`].
+    fn new() -> Self {
+        let mut r = Self::default();
+        r.begin();
+        r
+    }
+
     /// Ends the current row, padding it to whole vectors with `sentinel`.
     fn end_row(&mut self, sentinel: u32) {
         let s = *self.start.last().unwrap_or(&0) as usize;
@@ -53,10 +62,64 @@ impl Rows {
         self.start.push(self.idx.len() as u32);
     }
 
+    /// Appends the rows of `other` after these.
+    fn append(&mut self, other: &Rows) {
+        let off = self.idx.len() as u32;
+        self.idx.extend_from_slice(&other.idx);
+        self.start.extend(other.start[1..].iter().map(|&s| s + off));
+    }
+
     #[inline(always)]
     pub fn row(&self, a: usize) -> &[u32] {
         &self.idx[self.start[a] as usize..self.start[a + 1] as usize]
     }
+}
+
+/// Appends to `out`, in slot order, the points `order[slot]` of `cells` within √rr of `p`
+/// that `keep` accepts. Without a branch per candidate: each one is written and the length
+/// advances only when it is kept (a coin flip for the branch predictor, which cost more than
+/// the distance itself: the list rebuild was a quarter of a cavity run).
+#[inline(always)]
+fn push_within<const C: usize>(
+    out: &mut Vec<u32>,
+    cells: [std::ops::Range<usize>; C],
+    order: &[u32],
+    (px, py): (&[f64], &[f64]),
+    (xa, ya): (f64, f64),
+    rr: f64,
+    keep: impl Fn(usize) -> bool,
+) {
+    let mut k = out.len();
+    out.resize(k + cells.iter().map(|c| c.len()).sum::<usize>(), 0);
+    for slot in cells.into_iter().flatten() {
+        let b = order[slot] as usize;
+        let near = (xa - px[b]).powi(2) + (ya - py[b]).powi(2) < rr;
+        out[k] = b as u32;
+        k += usize::from(near & keep(b));
+    }
+    out.truncate(k);
+}
+
+/// Rows are built in pieces of this many particles, in parallel, and joined in order: the
+/// same lists on any number of threads.
+const PIECE: usize = 256;
+
+/// Builds `rows(range)` for consecutive pieces of 0..n in parallel and joins them in order.
+fn in_pieces<const K: usize>(
+    n: usize,
+    rows: impl Fn(std::ops::Range<usize>) -> [Rows; K] + Sync,
+) -> [Rows; K] {
+    let parts: Vec<[Rows; K]> = (0..n.div_ceil(PIECE))
+        .into_par_iter()
+        .map(|p| rows(p * PIECE..((p + 1) * PIECE).min(n)))
+        .collect();
+    let mut out: [Rows; K] = std::array::from_fn(|_| Rows::new());
+    for part in &parts {
+        for (o, r) in out.iter_mut().zip(part) {
+            o.append(r);
+        }
+    }
+    out
 }
 
 /// One chunk of fluid particles and the range its buffer covers.
@@ -191,51 +254,48 @@ impl Lists {
             ex.push(x[s as usize] + self.image_shift[k][0]);
             ey.push(y[s as usize] + self.image_shift[k][1]);
         }
-        let n_ext = ex.len();
         let mut grid = r.grid();
         grid.build(&ex, &ey);
         let rr = r.radius() * r.radius();
         let (wx, wy, wgrid) = walls;
-        let wall_sentinel = wx.len() as u32;
-        let fluid_sentinel = n_ext as u32;
-        self.half.begin();
-        self.images.begin();
-        self.walls.begin();
-        let order = grid.order();
-        for a in 0..n {
-            let (xa, ya) = (x[a], y[a]);
-            for slot in grid.block_ranges(xa, ya).into_iter().flatten() {
-                let b = order[slot] as usize;
-                if b == a || (xa - ex[b]).powi(2) + (ya - ey[b]).powi(2) >= rr {
-                    continue;
+        let (wall_sentinel, fluid_sentinel) = (wx.len() as u32, ex.len() as u32);
+        let (order, wo) = (grid.order(), wgrid.order());
+        let images_exist = !self.image_src.is_empty();
+        let [half, images, wall_rows] = in_pieces(n, |range| {
+            let mut out = [Rows::new(), Rows::new(), Rows::new()];
+            for a in range {
+                let p = (x[a], y[a]);
+                let [h, i, w] = &mut out;
+                // Real particles are in cell order, so the block row below holds only real
+                // b < a, whose pair is in b's row, and images.
+                let [below, own, above] = grid.block_ranges(p.0, p.1);
+                let real_after = |b: usize| (b > a) & (b < n);
+                let cells = [own.clone(), above.clone()];
+                push_within(&mut h.idx, cells, order, (&ex, &ey), p, rr, real_after);
+                h.end_row(fluid_sentinel);
+                if images_exist {
+                    let cells = [below, own, above];
+                    push_within(&mut i.idx, cells, order, (&ex, &ey), p, rr, |b| b >= n);
                 }
-                if b >= n {
-                    self.images.idx.push(b as u32);
-                } else if b > a {
-                    self.half.idx.push(b as u32);
-                }
+                i.end_row(fluid_sentinel);
+                let cells = wgrid.block_ranges(p.0, p.1);
+                push_within(&mut w.idx, cells, wo, (wx, wy), p, rr, |_| true);
+                w.end_row(wall_sentinel);
             }
-            self.half.end_row(fluid_sentinel);
-            self.images.end_row(fluid_sentinel);
-            let wo = wgrid.order();
-            for slot in wgrid.block_ranges(xa, ya).into_iter().flatten() {
-                let w = wo[slot] as usize;
-                if (xa - wx[w]).powi(2) + (ya - wy[w]).powi(2) < rr {
-                    self.walls.idx.push(w as u32);
-                }
+            out
+        });
+        let [wall_fluid] = in_pieces(n_real_walls, |range| {
+            let mut out = Rows::new();
+            for w in range {
+                let p = (wx[w], wy[w]);
+                let cells = grid.block_ranges(p.0, p.1);
+                push_within(&mut out.idx, cells, order, (&ex, &ey), p, rr, |_| true);
+                out.end_row(fluid_sentinel);
             }
-            self.walls.end_row(wall_sentinel);
-        }
-        self.wall_fluid.begin();
-        for w in 0..n_real_walls {
-            for slot in grid.block_ranges(wx[w], wy[w]).into_iter().flatten() {
-                let b = order[slot] as usize;
-                if (wx[w] - ex[b]).powi(2) + (wy[w] - ey[b]).powi(2) < rr {
-                    self.wall_fluid.idx.push(b as u32);
-                }
-            }
-            self.wall_fluid.end_row(fluid_sentinel);
-        }
+            [out]
+        });
+        (self.half, self.images, self.walls, self.wall_fluid) =
+            (half, images, wall_rows, wall_fluid);
         self.make_chunks();
         self.grid = grid;
         self.x_ref = x.to_vec();

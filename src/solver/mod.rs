@@ -55,6 +55,10 @@ pub fn skin(h: f64, u: f64, dt: f64) -> f64 {
     (16.0 * u * dt).clamp(0.02 * h, 0.3 * h)
 }
 
+/// Below this many particles an elementwise loop stays serial, out of rayon: entering it
+/// for a few microseconds of work cost more than it saved on the 900-particle cavity.
+pub(crate) const PAR_MIN: usize = 4096;
+
 /// How the walls act on the fluid besides entering the sums.
 #[derive(Clone, Copy, Debug)]
 pub enum WallModel {
@@ -282,9 +286,13 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
     }
 
     /// Fills an ext field: real values, then the images' copies, then `sentinel`.
-    fn fill(out: &mut Vec<f64>, lists: &Lists, real: impl Fn(usize) -> f64, sentinel: f64) {
+    fn fill(out: &mut Vec<f64>, lists: &Lists, real: impl Fn(usize) -> f64 + Sync, sentinel: f64) {
         out.clear();
-        out.extend((0..lists.n).map(&real));
+        if lists.n < PAR_MIN {
+            out.extend((0..lists.n).map(&real));
+        } else {
+            out.par_extend((0..lists.n).into_par_iter().map(&real));
+        }
         out.extend(lists.image_src.iter().map(|&s| real(s as usize)));
         out.push(sentinel);
     }
@@ -294,10 +302,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         let l = &self.lists;
         let e = &mut self.ext;
         let n = l.n;
-        for a in 0..n {
-            e.x[a] = f.x[a];
-            e.y[a] = f.y[a];
-        }
+        e.x[..n].copy_from_slice(&f.x);
+        e.y[..n].copy_from_slice(&f.y);
         for (k, &s) in l.image_src.iter().enumerate() {
             e.x[n + k] = f.x[s as usize] + l.image_shift[k][0];
             e.y[n + k] = f.y[s as usize] + l.image_shift[k][1];
@@ -410,8 +416,11 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> Physics for PairLoop<K, D, V> {
             self.density_pass(fluid);
         }
         let prm = &self.params;
-        for (p, &r) in fluid.p.iter_mut().zip(&fluid.rho) {
-            *p = prm.eos.pressure(r, prm.rho0, prm.c2);
+        let eos = |(p, &r): (&mut f64, &f64)| *p = prm.eos.pressure(r, prm.rho0, prm.c2);
+        if fluid.len() < PAR_MIN {
+            fluid.p.iter_mut().zip(&fluid.rho).for_each(eos);
+        } else {
+            fluid.p.par_iter_mut().zip(&fluid.rho).for_each(eos);
         }
         self.refresh_state(fluid);
         if let WallModel::Adami = self.wall {

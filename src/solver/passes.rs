@@ -372,19 +372,24 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             let (x, y) = (F2::splat(e.x[a]), F2::splat(e.y[a]));
             let len = buf.len();
             let mut s = [F2::splat(0.0); 2];
-            let mut half = |h: usize, i: usize, j: usize, s: &mut [F2; 2]| {
-                let mwv = F2::splat(m) * w(x, y, &e.x, &e.y, i, j);
-                s[h] = s[h] + mwv;
+            let mw_at = |i: usize, j: usize| F2::splat(m) * w(x, y, &e.x, &e.y, i, j);
+            let mut put = |i: usize, j: usize, mwv: F2| {
                 buf[slot(i, lo, len)][0] += mwv.lo();
                 buf[slot(j, lo, len)][0] += mwv.hi();
             };
             let (full, tail) = groups(l.half.row(a));
             for grp in full {
-                half(0, grp[0] as usize, grp[1] as usize, &mut s);
-                half(1, grp[2] as usize, grp[3] as usize, &mut s);
+                let [i0, j0, i1, j1] = [0, 1, 2, 3].map(|k| grp[k] as usize);
+                let (w0, w1) = (mw_at(i0, j0), mw_at(i1, j1));
+                s[0] = s[0] + w0;
+                s[1] = s[1] + w1;
+                put(i0, j0, w0);
+                put(i1, j1, w1);
             }
             if let Some([i, j]) = tail {
-                half(0, i, j, &mut s);
+                let w0 = mw_at(i, j);
+                s[0] = s[0] + w0;
+                put(i, j, w0);
             }
             let mut gather = |rows: &Rows, xs: &[f64], ys: &[f64], mass: f64| {
                 for pair in rows.row(a).chunks_exact(TAIL) {
@@ -503,18 +508,25 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             let (mut s0, mut s1) = (Acc::zero(), Acc::zero());
             // SAFETY (every block below): list indices are below the lengths of the arrays
             // they index (`debug_check`), and `slot` keeps buffer indices below `len`.
-            let half = |i: usize, j: usize, s: &mut Acc, buf: &mut [[f64; 5]]| unsafe {
-                let (to_a, to_b) = fluid_pair::<K, D, V>(&c, &sa, e, i, j);
-                s.add::<D>(&to_a);
-                scatter::<D>(buf, slot(i, lo, len), slot(j, lo, len), &to_b);
+            let pair = |i: usize, j: usize| unsafe { fluid_pair::<K, D, V>(&c, &sa, e, i, j) };
+            let put = |buf: &mut [[f64; 5]], i: usize, j: usize, to_b: &Contrib| unsafe {
+                scatter::<D>(buf, slot(i, lo, len), slot(j, lo, len), to_b);
             };
             let (full, tail) = groups(l.half.row(a));
             for grp in full {
-                half(grp[0] as usize, grp[1] as usize, &mut s0, buf);
-                half(grp[2] as usize, grp[3] as usize, &mut s1, buf);
+                let [i0, j0, i1, j1] = [0, 1, 2, 3].map(|k| grp[k] as usize);
+                // Both halves before any store: two independent chains (sqrt, divide) that
+                // the core can overlap, where a store between them kept the second waiting.
+                let ((a0, b0), (a1, b1)) = (pair(i0, j0), pair(i1, j1));
+                s0.add::<D>(&a0);
+                s1.add::<D>(&a1);
+                put(buf, i0, j0, &b0);
+                put(buf, i1, j1, &b1);
             }
             if let Some([i, j]) = tail {
-                half(i, j, &mut s0, buf);
+                let (to_a, to_b) = pair(i, j);
+                s0.add::<D>(&to_a);
+                put(buf, i, j, &to_b);
             }
             let row = Acc::total(&s0, &s1);
             let mut g = Acc::zero();
