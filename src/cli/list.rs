@@ -46,5 +46,8 @@ pub fn run() -> Result<()> {
             Err(e) => out.line(&format!("  {:<24} INVALID: {e}", p.display()))?,
         }
     }
-    Ok(())
+    out.line(&format!(
+        "numerics revision: {} (part of every result-store key)",
+        crate::study::store::revision()
+    ))
 }

@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::output::claim_dir;
-use crate::study::convergence::{execute, resolve, reusable, shard, stored, Execution};
+use crate::study::convergence::{execute, resolve_with, reusable, shard, stored, Execution};
 use crate::study::matrix::{plan, Size, FULL, QUICK};
 use crate::study::store::{self, Record};
 
@@ -152,9 +152,11 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
         .with_context(|| format!("writing {}", dir.join("plan.txt").display()))?;
     let revision = store::revision();
-    let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
-    let runs = shard(&all, a.shard);
     let st = store::in_folder(&dir);
+    let earlier = st.equivalent(&revision);
+    let all =
+        resolve_with(&plan(a.size()), &revision, &earlier).context("resolving the study plan")?;
+    let runs = shard(&all, a.shard);
     st.sweep();
     let (held, distinct) = reusable(&runs, &st);
     let reused = if a.fresh { 0 } else { held };
@@ -202,8 +204,10 @@ pub fn report(mut a: StudyArgs) -> Result<()> {
     let dir = a.dir();
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
     let revision = store::revision();
-    let all = resolve(&plan(a.size()), &revision).context("resolving the study plan")?;
-    let (records, missing) = stored(&shard(&all, None), &store::in_folder(&dir));
+    let st = store::in_folder(&dir);
+    let all = resolve_with(&plan(a.size()), &revision, &st.equivalent(&revision))
+        .context("resolving the study plan")?;
+    let (records, missing) = stored(&shard(&all, None), &st);
     render(&a, &dir, &records, missing, &revision)?;
     Stdout.line(&format!(
         "{} records rendered ({missing} planned runs not in the store) to {}",

@@ -767,6 +767,18 @@ fn work_precision(
 }
 
 /// Writes convergence.md, convergence.csv and the figures into `dir`.
+/// Where rows computed at other revisions came from: the store reuses the records of a
+/// revision this one was shown to reproduce (`scripts/store_equivalence.py`).
+fn provenance(rows: &[Record], revision: &str) -> String {
+    let mut by: std::collections::BTreeMap<&str, usize> = Default::default();
+    for r in rows.iter().filter(|r| r.revision != revision) {
+        *by.entry(r.revision.as_str()).or_default() += 1;
+    }
+    by.iter()
+        .map(|(rev, n)| format!("; {n} computed at `{rev}`, whose numbers this revision reproduces (store/equivalent.csv)"))
+        .collect()
+}
+
 /// `bases` vary one factor at a time; `scored` are scored as the first base is, without
 /// families.
 pub fn write(
@@ -780,7 +792,7 @@ pub fn write(
     let rank = ranks(rows);
     let mut out = String::new();
     let _ = writeln!(out, "# Convergence and variant matrix\n");
-    let _ = writeln!(out, "{} runs (code revision `{}`){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
+    let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
     let _ = writeln!(out, "## Statuses\n");
     statuses(&mut out, rows);
     let _ = writeln!(out, "## Rankings\n");

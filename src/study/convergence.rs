@@ -25,18 +25,33 @@ pub struct Resolved {
     pub planned: Planned,
     pub variant: Variant,
     pub key: String,
+    /// Its keys at earlier revisions shown to give the same numbers ([`Store::equivalent`]).
+    pub earlier: Vec<String>,
+}
+
+impl Resolved {
+    /// Its record: at this revision, else at an equivalent earlier one.
+    pub fn record(&self, store: &Store) -> Option<Record> {
+        let mut keys = std::iter::once(&self.key).chain(&self.earlier);
+        keys.find_map(|k| store.get(k))
+    }
 }
 
 /// Resolves every planned run (a spec that does not load is a plan error, before any work).
 pub fn resolve(plan: &[Planned], revision: &str) -> Result<Vec<Resolved>> {
+    resolve_with(plan, revision, &[])
+}
+
+/// [`resolve`], with the keys at the `earlier` revisions too.
+pub fn resolve_with(plan: &[Planned], revision: &str, earlier: &[String]) -> Result<Vec<Resolved>> {
     plan.iter()
         .map(|p| {
             let variant = crate::variant::load(&p.spec)?;
-            let key = key(p, &variant, revision);
             Ok(Resolved {
+                key: key(p, &variant, revision),
+                earlier: earlier.iter().map(|r| key(p, &variant, r)).collect(),
                 planned: p.clone(),
                 variant,
-                key,
             })
         })
         .collect()
@@ -58,8 +73,14 @@ pub fn shard<'a>(all: &'a [Resolved], shard: Option<(usize, usize)>) -> Vec<&'a 
 
 /// How many distinct keys of `runs` the store already holds, and how many are distinct.
 pub fn reusable(runs: &[&Resolved], store: &Store) -> (usize, usize) {
-    let distinct: std::collections::BTreeSet<&str> = runs.iter().map(|r| r.key.as_str()).collect();
-    let held = distinct.iter().filter(|k| store.get(k).is_some()).count();
+    let mut distinct = std::collections::BTreeMap::new();
+    for r in runs {
+        distinct.entry(r.key.as_str()).or_insert(r);
+    }
+    let held = distinct
+        .values()
+        .filter(|r| r.record(store).is_some())
+        .count();
     (held, distinct.len())
 }
 
@@ -94,7 +115,7 @@ pub fn execute(
     let mut seen = std::collections::HashSet::new();
     let mut missing: Vec<usize> = (0..runs.len())
         .filter(|&i| seen.insert(runs[i].key.as_str()))
-        .filter(|&i| how.fresh || store.get(&runs[i].key).is_none())
+        .filter(|&i| how.fresh || runs[i].record(store).is_none())
         .collect();
     // Largest nx first (a run's cost grows as nx³), so that the longest runs do not start
     // last and leave one worker idle; the records still come back in plan order.
@@ -121,7 +142,7 @@ pub fn stored(all: &[&Resolved], store: &Store) -> (Vec<Record>, usize) {
     let mut out = Vec::new();
     let mut missing = 0;
     for r in all {
-        match store.get(&r.key) {
+        match r.record(store) {
             Some(rec) => out.push(Record {
                 family: r.planned.family.clone(),
                 member: r.planned.member.clone(),
@@ -261,5 +282,31 @@ mod concurrency {
         let concurrent = csv_with(&runs, 2, tmp.path());
         assert_eq!(serial.lines().count(), runs.len() + 1);
         assert_eq!(serial, concurrent);
+    }
+
+    /// A record stored at an equivalent earlier revision is found and keeps its revision;
+    /// without the equivalence it is missing.
+    #[test]
+    fn records_of_an_equivalent_revision_are_reused() {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path());
+        let old = resolve(&plan(&QUICK), "rev-old").unwrap();
+        let r = &old[0];
+        st.put(&Record::refused(
+            &r.planned, &r.key, "rev-old", &r.variant, "x",
+        ))
+        .unwrap();
+        let plain = resolve(&plan(&QUICK), "rev-new").unwrap();
+        assert!(plain[0].record(&st).is_none());
+        let with = resolve_with(&plan(&QUICK), "rev-new", &["rev-old".into()]).unwrap();
+        let found = with[0].record(&st).expect("found under the earlier key");
+        assert_eq!(
+            (found.revision.as_str(), found.key.as_str()),
+            ("rev-old", r.key.as_str())
+        );
     }
 }

@@ -369,6 +369,32 @@ impl Store {
         }
     }
 
+    /// The earlier revisions whose records stand for `revision`'s, newest first, from
+    /// `equivalent.csv` (`revision,same_numbers_as,evidence` per line, written by
+    /// `scripts/store_equivalence.py` only when every record it reran came out equal). A
+    /// record keeps the revision it was computed at, so a report shows where it came from.
+    pub fn equivalent(&self, revision: &str) -> Vec<String> {
+        let text = std::fs::read_to_string(self.dir.join("equivalent.csv")).unwrap_or_default();
+        let pairs: Vec<(&str, &str)> = text
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let mut f = l.split(',');
+                Some((f.next()?.trim(), f.next()?.trim()))
+            })
+            .collect();
+        let mut out: Vec<String> = Vec::new();
+        let mut at = revision.to_string();
+        while let Some(&(_, old)) = pairs.iter().find(|(new, _)| *new == at) {
+            if old == revision || out.iter().any(|o| o == old) {
+                break;
+            }
+            out.push(old.to_string());
+            at = old.to_string();
+        }
+        out
+    }
+
     /// Every record in the folder (for `merge` and `report`), sorted by key.
     pub fn all(&self) -> Vec<Record> {
         let mut out: Vec<Record> = std::fs::read_dir(&self.dir)
@@ -428,6 +454,19 @@ mod tests {
         st.sweep();
         assert!(!dead.exists() && live.exists());
         assert_eq!(st.all().len(), 1, "a temporary is never a record");
+    }
+
+    /// Equivalences chain from the newest revision back, and a cycle ends the chain.
+    #[test]
+    fn equivalent_revisions_chain_newest_first() {
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path());
+        assert!(st.equivalent("c").is_empty(), "no file: no equivalents");
+        let csv = "revision,same_numbers_as,evidence\nc,b,12 runs\nb,a,3 runs\na,c,loop\n";
+        std::fs::write(tmp.path().join("equivalent.csv"), csv).unwrap();
+        assert_eq!(st.equivalent("c"), ["b", "a"]);
+        assert_eq!(st.equivalent("b"), ["a", "c"]);
+        assert!(st.equivalent("z").is_empty());
     }
 
     #[test]
