@@ -34,7 +34,8 @@ const fn c(spec: &'static str, nx: usize) -> Config {
 /// wider kernel buys accuracy per particle, and a lower sound speed (fewer acoustic steps,
 /// more compressibility error). The losers stay in the table: they show where the target
 /// stops being reached. The nx = 24-26 and c/U = 4 rows were added when the cavity errors
-/// came to be scored over 24 L/U after the steady verdict, which doubled each run's time.
+/// came to be scored over 24 L/U after the steady verdict, which doubled each run's time;
+/// c/U = 4 at nx = 30 when c/U = 4 at nx = 28 came out no worse than c/U = 5 there.
 /// `recommended` itself reaches the target at nx = 30 (0.79 % and 0.86 %; at nx = 20 it is at
 /// 2.29 % and 1.56 %), with two rate evaluations per step.
 pub const FULL: &[Config] = &[
@@ -68,6 +69,10 @@ pub const FULL: &[Config] = &[
     c(
         "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
         24,
+    ),
+    c(
+        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
+        30,
     ),
     c(
         "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
