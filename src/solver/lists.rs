@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use crate::neighbors::CellGrid;
 
-/// Pair lanes per group of the pair loop (two SSE2 vectors); a row may end with one half
+/// Pair lanes per group of the pair loop (one `F4`); a row may end with one half
 /// group of [`TAIL`] lanes.
 pub const LANES: usize = 4;
 /// Rows are padded to a multiple of this (one SSE2 vector).

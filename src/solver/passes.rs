@@ -1,4 +1,5 @@
-//! The three passes of a rate evaluation, four pairs per iteration in two [`F2`] vectors.
+//! The three passes of a rate evaluation, four pairs per iteration in one [`F4`] vector
+//! (a row's last two, and the gather-only image and wall rows, in an [`F2`]).
 //!
 //! Per pair (PHYSICS.md §3–7), with r = r_ab, v = v_ab, F = (1/r) dW/dr, η² = 0.01h²:
 //!   pressure      −m (P_a/ρ_a² + P_b/ρ_b²) F r
@@ -18,12 +19,12 @@ use rayon::prelude::*;
 
 use super::lists::{Lists, Rows, LANES, TAIL};
 use super::{Ext, PairLoop, WallExt, WallModel};
-use crate::kernel::Kernel;
+use crate::kernel::{Kernel, Scaled};
 use crate::particles::Fluid;
 use crate::scheme::density::DensityForm;
 use crate::scheme::viscosity::Viscosity;
 use crate::scheme::wall::{adami2012, morris1997};
-use crate::simd::F2;
+use crate::simd::{Lanes, Real, F2, F4};
 
 /// Below any real q (particles at one point give F = 0, as if the pair were skipped).
 const TINY: f64 = 1e-300;
@@ -42,23 +43,23 @@ struct C {
 
 /// The geometric factors of a pair: r, r², F, F r²/(r² + η²), F/(r² + η²).
 #[derive(Clone, Copy)]
-struct Geo {
-    rx: F2,
-    ry: F2,
-    r2: F2,
-    f: F2,
-    fvis: F2,
-    d: F2,
+struct Geo<T> {
+    rx: T,
+    ry: T,
+    r2: T,
+    f: T,
+    fvis: T,
+    d: T,
 }
 
 #[inline(always)]
-fn geometry<K: Kernel>(c: &C, xa: F2, ya: F2, xb: F2, yb: F2) -> Geo {
+fn geometry<K: Kernel, T: Real>(c: &C, xa: T, ya: T, xb: T, yb: T) -> Geo<T> {
     let (rx, ry) = (xa - xb, ya - yb);
     let r2 = rx * rx + ry * ry;
-    let q = r2.sqrt() * F2::splat(c.inv_h);
+    let q = r2.sqrt() * T::splat(c.inv_h);
     let (num, den) = K::dw_q(q);
-    let e = r2 + F2::splat(c.eta2);
-    let d = F2::splat(c.f_scale) * num / (den.max(F2::splat(TINY)) * e);
+    let e = r2 + T::splat(c.eta2);
+    let d = T::splat(c.f_scale) * num / (den.max(T::splat(TINY)) * e);
     Geo {
         rx,
         ry,
@@ -71,35 +72,35 @@ fn geometry<K: Kernel>(c: &C, xa: F2, ya: F2, xb: F2, yb: F2) -> Geo {
 
 /// What one pair gives particle a (the same pair gives b `mirror`).
 #[derive(Clone, Copy)]
-struct Contrib {
-    ax: F2,
-    ay: F2,
-    dr: F2,
-    tx: F2,
-    ty: F2,
+struct Contrib<T> {
+    ax: T,
+    ay: T,
+    dr: T,
+    tx: T,
+    ty: T,
 }
 
 /// The a-side values, broadcast.
 #[derive(Clone, Copy)]
-struct ASide {
-    x: F2,
-    y: F2,
-    u: F2,
-    v: F2,
-    rho: F2,
-    mp: F2,
-    mn: F2,
-    mi: F2,
-    mi2: F2,
-    du: F2,
-    dv: F2,
-    ru: F2,
-    rv: F2,
+struct ASide<T> {
+    x: T,
+    y: T,
+    u: T,
+    v: T,
+    rho: T,
+    mp: T,
+    mn: T,
+    mi: T,
+    mi2: T,
+    du: T,
+    dv: T,
+    ru: T,
+    rv: T,
 }
 
 #[inline(always)]
-fn a_side<D: DensityForm>(e: &Ext, a: usize) -> ASide {
-    let s = F2::splat;
+fn a_side<D: DensityForm, T: Real>(e: &Ext, a: usize) -> ASide<T> {
+    let s = T::splat;
     let opt = |v: &[f64], on: bool| if on { s(v[a]) } else { s(0.0) };
     ASide {
         x: s(e.x[a]),
@@ -118,34 +119,33 @@ fn a_side<D: DensityForm>(e: &Ext, a: usize) -> ASide {
     }
 }
 
-/// A fluid pair (a, b) for lanes (i, j): what a gets, and what b gets.
+/// A fluid pair (a, b) for each lane, b = `idx[k]`: what a gets, and what b gets.
 ///
 /// # Safety
-/// `i`, `j` below the ext length.
+/// `idx` has `T::N` entries, each below the ext length.
 #[inline(always)]
-unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity>(
+unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity, T: Lanes>(
     c: &C,
-    a: &ASide,
+    a: &ASide<T>,
     e: &Ext,
-    i: usize,
-    j: usize,
-) -> (Contrib, Contrib) {
-    let g = |v: &[f64]| F2::gather(v, i, j);
-    let geo = geometry::<K>(c, a.x, a.y, g(&e.x), g(&e.y));
+    idx: &[usize],
+) -> (Contrib<T>, Contrib<T>) {
+    let g = |v: &[f64]| T::gather(v, idx);
+    let geo = geometry::<K, T>(c, a.x, a.y, g(&e.x), g(&e.y));
     let (vx, vy) = (a.u - g(&e.u), a.v - g(&e.v));
     let pk = -(a.mp + g(&e.mp)) * geo.f;
     let (visx, visy) = V::accel(a.mn + g(&e.mn), vx, vy, geo.rx, geo.ry, geo.fvis, geo.d);
     let mut ax = pk * geo.rx + visx;
     let mut ay = pk * geo.ry + visy;
-    let zero = F2::splat(0.0);
+    let zero = T::splat(0.0);
     let (mut dra, mut drb) = (zero, zero);
     if !D::SUMMATION {
-        let dr = F2::splat(c.m) * geo.f * (vx * geo.rx + vy * geo.ry);
+        let dr = T::splat(c.m) * geo.f * (vx * geo.rx + vy * geo.ry);
         dra = dr;
         drb = dr;
     }
     if D::DIFFUSION {
-        let k = F2::splat(c.diff) * (a.rho - g(&e.rho)) * geo.fvis;
+        let k = T::splat(c.diff) * (a.rho - g(&e.rho)) * geo.fvis;
         dra = dra + k * g(&e.mi);
         drb = drb - k * a.mi;
     }
@@ -153,11 +153,11 @@ unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity>(
     if D::TRANSPORT {
         let s = a.mi2 + g(&e.mi2);
         let sf = s * geo.f;
-        tx = -(F2::splat(c.pb) * sf * geo.rx);
-        ty = -(F2::splat(c.pb) * sf * geo.ry);
+        tx = -(T::splat(c.pb) * sf * geo.rx);
+        ty = -(T::splat(c.pb) * sf * geo.ry);
         let da = a.du * geo.rx + a.dv * geo.ry;
         let db = g(&e.du) * geo.rx + g(&e.dv) * geo.ry;
-        let k2 = F2::splat(0.5) * sf;
+        let k2 = T::splat(0.5) * sf;
         ax = ax + k2 * (a.ru * da + g(&e.ru) * db);
         ay = ay + k2 * (a.rv * da + g(&e.rv) * db);
     }
@@ -185,14 +185,14 @@ unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity>(
 #[inline(always)]
 unsafe fn wall_pair<K: Kernel, D: DensityForm, V: Viscosity>(
     c: &C,
-    a: &ASide,
+    a: &ASide<F2>,
     w: &WallExt,
     geom: &WallGeom,
     i: usize,
     j: usize,
-) -> Contrib {
+) -> Contrib<F2> {
     let g = |v: &[f64]| F2::gather(v, i, j);
-    let geo = geometry::<K>(c, a.x, a.y, g(&w.x), g(&w.y));
+    let geo = geometry::<K, F2>(c, a.x, a.y, g(&w.x), g(&w.y));
     let (mut vx, mut vy) = (a.u - g(&w.u), a.v - g(&w.v));
     if let WallGeom::Morris {
         cx,
@@ -266,22 +266,34 @@ fn active<D: DensityForm>(field: usize) -> bool {
 
 /// Lane-wise accumulation of a row total.
 #[derive(Clone, Copy)]
-struct Acc([F2; 5]);
+struct Acc<T>([T; 5]);
 
-impl Acc {
+impl<T: Real> Acc<T> {
     fn zero() -> Self {
-        Acc([F2::splat(0.0); 5])
+        Acc([T::splat(0.0); 5])
     }
     #[inline(always)]
-    fn add<D: DensityForm>(&mut self, c: &Contrib) {
+    fn add<D: DensityForm>(&mut self, c: &Contrib<T>) {
         for (f, v) in [c.ax, c.ay, c.dr, c.tx, c.ty].into_iter().enumerate() {
             if active::<D>(f) {
                 self.0[f] = self.0[f] + v;
             }
         }
     }
+}
+
+impl Acc<F4> {
+    /// Lanes 0, 1 and lanes 2, 3.
+    #[inline(always)]
+    fn halves(&self) -> (Acc<F2>, Acc<F2>) {
+        let h = self.0.map(F4::halves);
+        (Acc(h.map(|x| x.0)), Acc(h.map(|x| x.1)))
+    }
+}
+
+impl Acc<F2> {
     /// ((l₀ + l₁) + (l₂ + l₃)) per field, from the two halves of the groups.
-    fn total(lo: &Acc, hi: &Acc) -> [f64; 5] {
+    fn total(lo: &Self, hi: &Self) -> [f64; 5] {
         std::array::from_fn(|f| {
             let (a, b) = (lo.0[f], hi.0[f]);
             (a.lo() + a.hi()) + (b.lo() + b.hi())
@@ -289,22 +301,19 @@ impl Acc {
     }
 }
 
-/// Adds lane contributions into two buffer entries (lane order), active fields only.
+/// Adds lane k's contributions into buffer entry `slots[k]`, lane after lane, active fields
+/// only.
 ///
 /// # Safety
-/// `k0` and `k1` below `buf.len()` (they come from [`slot`]).
+/// `slots` has `T::N` entries, each below `buf.len()` (they come from [`slot`]).
 #[inline(always)]
-unsafe fn scatter<D: DensityForm>(buf: &mut [[f64; 5]], k0: usize, k1: usize, c: &Contrib) {
+unsafe fn scatter<D: DensityForm, T: Lanes>(buf: &mut [[f64; 5]], slots: &[usize], c: &Contrib<T>) {
     let v = [c.ax, c.ay, c.dr, c.tx, c.ty];
-    let (b0, b1) = (
-        buf.as_mut_ptr().add(k0) as *mut f64,
-        buf.as_mut_ptr().add(k1) as *mut f64,
-    );
-    for f in (0..5).filter(|&f| active::<D>(f)) {
-        *b0.add(f) += v[f].lo();
-    }
-    for f in (0..5).filter(|&f| active::<D>(f)) {
-        *b1.add(f) += v[f].hi();
+    for (k, &at) in slots.iter().enumerate().take(T::N) {
+        let b = buf.as_mut_ptr().add(at) as *mut f64;
+        for f in (0..5).filter(|&f| active::<D>(f)) {
+            *b.add(f) += v[f].lane(k);
+        }
     }
 }
 
@@ -332,6 +341,27 @@ fn per_chunk(
             each(a, buf, ch.lo);
         }
     });
+}
+
+/// m W(|r_a − r_b|) per lane, b = `idx[k]`, r_a = (x, y).
+///
+/// # Safety
+/// `idx` has `T::N` entries, each below the lengths of `xs` and `ys`.
+#[inline(always)]
+unsafe fn mass_w<K: Kernel, T: Lanes>(
+    k: &Scaled<K>,
+    m: f64,
+    x: f64,
+    y: f64,
+    xs: &[f64],
+    ys: &[f64],
+    idx: &[usize],
+) -> T {
+    let (rx, ry) = (
+        T::splat(x) - T::gather(xs, idx),
+        T::splat(y) - T::gather(ys, idx),
+    );
+    T::splat(m) * k.w((rx * rx + ry * ry).sqrt())
 }
 
 /// Index in a chunk buffer, or the spare slot for the sentinel (ext index n and beyond).
@@ -362,44 +392,35 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         let k = self.kernel;
         let (m, mw) = (fluid.mass, self.walls.mass);
         let (e, we, l) = (&self.ext, &self.wext, &self.lists);
-        let w = |x: F2, y: F2, xs: &[f64], ys: &[f64], i: usize, j: usize| {
-            // SAFETY: list indices are below the array lengths (`debug_check`).
-            let (xb, yb) = unsafe { (F2::gather(xs, i, j), F2::gather(ys, i, j)) };
-            let (rx, ry) = (x - xb, y - yb);
-            k.w((rx * rx + ry * ry).sqrt())
-        };
         per_chunk(l, &mut self.bufs, |a, buf, lo| {
-            let (x, y) = (F2::splat(e.x[a]), F2::splat(e.y[a]));
+            let (x, y) = (e.x[a], e.y[a]);
             let len = buf.len();
-            let mut s = [F2::splat(0.0); 2];
-            let mw_at = |i: usize, j: usize| F2::splat(m) * w(x, y, &e.x, &e.y, i, j);
-            let mut put = |i: usize, j: usize, mwv: F2| {
-                buf[slot(i, lo, len)][0] += mwv.lo();
-                buf[slot(j, lo, len)][0] += mwv.hi();
-            };
+            // SAFETY (every block below): list indices are below the array lengths
+            // (`debug_check`), and `slot` keeps buffer indices below `len`.
+            let put = |buf: &mut [[f64; 5]], b: usize, mw: f64| buf[slot(b, lo, len)][0] += mw;
+            let mut s = F4::splat(0.0);
             let (full, tail) = groups(l.half.row(a));
             for grp in full {
-                let [i0, j0, i1, j1] = [0, 1, 2, 3].map(|k| grp[k] as usize);
-                let (w0, w1) = (mw_at(i0, j0), mw_at(i1, j1));
-                s[0] = s[0] + w0;
-                s[1] = s[1] + w1;
-                put(i0, j0, w0);
-                put(i1, j1, w1);
+                let idx = [0, 1, 2, 3].map(|k| grp[k] as usize);
+                let w4: F4 = unsafe { mass_w(&k, m, x, y, &e.x, &e.y, &idx) };
+                s = s + w4;
+                (0..4).for_each(|k| put(buf, idx[k], w4.lane(k)));
             }
-            if let Some([i, j]) = tail {
-                let w0 = mw_at(i, j);
-                s[0] = s[0] + w0;
-                put(i, j, w0);
+            let (mut s0, mut s1) = s.halves();
+            if let Some(idx) = tail {
+                let w2: F2 = unsafe { mass_w(&k, m, x, y, &e.x, &e.y, &idx) };
+                s0 = s0 + w2;
+                (0..2).for_each(|k| put(buf, idx[k], w2.lane(k)));
             }
             let mut gather = |rows: &Rows, xs: &[f64], ys: &[f64], mass: f64| {
                 for pair in rows.row(a).chunks_exact(TAIL) {
-                    let (i, j) = (pair[0] as usize, pair[1] as usize);
-                    s[1] = s[1] + F2::splat(mass) * w(x, y, xs, ys, i, j);
+                    let idx = [pair[0] as usize, pair[1] as usize];
+                    s1 = s1 + unsafe { mass_w::<K, F2>(&k, mass, x, y, xs, ys, &idx) };
                 }
             };
             gather(&l.images, &e.x, &e.y, m);
             gather(&l.walls, &we.x, &we.y, mw);
-            buf[a - lo][0] += (s[0].lo() + s[0].hi()) + (s[1].lo() + s[1].hi());
+            buf[a - lo][0] += (s0.lo() + s0.hi()) + (s1.lo() + s1.hi());
         });
         let mut out = std::mem::take(&mut fluid.rate);
         self.merge(&mut out);
@@ -503,36 +524,31 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         };
         let (e, we, l) = (&self.ext, &self.wext, &self.lists);
         per_chunk(l, &mut self.bufs, |a, buf, lo| {
-            let sa = a_side::<D>(e, a);
+            let (sa, sa4) = (a_side::<D, F2>(e, a), a_side::<D, F4>(e, a));
             let len = buf.len();
-            let (mut s0, mut s1) = (Acc::zero(), Acc::zero());
             // SAFETY (every block below): list indices are below the lengths of the arrays
             // they index (`debug_check`), and `slot` keeps buffer indices below `len`.
-            let pair = |i: usize, j: usize| unsafe { fluid_pair::<K, D, V>(&c, &sa, e, i, j) };
-            let put = |buf: &mut [[f64; 5]], i: usize, j: usize, to_b: &Contrib| unsafe {
-                scatter::<D>(buf, slot(i, lo, len), slot(j, lo, len), to_b);
-            };
+            let slots = |idx: [usize; 4]| idx.map(|b| slot(b, lo, len));
+            let mut s = Acc::<F4>::zero();
             let (full, tail) = groups(l.half.row(a));
             for grp in full {
-                let [i0, j0, i1, j1] = [0, 1, 2, 3].map(|k| grp[k] as usize);
-                // Both halves before any store: two independent chains (sqrt, divide) that
-                // the core can overlap, where a store between them kept the second waiting.
-                let ((a0, b0), (a1, b1)) = (pair(i0, j0), pair(i1, j1));
-                s0.add::<D>(&a0);
-                s1.add::<D>(&a1);
-                put(buf, i0, j0, &b0);
-                put(buf, i1, j1, &b1);
+                let idx = [0, 1, 2, 3].map(|k| grp[k] as usize);
+                let (to_a, to_b) = unsafe { fluid_pair::<K, D, V, F4>(&c, &sa4, e, &idx) };
+                s.add::<D>(&to_a);
+                unsafe { scatter::<D, F4>(buf, &slots(idx), &to_b) };
             }
-            if let Some([i, j]) = tail {
-                let (to_a, to_b) = pair(i, j);
+            let (mut s0, s1) = s.halves();
+            if let Some(idx) = tail {
+                let (to_a, to_b) = unsafe { fluid_pair::<K, D, V, F2>(&c, &sa, e, &idx) };
                 s0.add::<D>(&to_a);
-                put(buf, i, j, &to_b);
+                let at = [slot(idx[0], lo, len), slot(idx[1], lo, len)];
+                unsafe { scatter::<D, F2>(buf, &at, &to_b) };
             }
             let row = Acc::total(&s0, &s1);
             let mut g = Acc::zero();
             for pair in l.images.row(a).chunks_exact(TAIL) {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                g.add::<D>(&unsafe { fluid_pair::<K, D, V>(&c, &sa, e, i, j) }.0);
+                let idx = [pair[0] as usize, pair[1] as usize];
+                g.add::<D>(&unsafe { fluid_pair::<K, D, V, F2>(&c, &sa, e, &idx) }.0);
             }
             let images = Acc::total(&g, &Acc::zero());
             let mut wa = Acc::zero();

@@ -171,7 +171,9 @@ pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
 /// (everything under `src/` but the renderers, the command line and the study drivers) and
 /// of Cargo.lock, read from the build tree. A commit that touches only reports, tables or
 /// flags keeps the store valid; any change to the numerics invalidates it. Without the
-/// build tree (an installed binary), the package version.
+/// build tree (an installed binary), the package version. Compiler flags are not part of it:
+/// the target CPU (`.cargo/config.toml`) picks the vector width, and every width computes the
+/// same bits (`simd` tests; `scripts/store_equivalence.py` checks it on the stored runs).
 pub fn revision() -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();

@@ -1,65 +1,5 @@
-//! Two f64 lanes, for the pair loop. On x86-64 this is SSE2 (part of the baseline target,
-//! so no feature detection); elsewhere a plain pair. Every operation is a correctly rounded
-//! IEEE one, so a lane computes exactly what the scalar code computes: [`Real`] is
-//! implemented for both, and the kernels are written once for either.
-//!
-//! Measured on the 2-core EPYC (scratch benchmark of the paper scheme's pair terms, nx = 160,
-//! one thread): 1.2e8 pair interactions/s for a scalar half-list loop, 1.8e8 with two of
-//! these per iteration. The compiler's own vectorisation of the same loop written on
-//! `[f64; 4]` ranged from 1.1e8 to 1.95e8 depending on target features, so the lanes are
-//! explicit.
-
-use std::ops::{Add, Div, Mul, Neg, Sub};
-
-/// The arithmetic the kernels and operators use, for f64 and for [`F2`].
-pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-{
-    fn splat(x: f64) -> Self;
-    fn sqrt(self) -> Self;
-    fn max(self, other: Self) -> Self;
-    /// e^self, lane by lane.
-    fn exp(self) -> Self;
-    /// `yes` where self < bound, else `no`, lane by lane.
-    fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self;
-}
-
-impl Real for f64 {
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        x
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        f64::sqrt(self)
-    }
-    #[inline(always)]
-    fn max(self, other: Self) -> Self {
-        // maxsd semantics (the second operand when either is NaN), as the lanes do.
-        if self > other {
-            self
-        } else {
-            other
-        }
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        f64::exp(self)
-    }
-    #[inline(always)]
-    fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {
-        if self < bound {
-            yes
-        } else {
-            no
-        }
-    }
-}
+//! Two f64 lanes. On x86-64 this is SSE2 (part of the baseline target, so no feature
+//! detection); elsewhere a plain pair.
 
 #[cfg(target_arch = "x86_64")]
 mod imp {
@@ -67,7 +7,7 @@ mod imp {
 
     /// Two f64 lanes in an SSE2 register.
     #[derive(Clone, Copy, Debug)]
-    pub struct F2(pub(super) __m128d);
+    pub struct F2(pub(crate) __m128d);
 
     impl F2 {
         #[inline(always)]
@@ -144,7 +84,7 @@ mod imp {
 mod imp {
     /// Two f64 lanes (portable fallback).
     #[derive(Clone, Copy, Debug)]
-    pub struct F2(pub(super) [f64; 2]);
+    pub struct F2(pub(crate) [f64; 2]);
 
     impl F2 {
         #[inline(always)]
@@ -175,7 +115,7 @@ mod imp {
         }
         #[inline(always)]
         pub fn max(self, o: Self) -> Self {
-            use super::Real;
+            use crate::simd::Real;
             F2([self.0[0].max(o.0[0]), Real::max(self.0[1], o.0[1])])
         }
         #[inline(always)]
@@ -212,6 +152,8 @@ mod imp {
 
 pub use imp::F2;
 
+use super::{Lanes, Real};
+
 impl Real for F2 {
     #[inline(always)]
     fn splat(x: f64) -> Self {
@@ -235,36 +177,18 @@ impl Real for F2 {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Lanes compute what the scalar code computes, bit for bit (the kernels rely on it).
-    #[test]
-    fn lanes_equal_scalars() {
-        let xs = [0.3, 1.7, 2.2, -0.0, 1e-300, 3.0];
-        for w in xs.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let v = F2::new(a, b);
-            let f = |x: f64| ((x * 1.3 + 0.2).max(0.1) / (x + 2.0)).sqrt() - (-x * x).exp();
-            let g = |x: F2| {
-                ((x * F2::splat(1.3) + F2::splat(0.2)).max(F2::splat(0.1)) / (x + F2::splat(2.0)))
-                    .sqrt()
-                    - Real::exp(-x * x)
-            };
-            let r = g(v);
-            assert_eq!(
-                (r.lo().to_bits(), r.hi().to_bits()),
-                (f(a).to_bits(), f(b).to_bits())
-            );
-            let s = v.select_lt(1.0, F2::splat(5.0), F2::splat(7.0));
-            assert_eq!(
-                [s.lo(), s.hi()],
-                [a.select_lt(1.0, 5.0, 7.0), b.select_lt(1.0, 5.0, 7.0)]
-            );
+impl Lanes for F2 {
+    const N: usize = 2;
+    #[inline(always)]
+    unsafe fn gather(v: &[f64], idx: &[usize]) -> Self {
+        F2::gather(v, *idx.get_unchecked(0), *idx.get_unchecked(1))
+    }
+    #[inline(always)]
+    fn lane(self, k: usize) -> f64 {
+        if k == 0 {
+            self.lo()
+        } else {
+            self.hi()
         }
-        let data = [1.0, 2.0, 3.0];
-        let g = unsafe { F2::gather(&data, 2, 0) };
-        assert_eq!([g.lo(), g.hi()], [3.0, 1.0]);
     }
 }
