@@ -4,7 +4,7 @@
 A change meant to be fast and bit-for-bit the same (a faster list build, a reordered loop)
 still changes the numerics revision, and with it every store key: the studies would rerun
 hours of work to get the same numbers. This script reruns, with `sphbench run` on one thread
-each (two at a time), every record of the earlier revision in the store whose recorded wall
+each (--jobs at a time, by default the core count), every record of the earlier revision in the store whose recorded wall
 time is at most --budget seconds: every problem, family and component at the coarse
 resolutions. It compares each number of each summary with its record (all but the wall
 time). Only when every one is equal does it append a line to the store's equivalent.csv,

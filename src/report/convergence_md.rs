@@ -766,7 +766,6 @@ fn work_precision(
     Ok(Some(name))
 }
 
-/// Writes convergence.md, convergence.csv and the figures into `dir`.
 /// Where rows computed at other revisions came from: the store reuses the records of a
 /// revision this one was shown to reproduce (`scripts/store_equivalence.py`).
 fn provenance(rows: &[Record], revision: &str) -> String {
@@ -779,6 +778,7 @@ fn provenance(rows: &[Record], revision: &str) -> String {
         .collect()
 }
 
+/// Writes convergence.md, convergence.csv and the figures into `dir`.
 /// `bases` vary one factor at a time; `scored` are scored as the first base is, without
 /// families.
 pub fn write(
