@@ -32,6 +32,12 @@ fn warm_executor(
 }
 
 fn bench(c: &mut Criterion) {
+    // A run steps inside its own pool (`pool.install` in cli/run.rs), so each parallel pass
+    // starts on a worker. Stepping from criterion's thread would hand every pass across to the
+    // pool and wait for it, a cost no run pays. RAYON_NUM_THREADS sets the size, as before.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .expect("thread pool");
     // The closest working relative of the paper scheme on the manufactured solution, and the
     // recommended scheme on the cavity at Re = 100 after 2000 steps (the flow is under way).
     for (variant, scene, warm) in [
@@ -51,10 +57,10 @@ fn bench(c: &mut Criterion) {
         );
             g.throughput(Throughput::Elements(pairs));
             g.bench_with_input(BenchmarkId::new("full_step", nx), &nx, |b, _| {
-                b.iter(|| ex.advance().expect("stable"))
+                pool.install(|| b.iter(|| ex.advance().expect("stable")))
             });
             g.bench_with_input(BenchmarkId::new("rates", nx), &nx, |b, _| {
-                b.iter(|| ex.compute_rates())
+                pool.install(|| b.iter(|| ex.compute_rates()))
             });
         }
         g.finish();

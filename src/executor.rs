@@ -2,6 +2,8 @@
 //! step size, the time integration and the hard checks after every step. What a run does
 //! with it (steady windows, a fixed end, scored checkpoints) is in `driver`.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -182,17 +184,7 @@ impl Executor {
         if !self.rates_fresh {
             self.compute_rates();
         }
-        let f = &self.fluid;
-        let vmax = (0..f.len())
-            .map(|i| f.u[i] * f.u[i] + f.v[i] * f.v[i])
-            .fold(0.0f64, f64::max)
-            .sqrt();
-        let amax = f
-            .rate
-            .iter()
-            .map(|a| a[0] * a[0] + a[1] * a[1])
-            .fold(0.0f64, f64::max)
-            .sqrt();
+        let (vmax, amax) = speed_and_acceleration(&self.fluid);
         let limits = [
             r.cfl * r.h / (r.c + vmax),
             r.fourier * r.h * r.h / r.nu,
@@ -213,42 +205,39 @@ impl Executor {
         (dt, k)
     }
 
-    fn kick(&mut self, dt: f64) {
-        let summation = self.settings.summation;
+    /// v += k a, and ρ += k ρ̇ without summation.
+    fn kick(&mut self, k: f64) {
         let f = &mut self.fluid;
-        for i in 0..f.len() {
-            let r = f.rate[i];
-            f.u[i] += dt * r[0];
-            f.v[i] += dt * r[1];
-            if !summation {
-                f.rho[i] += dt * r[2];
+        for ((u, v), r) in f.u.iter_mut().zip(&mut f.v).zip(&f.rate) {
+            *u += k * r[0];
+            *v += k * r[1];
+        }
+        if !self.settings.summation {
+            for (rho, r) in f.rho.iter_mut().zip(&f.rate) {
+                *rho += k * r[2];
             }
         }
     }
 
-    /// ṽ = v + τ â (TVF only), with â from the last rate evaluation.
-    fn set_transport(&mut self, tau: f64) {
-        if !self.settings.transport {
-            return;
-        }
+    /// ṽ = v + τ â (TVF only, â from the last rate evaluation), then x += d ṽ (or d v).
+    fn drift(&mut self, tau: f64, d: f64) {
         let f = &mut self.fluid;
-        for i in 0..f.len() {
-            f.ut[i] = f.u[i] + tau * f.rate[i][3];
-            f.vt[i] = f.v[i] + tau * f.rate[i][4];
-        }
-    }
-
-    /// x ← x + Δt v, or Δt ṽ with TVF.
-    fn drift(&mut self, dt: f64) {
-        let f = &mut self.fluid;
-        let (u, v) = if self.settings.transport {
-            (&f.ut, &f.vt)
+        let xy = f.x.iter_mut().zip(&mut f.y);
+        if self.settings.transport {
+            let t = f.ut.iter_mut().zip(&mut f.vt);
+            for (((x, y), (ut, vt)), ((u, v), r)) in
+                xy.zip(t).zip(f.u.iter().zip(&f.v).zip(&f.rate))
+            {
+                *ut = u + tau * r[3];
+                *vt = v + tau * r[4];
+                *x += d * *ut;
+                *y += d * *vt;
+            }
         } else {
-            (&f.u, &f.v)
-        };
-        for i in 0..f.x.len() {
-            f.x[i] += dt * u[i];
-            f.y[i] += dt * v[i];
+            for ((x, y), (u, v)) in xy.zip(f.u.iter().zip(&f.v)) {
+                *x += d * u;
+                *y += d * v;
+            }
         }
     }
 
@@ -275,8 +264,7 @@ impl Executor {
             by_id(&f.rho),
         ];
         // Predictor: y½ = yⁿ + ½Δt f(yⁿ).
-        self.set_transport(0.5 * dt);
-        self.drift(0.5 * dt);
+        self.drift(0.5 * dt, 0.5 * dt);
         self.kick(0.5 * dt);
         self.rates_at(self.time + 0.5 * dt);
         // Corrector: yⁿ⁺¹ = yⁿ + Δt f(y½).
@@ -308,8 +296,7 @@ impl Executor {
                     self.compute_rates();
                 }
                 self.kick(0.5 * dt);
-                self.set_transport(0.5 * dt);
-                self.drift(dt);
+                self.drift(0.5 * dt, dt);
                 self.rates_at(self.time + dt);
                 self.kick(0.5 * dt);
             }
@@ -318,8 +305,7 @@ impl Executor {
                     self.compute_rates();
                 }
                 self.kick(dt);
-                self.set_transport(dt);
-                self.drift(dt);
+                self.drift(dt, dt);
                 self.rates_fresh = false;
             }
             Integrator::PredictorCorrector => self.midpoint(dt),
@@ -373,7 +359,18 @@ impl Executor {
     }
 
     /// Non-finite values, particles through a wall, density or speed beyond the bounds.
+    /// A branch-free pass over the particles finds whether any fails; only then does
+    /// `first_failure` look for the first one in order, and say why.
     pub fn check(&self) -> Result<(), Failure> {
+        if all_pass(&self.fluid, &self.settings) {
+            Ok(())
+        } else {
+            self.first_failure()
+        }
+    }
+
+    /// The first particle that fails a check, in particle order, as a failure.
+    fn first_failure(&self) -> Result<(), Failure> {
         let f = &self.fluid;
         let s = &self.settings;
         let (step, time) = (self.step, self.time);
@@ -446,4 +443,69 @@ impl Executor {
             .sum::<f64>()
             / f.len().max(1) as f64
     }
+}
+
+/// max |v| and max |a| (a from the last rate evaluation), in parallel above `PAR_MIN`.
+/// A maximum is exact in any order, and `>` skips a NaN as `f64::max` did.
+fn speed_and_acceleration(f: &Fluid) -> (f64, f64) {
+    let part = |r: Range<usize>| {
+        let (mut v2, mut a2) = (0.0f64, 0.0f64);
+        for i in r {
+            let s = f.u[i] * f.u[i] + f.v[i] * f.v[i];
+            let a = &f.rate[i];
+            let q = a[0] * a[0] + a[1] * a[1];
+            v2 = if s > v2 { s } else { v2 };
+            a2 = if q > a2 { q } else { a2 };
+        }
+        (v2, a2)
+    };
+    let max2 = |p: (f64, f64), q: (f64, f64)| (p.0.max(q.0), p.1.max(q.1));
+    let (v2, a2) = over_ranges(f.len(), part, max2, (0.0, 0.0));
+    (v2.sqrt(), a2.sqrt())
+}
+
+/// `part` over ranges of at most `PAR_MIN` particles, combined by `join`: in parallel when
+/// there are several, serially (no hand-off to the pool) when there is one.
+fn over_ranges<T: Send>(
+    n: usize,
+    part: impl Fn(Range<usize>) -> T + Sync + Send,
+    join: impl Fn(T, T) -> T + Sync + Send,
+    id: T,
+) -> T
+where
+    T: Copy + Sync,
+{
+    if n <= PAR_MIN {
+        return part(0..n);
+    }
+    (0..n.div_ceil(PAR_MIN))
+        .into_par_iter()
+        .map(|c| part(c * PAR_MIN..((c + 1) * PAR_MIN).min(n)))
+        .reduce(|| id, &join)
+}
+
+/// Whether every particle passes every check of `Executor::check`. Each comparison is
+/// written so that a NaN fails it, so `true` here means no failure there.
+fn all_pass(f: &Fluid, s: &Settings) -> bool {
+    let vb2 = s.speed_bound * s.speed_bound;
+    let bound = |c: usize| {
+        if s.periodic[c] {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            (s.lo[c] - s.slack, s.hi[c] + s.slack)
+        }
+    };
+    let (bx, by) = (bound(0), bound(1));
+    let part = |r: Range<usize>| {
+        let mut ok = true;
+        for i in r {
+            let (x, y, u, v, rho) = (f.x[i], f.y[i], f.u[i], f.v[i], f.rho[i]);
+            let finite = x.is_finite() & y.is_finite() & u.is_finite() & v.is_finite();
+            let inside = (bx.0 <= x) & (x <= bx.1) & (by.0 <= y) & (y <= by.1);
+            let dense = (rho / s.rho0 - 1.0).abs() <= s.density_bound;
+            ok &= finite & rho.is_finite() & inside & dense & (u * u + v * v <= vb2);
+        }
+        ok
+    };
+    over_ranges(f.len(), part, |a, b| a & b, true)
 }

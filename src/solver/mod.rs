@@ -285,16 +285,44 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             .collect();
     }
 
-    /// Fills an ext field: real values, then the images' copies, then `sentinel`.
-    fn fill(out: &mut Vec<f64>, lists: &Lists, real: impl Fn(usize) -> f64 + Sync, sentinel: f64) {
-        out.clear();
-        if lists.n < PAR_MIN {
-            out.extend((0..lists.n).map(&real));
-        } else {
-            out.par_extend((0..lists.n).into_par_iter().map(&real));
+    /// Fills N ext fields in one pass: real values, then the images' copies, then the
+    /// sentinels. The arrays keep their length from one evaluation to the next (it changes
+    /// only at a rebuild), so they are overwritten in place, not cleared and regrown.
+    fn fill<const N: usize>(
+        mut outs: [&mut Vec<f64>; N],
+        lists: &Lists,
+        real: impl Fn(usize) -> [f64; N] + Sync,
+        sentinel: [f64; N],
+    ) {
+        let (n, src) = (lists.n, &lists.image_src);
+        for o in outs.iter_mut() {
+            o.resize(n + src.len() + 1, 0.0);
         }
-        out.extend(lists.image_src.iter().map(|&s| real(s as usize)));
-        out.push(sentinel);
+        let write = |lo: usize, mut parts: [&mut [f64]; N]| {
+            for k in 0..parts[0].len() {
+                let v = real(lo + k);
+                (0..N).for_each(|f| parts[f][k] = v[f]);
+            }
+        };
+        if n < PAR_MIN {
+            write(0, outs.each_mut().map(|o| &mut o[..n]));
+        } else {
+            let mut chunks = outs.each_mut().map(|o| o[..n].chunks_mut(PAR_MIN));
+            let parts: Vec<_> = (0..n.div_ceil(PAR_MIN))
+                .map(|c| {
+                    (
+                        c * PAR_MIN,
+                        chunks.each_mut().map(|it| it.next().unwrap_or_default()),
+                    )
+                })
+                .collect();
+            parts.into_par_iter().for_each(|(lo, p)| write(lo, p));
+        }
+        for (k, &s) in src.iter().enumerate() {
+            let v = real(s as usize);
+            (0..N).for_each(|f| outs[f][n + k] = v[f]);
+        }
+        (0..N).for_each(|f| outs[f][n + src.len()] = sentinel[f]);
     }
 
     /// Positions and velocities of the ext arrays at the current state.
@@ -308,27 +336,33 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             e.x[n + k] = f.x[s as usize] + l.image_shift[k][0];
             e.y[n + k] = f.y[s as usize] + l.image_shift[k][1];
         }
-        Self::fill(&mut e.u, l, |a| f.u[a], 0.0);
-        Self::fill(&mut e.v, l, |a| f.v[a], 0.0);
+        Self::fill([&mut e.u, &mut e.v], l, |a| [f.u[a], f.v[a]], [0.0; 2]);
     }
 
     /// The density-dependent ext fields, from `f.rho` and `f.p`.
     fn refresh_state(&mut self, f: &Fluid) {
         let (l, m, nu) = (&self.lists, f.mass, self.params.nu);
         let e = &mut self.ext;
-        Self::fill(&mut e.rho, l, |a| f.rho[a], 1.0);
-        Self::fill(&mut e.p, l, |a| f.p[a], 0.0);
-        Self::fill(&mut e.mp, l, |a| m * (f.p[a] / (f.rho[a] * f.rho[a])), 0.0);
-        Self::fill(&mut e.mn, l, |a| m * (nu / f.rho[a]), 0.0);
+        let state = |a: usize| {
+            let (r, p) = (f.rho[a], f.p[a]);
+            [r, p, m * (p / (r * r)), m * (nu / r)]
+        };
+        Self::fill(
+            [&mut e.rho, &mut e.p, &mut e.mp, &mut e.mn],
+            l,
+            state,
+            [1.0, 0.0, 0.0, 0.0],
+        );
         if D::DIFFUSION {
-            Self::fill(&mut e.mi, l, |a| m / f.rho[a], 0.0);
+            Self::fill([&mut e.mi], l, |a| [m / f.rho[a]], [0.0]);
         }
         if D::TRANSPORT {
-            Self::fill(&mut e.mi2, l, |a| m / (f.rho[a] * f.rho[a]), 0.0);
-            Self::fill(&mut e.du, l, |a| f.ut[a] - f.u[a], 0.0);
-            Self::fill(&mut e.dv, l, |a| f.vt[a] - f.v[a], 0.0);
-            Self::fill(&mut e.ru, l, |a| f.rho[a] * f.u[a], 0.0);
-            Self::fill(&mut e.rv, l, |a| f.rho[a] * f.v[a], 0.0);
+            let tvf = |a: usize| {
+                let (r, u, v) = (f.rho[a], f.u[a], f.v[a]);
+                [m / (r * r), f.ut[a] - u, f.vt[a] - v, r * u, r * v]
+            };
+            let outs = [&mut e.mi2, &mut e.du, &mut e.dv, &mut e.ru, &mut e.rv];
+            Self::fill(outs, l, tvf, [0.0; 5]);
         }
     }
 
