@@ -17,6 +17,10 @@ pub struct CellGrid {
     start: Vec<u32>,
     /// `order[slot]` is the original index of the point in sorted slot `slot`.
     order: Vec<u32>,
+    /// The points' coordinates in slot order, so that a scan over a block reads them
+    /// contiguously instead of through `order`.
+    sx: Vec<f64>,
+    sy: Vec<f64>,
     cell_of: Vec<u32>,
 }
 
@@ -41,6 +45,8 @@ impl CellGrid {
             ny,
             start: vec![0; nx * ny + 1],
             order: Vec::new(),
+            sx: Vec::new(),
+            sy: Vec::new(),
             cell_of: Vec::new(),
         }
     }
@@ -79,11 +85,20 @@ impl CellGrid {
             self.order[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
+        self.sx.clear();
+        self.sx.extend(self.order.iter().map(|&i| x[i as usize]));
+        self.sy.clear();
+        self.sy.extend(self.order.iter().map(|&i| y[i as usize]));
     }
 
     /// The permutation that sorts the input by cell: `order()[slot]` = original index.
     pub fn order(&self) -> &[u32] {
         &self.order
+    }
+
+    /// The points as built, in slot order: x, y and original index of each slot.
+    pub fn sorted(&self) -> (&[f64], &[f64], &[u32]) {
+        (&self.sx, &self.sy, &self.order)
     }
 
     /// After the caller has permuted its arrays by `order()`, point `slot` lies in the cell

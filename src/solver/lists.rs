@@ -75,29 +75,44 @@ impl Rows {
     }
 }
 
-/// Appends to `out`, in slot order, the points `order[slot]` of `cells` within √rr of `p`
-/// that `keep` accepts. Without a branch per candidate: each one is written and the length
-/// advances only when it is kept (a coin flip for the branch predictor, which cost more than
-/// the distance itself: the list rebuild was a quarter of a cavity run).
+/// Appends to `out`, in slot order, the points of `cells` within √rr of `p` that `keep`
+/// accepts. `pts` is the grid's [`CellGrid::sorted`] view, so the distances read contiguous
+/// slots. Without a branch per candidate: each one is written and the length advances only
+/// when it is kept (a coin flip for the branch predictor, which cost more than the distance
+/// itself: the list rebuild was a quarter of a cavity run).
 #[inline(always)]
 fn push_within<const C: usize>(
     out: &mut Vec<u32>,
     cells: [std::ops::Range<usize>; C],
-    order: &[u32],
-    (px, py): (&[f64], &[f64]),
+    pts: (&[f64], &[f64], &[u32]),
     (xa, ya): (f64, f64),
     rr: f64,
-    keep: impl Fn(usize) -> bool,
+    keep: std::ops::Range<u32>,
 ) {
-    let mut k = out.len();
-    out.resize(k + cells.iter().map(|c| c.len()).sum::<usize>(), 0);
-    for slot in cells.into_iter().flatten() {
-        let b = order[slot] as usize;
-        let near = (xa - px[b]).powi(2) + (ya - py[b]).powi(2) < rr;
-        out[k] = b as u32;
-        k += usize::from(near & keep(b));
+    let span = keep.end.wrapping_sub(keep.start);
+    for range in cells {
+        let (xs, ys, ids) = (&pts.0[range.clone()], &pts.1[range.clone()], &pts.2[range]);
+        debug_assert!(xs.len() == ids.len() && ys.len() == ids.len());
+        out.reserve(ids.len());
+        let k0 = out.len();
+        let mut k = 0;
+        // SAFETY: the three slices have the same length (the grid's), and k, the number of
+        // candidates kept before candidate i, is at most i, so every write lands in the
+        // capacity reserved above, and the first k0 + k entries are written before set_len.
+        unsafe {
+            let dst = out.as_mut_ptr().add(k0);
+            for i in 0..ids.len() {
+                let (x, y) = (*xs.get_unchecked(i), *ys.get_unchecked(i));
+                let b = *ids.get_unchecked(i);
+                let near = (xa - x).powi(2) + (ya - y).powi(2) < rr;
+                *dst.add(k) = b;
+                // b in `keep` as one unsigned comparison, and both tests as integers: as
+                // `near && keep.contains(&b)` the compiler branched on the second test.
+                k += usize::from(near) & usize::from(b.wrapping_sub(keep.start) < span);
+            }
+            out.set_len(k0 + k);
+        }
     }
-    out.truncate(k);
 }
 
 /// Rows are built in pieces of this many particles, in parallel, and joined in order: the
@@ -259,7 +274,7 @@ impl Lists {
         let rr = r.radius() * r.radius();
         let (wx, wy, wgrid) = walls;
         let (wall_sentinel, fluid_sentinel) = (wx.len() as u32, ex.len() as u32);
-        let (order, wo) = (grid.order(), wgrid.order());
+        let (pts, wpts) = (grid.sorted(), wgrid.sorted());
         let images_exist = !self.image_src.is_empty();
         let [half, images, wall_rows] = in_pieces(n, |range| {
             let mut out = [Rows::new(), Rows::new(), Rows::new()];
@@ -269,17 +284,17 @@ impl Lists {
                 // Real particles are in cell order, so the block row below holds only real
                 // b < a, whose pair is in b's row, and images.
                 let [below, own, above] = grid.block_ranges(p.0, p.1);
-                let real_after = |b: usize| (b > a) & (b < n);
+                let real_after = a as u32 + 1..n as u32;
                 let cells = [own.clone(), above.clone()];
-                push_within(&mut h.idx, cells, order, (&ex, &ey), p, rr, real_after);
+                push_within(&mut h.idx, cells, pts, p, rr, real_after);
                 h.end_row(fluid_sentinel);
                 if images_exist {
                     let cells = [below, own, above];
-                    push_within(&mut i.idx, cells, order, (&ex, &ey), p, rr, |b| b >= n);
+                    push_within(&mut i.idx, cells, pts, p, rr, n as u32..u32::MAX);
                 }
                 i.end_row(fluid_sentinel);
                 let cells = wgrid.block_ranges(p.0, p.1);
-                push_within(&mut w.idx, cells, wo, (wx, wy), p, rr, |_| true);
+                push_within(&mut w.idx, cells, wpts, p, rr, 0..u32::MAX);
                 w.end_row(wall_sentinel);
             }
             out
@@ -289,7 +304,7 @@ impl Lists {
             for w in range {
                 let p = (wx[w], wy[w]);
                 let cells = grid.block_ranges(p.0, p.1);
-                push_within(&mut out.idx, cells, order, (&ex, &ey), p, rr, |_| true);
+                push_within(&mut out.idx, cells, pts, p, rr, 0..u32::MAX);
                 out.end_row(fluid_sentinel);
             }
             [out]
