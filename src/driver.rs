@@ -355,7 +355,7 @@ pub fn drive(
     let window_len = rule.map(|r| r.window).unwrap_or(t_end / 20.0);
     let fixed_end = matches!(mode, Mode::Until(_));
     let score_len = rule.map_or(window_len, |r| scored_span(&r, fixed_end.then_some(t_end)));
-    let mut rolling = Samples::new(score_len);
+    let mut samples = Samples::new(score_len);
     let sample_every = window_len / SAMPLES_PER_WINDOW;
     let mut next_sample = 0.0;
     let mut out = Driven {
@@ -373,17 +373,17 @@ pub fn drive(
     monitor.observe(ex, true);
     observer.step(ex, true);
     let mut each =
-        |ex: &mut Executor, rolling: &mut Samples, monitor: &mut Monitor, o: &mut dyn Observer| {
+        |ex: &mut Executor, samples: &mut Samples, monitor: &mut Monitor, o: &mut dyn Observer| {
             if ex.time >= next_sample {
                 next_sample = ex.time + sample_every;
-                rolling.push(ex, lines, dense_points);
+                samples.push(ex, lines, dense_points);
             }
             monitor.observe(ex, false);
             o.step(ex, false);
         };
     // Scored checkpoints first (transient cases).
     for &t in &checkpoints {
-        let r = ex.advance_until(t, &mut |ex| each(ex, &mut rolling, &mut monitor, observer));
+        let r = ex.advance_until(t, &mut |ex| each(ex, &mut samples, &mut monitor, observer));
         observer.progress(Progress {
             step: ex.step,
             time: ex.time,
@@ -391,7 +391,7 @@ pub fn drive(
             residual: None,
         });
         if let Err(f) = r {
-            return finish(out, Some(f), monitor, rolling, score_len);
+            return finish(out, Some(f), monitor, samples, score_len);
         }
         monitor.observe(ex, true);
         observer.step(ex, true);
@@ -407,11 +407,11 @@ pub fn drive(
     let Some(rule) = rule else {
         // A fixed end after the checkpoints (or none).
         if let Err(f) = ex.advance_until(t_end, &mut |ex| {
-            each(ex, &mut rolling, &mut monitor, observer)
+            each(ex, &mut samples, &mut monitor, observer)
         }) {
-            return finish(out, Some(f), monitor, rolling, score_len);
+            return finish(out, Some(f), monitor, samples, score_len);
         }
-        return finish(out, None, monitor, rolling, score_len);
+        return finish(out, None, monitor, samples, score_len);
     };
     // Steady windows: the rule is met when the window means change by less than the
     // tolerance, or by less than twice the noise of that change (a drift the sampling cannot
@@ -424,14 +424,14 @@ pub fn drive(
         // The cap ends the search for a steady state, not the scored span after it.
         let target = t_next.min(stop_at.unwrap_or(rule.t_max));
         if let Err(f) = ex.advance_until(target, &mut |ex| {
-            each(ex, &mut rolling, &mut monitor, observer)
+            each(ex, &mut samples, &mut monitor, observer)
         }) {
-            return finish(out, Some(f), monitor, rolling, score_len);
+            return finish(out, Some(f), monitor, samples, score_len);
         }
         t_next += rule.window;
         let ended = |t: f64| ex.time >= t * (1.0 - 1e-12);
         if stop_at.is_some_and(ended) {
-            return finish(out, None, monitor, rolling, score_len);
+            return finish(out, None, monitor, samples, score_len);
         }
         if let Some(t) = stop_at {
             observer.progress(Progress {
@@ -442,7 +442,7 @@ pub fn drive(
             });
             continue;
         }
-        let now = rolling.lines.window(rule.window).unwrap_or_default();
+        let now = samples.lines.window(rule.window).unwrap_or_default();
         if let Some(prev) = &previous {
             out.residual = Some(change(&now.mean, &prev.mean, scored) / u0);
             let noise = 2.0 * noise(&now.sem, &prev.sem, scored) / u0;
@@ -464,11 +464,11 @@ pub fn drive(
             out.steady = Some(true);
             stop_at = Some(ex.time + score_len - rule.window);
             if stop_at.is_some_and(ended) {
-                return finish(out, None, monitor, rolling, score_len);
+                return finish(out, None, monitor, samples, score_len);
             }
         } else if ended(rule.t_max) {
             out.steady = Some(settled);
-            return finish(out, None, monitor, rolling, score_len);
+            return finish(out, None, monitor, samples, score_len);
         }
     }
 }

@@ -16,7 +16,7 @@ pub use f4::F4;
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// The arithmetic the kernels and operators use, for f64 and for [`F2`].
+/// The arithmetic the kernels and operators use, for f64, [`F2`] and [`F4`].
 pub trait Real:
     Copy
     + Add<Output = Self>

@@ -312,7 +312,10 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
                 .map(|c| {
                     (
                         c * PAR_MIN,
-                        chunks.each_mut().map(|it| it.next().unwrap_or_default()),
+                        // Each field has n.div_ceil(PAR_MIN) chunks of its first n entries.
+                        chunks
+                            .each_mut()
+                            .map(|it| it.next().expect("one chunk per field")),
                     )
                 })
                 .collect();
