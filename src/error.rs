@@ -149,6 +149,9 @@ pub enum Error {
     Plot { path: PathBuf, message: String },
     #[error("result store {path}: {message}")]
     Store { path: PathBuf, message: String },
+    /// A deterministic run that gave different results when run again.
+    #[error("not reproducible: {0}")]
+    NotReproducible(String),
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

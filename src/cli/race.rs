@@ -6,7 +6,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::{progress_bar, Stdout};
-use crate::study::race::{choose, run_config, Target, FULL, PEER_TARGET, QUICK};
+use crate::study::race::{
+    choose, finalists, retime, run_config, Entry, Target, FULL, PEER_TARGET, QUICK, TIMINGS,
+};
 
 #[derive(Args, Debug, Clone)]
 pub struct RaceArgs {
@@ -25,6 +27,45 @@ pub struct RaceArgs {
     /// Target v error, RMS in units of U (default: the peer's 0.0143).
     #[arg(long)]
     pub target_v: Option<f64>,
+}
+
+/// A row's wall time and command for the progress lines.
+fn timed(e: &Entry) -> String {
+    format!("{:>7.1} s  {}", e.result.wall_seconds, e.command())
+}
+
+/// Times the finalists on `threads` threads until each has [`TIMINGS`] timings, one run of
+/// each in turn, so that a slow spell of the machine falls on all of them alike.
+fn retime_finalists(
+    entries: &mut [Entry],
+    threads: usize,
+    target: Target,
+    pb: &indicatif::ProgressBar,
+) -> Result<()> {
+    let fin = finalists(entries, threads);
+    pb.inc_length(((TIMINGS - 1) * fin.len()) as u64);
+    for _ in 1..TIMINGS {
+        for &i in &fin {
+            let e = &mut entries[i];
+            pb.set_message(format!(
+                "timing again: {} nx={} threads={threads}",
+                e.config.spec, e.config.nx
+            ));
+            retime(e, target).with_context(|| {
+                format!("timing {} at nx = {} again", e.config.spec, e.config.nx)
+            })?;
+            pb.inc(1);
+        }
+    }
+    for &i in &fin {
+        let e = &entries[i];
+        let all: Vec<String> = e.timings.iter().map(|t| format!("{t:.1}")).collect();
+        super::say(
+            pb,
+            format!("{}  (median of {} s)", timed(e), all.join(", ")),
+        );
+    }
+    Ok(())
 }
 
 pub fn run(a: RaceArgs) -> Result<()> {
@@ -60,19 +101,15 @@ pub fn run(a: RaceArgs) -> Result<()> {
             let e = run_config(c, threads, target)
                 .with_context(|| format!("running {} at nx = {}", c.spec, c.nx))?;
             pb.inc(1);
-            let line = format!(
-                "{:>7.1} s  {}  ({})",
-                e.result.wall_seconds,
-                e.command(),
-                if e.reached {
-                    "reached"
-                } else {
-                    "short of the target"
-                }
-            );
-            super::say(&pb, line);
+            let verdict = if e.reached {
+                "reached"
+            } else {
+                "short of the target"
+            };
+            super::say(&pb, format!("{}  ({verdict})", timed(&e)));
             entries.push(e);
         }
+        retime_finalists(&mut entries, threads, target, &pb)?;
     }
     pb.finish_and_clear();
     choose(&mut entries);

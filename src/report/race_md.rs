@@ -9,7 +9,7 @@ use super::markdown::table as md;
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::study::peers::Peer;
-use crate::study::race::{Entry, Target};
+use crate::study::race::{Entry, Target, CLOSE, TIMINGS};
 
 /// race.csv: one row per configuration and thread count, exactly the columns in its
 /// order (the status is in race.md; `reached` implies `steady`).
@@ -138,6 +138,7 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
     let t = ctx.target;
     let _ = writeln!(out, "# Race: time to a target accuracy on cavity-re100\n");
     let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
+    let _ = writeln!(out, "Every configuration runs once per thread count. Those that reached the target within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
     if let Some(p) = ctx.peer {
         let _ = writeln!(out, "The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, u {:.2} % and v {:.2} % by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.\n", p.label, p.nx, p.steps, p.wall_seconds, 100.0 * p.u_rms, 100.0 * p.v_rms);
     }
@@ -181,6 +182,20 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
     .map(|s| s.to_string())
     .collect();
     md(&mut out, &head, &rows(entries, ctx.peer));
+    for e in entries.iter().filter(|e| e.timings.len() > 1) {
+        let all: Vec<String> = e.timings.iter().map(|t| format!("{t:.2}")).collect();
+        let _ = writeln!(
+            out,
+            "- finalist `{}` at nx = {}, {} thread{}: {} s, median {:.2} s",
+            e.config.spec,
+            e.config.nx,
+            e.threads,
+            if e.threads > 1 { "s" } else { "" },
+            all.join(", "),
+            e.result.wall_seconds
+        );
+    }
+    let _ = writeln!(out);
     let _ = writeln!(out, "![race](race.svg)\n");
     let _ = writeln!(out, "Environment: {}\n", ctx.environment);
     let _ = writeln!(

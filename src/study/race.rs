@@ -1,6 +1,10 @@
 //! The race: the cheapest configuration that reaches a target accuracy on cavity-re100, on
 //! 1 thread and on 2, beside a peer's measured time. Runs go one at a time (never two at
 //! once: their wall times are the result), each on its own pool of `threads` threads.
+//!
+//! One timing on a shared machine varies by 10–40 %, more than the gap between the best
+//! configurations, so the finalists (those that reached the target within [`CLOSE`] of the
+//! fastest) are timed [`TIMINGS`] times in all, taking turns, and ranked by their median.
 
 use crate::run::{run, RunRequest, RunResult, Status};
 
@@ -90,12 +94,20 @@ pub const QUICK: &[Config] = &[
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 16),
 ];
 
+/// Timings of a finalist, and how close to the fastest first timing a configuration that
+/// reached the target must be to become one.
+pub const TIMINGS: usize = 3;
+pub const CLOSE: f64 = 1.25;
+
 /// One configuration run on `threads` threads.
 #[derive(Clone, Debug)]
 pub struct Entry {
     pub config: Config,
     pub threads: usize,
+    /// The first run; for a finalist its `wall_seconds` is the median of `timings`.
     pub result: RunResult,
+    /// Every wall time measured, in order (one, or [`TIMINGS`] for a finalist).
+    pub timings: Vec<f64>,
     /// Steady and within the target on both lines.
     pub reached: bool,
     pub chosen: bool,
@@ -127,10 +139,56 @@ pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Resu
     Ok(Entry {
         config,
         threads,
+        timings: vec![result.wall_seconds],
         result,
         reached,
         chosen: false,
     })
+}
+
+/// The entries that reached the target on `threads` threads within [`CLOSE`] of the fastest
+/// of them, by first timing.
+pub fn finalists(entries: &[Entry], threads: usize) -> Vec<usize> {
+    let reached = |e: &&Entry| e.threads == threads && e.reached;
+    let Some(best) = entries
+        .iter()
+        .filter(reached)
+        .map(|e| e.timings[0])
+        .min_by(f64::total_cmp)
+    else {
+        return Vec::new();
+    };
+    (0..entries.len())
+        .filter(|&i| reached(&&entries[i]) && entries[i].timings[0] <= CLOSE * best)
+        .collect()
+}
+
+/// Runs an entry's configuration once more and adds the timing; its wall time becomes the
+/// median. The run must repeat the first one step for step (the results are deterministic),
+/// or the timings would not be of the same work.
+pub fn retime(entry: &mut Entry, target: Target) -> crate::Result<()> {
+    let again = run_config(entry.config, entry.threads, target)?;
+    let (a, b) = (&entry.result, &again.result);
+    if (a.steps, a.errors.u_rms, a.errors.v_rms) != (b.steps, b.errors.u_rms, b.errors.v_rms) {
+        return Err(crate::Error::NotReproducible(format!(
+            "{} at nx = {}: {} steps, then {}",
+            entry.config.spec, entry.config.nx, a.steps, b.steps
+        )));
+    }
+    entry.timings.push(b.wall_seconds);
+    entry.result.wall_seconds = median(&entry.timings);
+    Ok(())
+}
+
+fn median(x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
 }
 
 /// Marks, per thread count, the fastest entry that reached the target (none if none did).
@@ -162,9 +220,26 @@ mod tests {
             config: c("x", 8),
             threads,
             result,
+            timings: vec![wall],
             reached,
             chosen: false,
         }
+    }
+
+    #[test]
+    fn finalists_are_the_reached_entries_close_to_the_fastest() {
+        let e = vec![
+            entry(1, 10.0, true),
+            entry(1, 12.4, true),
+            entry(1, 12.6, true),
+            entry(1, 8.0, false),
+            entry(2, 10.0, true),
+        ];
+        assert_eq!(finalists(&e, 1), [0, 1]);
+        assert_eq!(finalists(&e, 2), [4]);
+        assert!(finalists(&e, 3).is_empty());
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0]), 2.5);
     }
 
     #[test]
