@@ -106,8 +106,9 @@ fn push_within<const C: usize>(
                 let b = *ids.get_unchecked(i);
                 let near = (xa - x).powi(2) + (ya - y).powi(2) < rr;
                 *dst.add(k) = b;
-                // b in `keep` as one unsigned comparison, and both tests as integers: as
-                // `near && keep.contains(&b)` the compiler branched on the second test.
+                // b in `keep` as one unsigned comparison, and both tests as integers. With
+                // `keep` a closure, `near & keep(b)`, the half rows of the race's cavity run
+                // took 2.0 s instead of 1.7 s (timed; the assembly was not inspected).
                 k += usize::from(near) & usize::from(b.wrapping_sub(keep.start) < span);
             }
             out.set_len(k0 + k);

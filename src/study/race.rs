@@ -170,9 +170,18 @@ pub fn retime(entry: &mut Entry, target: Target) -> crate::Result<()> {
     let again = run_config(entry.config, entry.threads, target)?;
     let (a, b) = (&entry.result, &again.result);
     if (a.steps, a.errors.u_rms, a.errors.v_rms) != (b.steps, b.errors.u_rms, b.errors.v_rms) {
+        let said = |r: &RunResult| {
+            format!(
+                "{} steps, u {:?}, v {:?}",
+                r.steps, r.errors.u_rms, r.errors.v_rms
+            )
+        };
         return Err(crate::Error::NotReproducible(format!(
-            "{} at nx = {}: {} steps, then {}",
-            entry.config.spec, entry.config.nx, a.steps, b.steps
+            "{} at nx = {}: {}, then {}",
+            entry.config.spec,
+            entry.config.nx,
+            said(a),
+            said(b)
         )));
     }
     entry.timings.push(b.wall_seconds);
