@@ -31,6 +31,14 @@ mod imp {
             ))
         }
         #[inline(always)]
+        pub fn from_array(v: &[f64; 2]) -> Self {
+            unsafe { F2(_mm_loadu_pd(v.as_ptr())) }
+        }
+        #[inline(always)]
+        pub fn to_array(self, out: &mut [f64; 2]) {
+            unsafe { _mm_storeu_pd(out.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
         pub fn lo(self) -> f64 {
             unsafe { _mm_cvtsd_f64(self.0) }
         }
@@ -100,6 +108,14 @@ mod imp {
         #[inline(always)]
         pub unsafe fn gather(v: &[f64], i: usize, j: usize) -> Self {
             F2([*v.get_unchecked(i), *v.get_unchecked(j)])
+        }
+        #[inline(always)]
+        pub fn from_array(v: &[f64; 2]) -> Self {
+            F2(*v)
+        }
+        #[inline(always)]
+        pub fn to_array(self, out: &mut [f64; 2]) {
+            *out = self.0;
         }
         #[inline(always)]
         pub fn lo(self) -> f64 {
@@ -179,6 +195,14 @@ impl Real for F2 {
 
 impl Lanes for F2 {
     const N: usize = 2;
+    #[inline(always)]
+    fn load(v: &[f64]) -> Self {
+        F2::from_array(v[..2].try_into().expect("two lanes"))
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        F2::to_array(self, (&mut out[..2]).try_into().expect("two lanes"))
+    }
     #[inline(always)]
     unsafe fn gather(v: &[f64], idx: &[usize]) -> Self {
         F2::gather(v, *idx.get_unchecked(0), *idx.get_unchecked(1))

@@ -41,6 +41,14 @@ mod imp {
             }
         }
         #[inline(always)]
+        pub fn from_array(v: &[f64; 4]) -> Self {
+            unsafe { F4(_mm256_loadu_pd(v.as_ptr())) }
+        }
+        #[inline(always)]
+        pub fn to_array(self, out: &mut [f64; 4]) {
+            unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
         pub fn sqrt(self) -> Self {
             unsafe { F4(_mm256_sqrt_pd(self.0)) }
         }
@@ -104,6 +112,14 @@ mod imp {
         #[inline(always)]
         pub fn halves(self) -> (F2, F2) {
             (self.0, self.1)
+        }
+        #[inline(always)]
+        pub fn from_array(v: &[f64; 4]) -> Self {
+            F4(F2::new(v[0], v[1]), F2::new(v[2], v[3]))
+        }
+        #[inline(always)]
+        pub fn to_array(self, out: &mut [f64; 4]) {
+            *out = [self.0.lo(), self.0.hi(), self.1.lo(), self.1.hi()];
         }
         #[inline(always)]
         pub fn sqrt(self) -> Self {
@@ -178,6 +194,14 @@ impl Real for F4 {
 
 impl Lanes for F4 {
     const N: usize = 4;
+    #[inline(always)]
+    fn load(v: &[f64]) -> Self {
+        F4::from_array(v[..4].try_into().expect("four lanes"))
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        F4::to_array(self, (&mut out[..4]).try_into().expect("four lanes"))
+    }
     #[inline(always)]
     unsafe fn gather(v: &[f64], idx: &[usize]) -> Self {
         let g = |k: usize| F2::gather(v, *idx.get_unchecked(k), *idx.get_unchecked(k + 1));

@@ -74,6 +74,10 @@ pub trait Lanes: Real {
     /// # Safety
     /// `idx` has at least N entries, each below `v.len()`.
     unsafe fn gather(v: &[f64], idx: &[usize]) -> Self;
+    /// `v[..N]`; panics if `v` is shorter.
+    fn load(v: &[f64]) -> Self;
+    /// Writes the lanes to `out[..N]`; panics if `out` is shorter.
+    fn store(self, out: &mut [f64]);
     /// Lane `k` (below N).
     fn lane(self, k: usize) -> f64;
 }
@@ -143,6 +147,10 @@ mod tests {
             assert_eq!(bits(sh.0, sh.1), bits(slo, shi));
         }
         let data = [1.0, 2.0, 3.0, 4.0];
+        let mut out = [0.0; 5];
+        F4::load(&data).store(&mut out[1..]);
+        F2::load(&data[2..]).store(&mut out[..2]);
+        assert_eq!(out, [3.0, 4.0, 2.0, 3.0, 4.0]);
         let g = unsafe { F4::gather(&data, &[2, 0, 3, 3]) };
         assert_eq!(
             (0..4).map(|k| g.lane(k)).collect::<Vec<_>>(),

@@ -6,7 +6,7 @@
 //! One rate evaluation is at most three passes: summation density (symmetric), the Adami
 //! wall update (a gather per wall particle) and the fused rate pass (pressure, viscosity,
 //! continuity, δ-SPH, transport velocity, wall force), over the Verlet lists of [`lists`].
-//! Each unordered fluid pair is evaluated once, four pairs at a time in two SSE2 vectors
+//! Each unordered fluid pair is evaluated once, four pairs at a time in one AVX vector
 //! ([`crate::simd`]). Sums run in an order fixed by the lists and the particle count, so
 //! the result has the same bits on any number of threads.
 
@@ -165,6 +165,8 @@ pub struct PairLoop<K: Kernel, D: DensityForm, V: Viscosity> {
     wext: WallExt,
     /// One accumulation buffer per chunk (reused).
     bufs: Vec<Vec<[f64; 5]>>,
+    /// The rate pass's geometry scratch, one per chunk (reused).
+    shapes: Vec<passes::Shapes>,
     scratch: Vec<f64>,
     _p: std::marker::PhantomData<(D, V)>,
 }
@@ -247,6 +249,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             ext: Ext::default(),
             wext,
             bufs: Vec::new(),
+            shapes: Vec::new(),
             scratch: Vec::new(),
             _p: std::marker::PhantomData,
         }
@@ -283,6 +286,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             .iter()
             .map(|c| vec![[0.0; 5]; c.end - c.lo])
             .collect();
+        let chunks = self.lists.chunks.len();
+        self.shapes.resize_with(chunks, Default::default);
     }
 
     /// Fills N ext fields in one pass: real values, then the images' copies, then the

@@ -1,5 +1,7 @@
 //! The three passes of a rate evaluation, four pairs per iteration in one [`F4`] vector
-//! (a row's last two, and the gather-only image and wall rows, in an [`F2`]).
+//! (a row's last two, and the gather-only image and wall rows, in an [`F2`]). The rate pass
+//! takes its rows in blocks: the geometry of a block's pairs first ([`block_geometry`]),
+//! then their terms ([`block_terms`]).
 //!
 //! Per pair (PHYSICS.md §3–7), with r = r_ab, v = v_ab, F = (1/r) dW/dr, η² = 0.01h²:
 //!   pressure      −m (P_a/ρ_a² + P_b/ρ_b²) F r
@@ -14,6 +16,8 @@
 //! Safety of the unchecked loads: every index in a row is below the length of the array
 //! it indexes (the lists are built from those arrays, and the sentinel is their last entry),
 //! which `debug_check` asserts in debug builds.
+
+use std::ops::Range;
 
 use rayon::prelude::*;
 
@@ -53,8 +57,7 @@ struct Geo<T> {
 }
 
 #[inline(always)]
-fn geometry<K: Kernel, T: Real>(c: &C, xa: T, ya: T, xb: T, yb: T) -> Geo<T> {
-    let (rx, ry) = (xa - xb, ya - yb);
+fn geometry<K: Kernel, T: Real>(c: &C, rx: T, ry: T) -> Geo<T> {
     let r2 = rx * rx + ry * ry;
     let q = r2.sqrt() * T::splat(c.inv_h);
     let (num, den) = K::dw_q(q);
@@ -119,19 +122,20 @@ fn a_side<D: DensityForm, T: Real>(e: &Ext, a: usize) -> ASide<T> {
     }
 }
 
-/// A fluid pair (a, b) for each lane, b = `idx[k]`: what a gets, and what b gets.
+/// A fluid pair (a, b) for each lane, b = `idx[k]`, of geometry `geo`: what a gets, and
+/// what b gets.
 ///
 /// # Safety
 /// `idx` has `T::N` entries, each below the ext length.
 #[inline(always)]
-unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity, T: Lanes>(
+unsafe fn fluid_pair<D: DensityForm, V: Viscosity, T: Lanes>(
     c: &C,
     a: &ASide<T>,
     e: &Ext,
     idx: &[usize],
+    geo: &Geo<T>,
 ) -> (Contrib<T>, Contrib<T>) {
     let g = |v: &[f64]| T::gather(v, idx);
-    let geo = geometry::<K, T>(c, a.x, a.y, g(&e.x), g(&e.y));
     let (vx, vy) = (a.u - g(&e.u), a.v - g(&e.v));
     let pk = -(a.mp + g(&e.mp)) * geo.f;
     let (visx, visy) = V::accel(a.mn + g(&e.mn), vx, vy, geo.rx, geo.ry, geo.fvis, geo.d);
@@ -178,21 +182,20 @@ unsafe fn fluid_pair<K: Kernel, D: DensityForm, V: Viscosity, T: Lanes>(
     (to_a, to_b)
 }
 
-/// A fluid–wall pair for lanes (i, j) of the wall arrays: what a gets.
+/// A fluid–wall pair for lanes (i, j) of the wall arrays, of geometry `geo`: what a gets.
 ///
 /// # Safety
 /// `i`, `j` below the wall ext length.
 #[inline(always)]
-unsafe fn wall_pair<K: Kernel, D: DensityForm, V: Viscosity>(
+unsafe fn wall_pair<D: DensityForm, V: Viscosity>(
     c: &C,
     a: &ASide<F2>,
     w: &WallExt,
     geom: &WallGeom,
-    i: usize,
-    j: usize,
+    [i, j]: [usize; 2],
+    geo: &Geo<F2>,
 ) -> Contrib<F2> {
     let g = |v: &[f64]| F2::gather(v, i, j);
-    let geo = geometry::<K, F2>(c, a.x, a.y, g(&w.x), g(&w.y));
     let (mut vx, mut vy) = (a.u - g(&w.u), a.v - g(&w.v));
     if let WallGeom::Morris {
         cx,
@@ -328,19 +331,195 @@ fn groups(row: &[u32]) -> (std::slice::ChunksExact<'_, u32>, Option<[usize; TAIL
     (it, tail)
 }
 
-/// Runs `each(a, buffer)` for every particle of every chunk, in parallel over chunks.
-fn per_chunk(
+/// Runs `each(rows, buffer, lo, scratch)` over every chunk's particles in blocks of up to
+/// `block` rows, in parallel over chunks, with the chunk's buffer and scratch.
+fn per_chunk<S: Send>(
     lists: &Lists,
     bufs: &mut [Vec<[f64; 5]>],
-    each: impl Fn(usize, &mut [[f64; 5]], usize) + Sync,
+    scratch: &mut [S],
+    block: usize,
+    each: impl Fn(Range<usize>, &mut [[f64; 5]], usize, &mut S) + Sync,
 ) {
-    bufs.par_iter_mut().enumerate().for_each(|(t, buf)| {
+    let work = bufs.par_iter_mut().zip(scratch).enumerate();
+    work.for_each(|(t, (buf, scratch))| {
         buf.iter_mut().for_each(|b| *b = [0.0; 5]);
         let ch = lists.chunks[t];
-        for a in ch.lo..ch.hi {
-            each(a, buf, ch.lo);
+        for b in (ch.lo..ch.hi).step_by(block) {
+            each(b..(b + block).min(ch.hi), buf, ch.lo, scratch);
         }
     });
+}
+
+/// Rows per block of the rate pass. The block's geometry is computed before its pair terms,
+/// so that the square roots and divisions of many rows are in flight together: a row holds
+/// only about three groups, and its terms waited on them. Timed on paper-adami at nx = 160,
+/// one thread, one rate evaluation: 2.64 ms with the terms computed row by row, 2.39 ms
+/// with this split, the same from 8 to 64 rows. 32 rows of about 11 lanes keep the block's
+/// geometry (five arrays) within 16 KiB, in L1.
+const BLOCK: usize = 32;
+
+/// The geometry of a block's pairs, lane by lane in the order the pair terms take them:
+/// per row its half-row lanes, then its image lanes, then its wall lanes. One per chunk,
+/// kept from one evaluation to the next.
+#[derive(Default)]
+pub(super) struct Shapes {
+    rx: Vec<f64>,
+    ry: Vec<f64>,
+    f: Vec<f64>,
+    fvis: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl Shapes {
+    /// The geometry of lanes k..k + N (from [`block_geometry`]).
+    ///
+    /// # Safety
+    /// k + N is at most the block's lane count, which the arrays cover.
+    #[inline(always)]
+    unsafe fn at<T: Lanes>(&self, k: usize) -> Geo<T> {
+        let at = |v: &[f64]| T::load(v.get_unchecked(k..k + T::N));
+        let (rx, ry) = (at(&self.rx), at(&self.ry));
+        Geo {
+            rx,
+            ry,
+            // As `geometry` computes it; only the Lennard-Jones wall force reads it.
+            r2: rx * rx + ry * ry,
+            f: at(&self.f),
+            fvis: at(&self.fvis),
+            d: at(&self.d),
+        }
+    }
+}
+
+/// Writes `x` to `v[k..k + N]`.
+///
+/// # Safety
+/// k + N is at most `v.len()`.
+#[inline(always)]
+unsafe fn put<T: Lanes>(v: &mut [f64], k: usize, x: T) {
+    x.store(v.get_unchecked_mut(k..k + T::N));
+}
+
+/// Fills `s` with the geometry of the pairs of `rows`: first r_a − r_b lane by lane, then
+/// the rest four lanes at a time across rows. The two-lane tails, image and wall pairs then
+/// share vectors: on the EPYC a square root or a division of two lanes takes as long as one
+/// of four (2.8 and 1.4 ns per instruction either way, measured back to back).
+fn block_geometry<K: Kernel>(
+    c: &C,
+    e: &Ext,
+    we: &WallExt,
+    l: &Lists,
+    rows: Range<usize>,
+    s: &mut Shapes,
+) {
+    let lanes = |r: &Rows| (r.start[rows.end] - r.start[rows.start]) as usize;
+    let n = (lanes(&l.half) + lanes(&l.images) + lanes(&l.walls)).next_multiple_of(LANES);
+    for v in [&mut s.rx, &mut s.ry, &mut s.f, &mut s.fvis, &mut s.d] {
+        if v.len() < n {
+            v.resize(n, 0.0);
+        }
+    }
+    let mut k = 0;
+    for a in rows {
+        let (x4, y4) = (F4::splat(e.x[a]), F4::splat(e.y[a]));
+        let (full, tail) = groups(l.half.row(a));
+        for grp in full {
+            let idx = [0, 1, 2, 3].map(|k| grp[k] as usize);
+            // SAFETY: list indices are below the ext length (`debug_check`).
+            let g = |v: &[f64]| unsafe { F4::gather(v, &idx) };
+            // SAFETY: k + 4 lanes so far, at most the block's lane count, at most n.
+            unsafe { put(&mut s.rx, k, x4 - g(&e.x)) };
+            unsafe { put(&mut s.ry, k, y4 - g(&e.y)) };
+            k += LANES;
+        }
+        let (x2, y2) = (F2::splat(e.x[a]), F2::splat(e.y[a]));
+        let mut pair = |[i, j]: [usize; 2], xs: &[f64], ys: &[f64]| {
+            // SAFETY: list indices are below the lengths of the arrays they index.
+            let g = |v: &[f64]| unsafe { F2::gather(v, i, j) };
+            unsafe { put(&mut s.rx, k, x2 - g(xs)) };
+            unsafe { put(&mut s.ry, k, y2 - g(ys)) };
+            k += TAIL;
+        };
+        let two = |p: &[u32]| [p[0] as usize, p[1] as usize];
+        if let Some(idx) = tail {
+            pair(idx, &e.x, &e.y);
+        }
+        for p in l.images.row(a).chunks_exact(TAIL) {
+            pair(two(p), &e.x, &e.y);
+        }
+        for p in l.walls.row(a).chunks_exact(TAIL) {
+            pair(two(p), &we.x, &we.y);
+        }
+    }
+    // The last vector's spare lanes hold zeros or earlier values; nothing reads their
+    // geometry.
+    let (rx, ry) = (s.rx[..n].chunks_exact(LANES), s.ry[..n].chunks_exact(LANES));
+    let [f, fvis, d] = [&mut s.f, &mut s.fvis, &mut s.d].map(|v| v[..n].chunks_exact_mut(LANES));
+    for ((((rx, ry), f), fvis), d) in rx.zip(ry).zip(f).zip(fvis).zip(d) {
+        let g = geometry::<K, F4>(c, F4::load(rx), F4::load(ry));
+        (g.f.store(f), g.fvis.store(fvis), g.d.store(d));
+    }
+}
+
+/// The pair terms of `rows`, of geometry `s` (from [`block_geometry`]): each row's own total
+/// into its buffer entry, and the mirrored half-row terms into their particles' entries.
+#[allow(clippy::too_many_arguments)]
+fn block_terms<D: DensityForm, V: Viscosity>(
+    c: &C,
+    e: &Ext,
+    we: &WallExt,
+    geom: &WallGeom,
+    l: &Lists,
+    rows: Range<usize>,
+    s: &Shapes,
+    buf: &mut [[f64; 5]],
+    lo: usize,
+) {
+    let len = buf.len();
+    let two = |p: &[u32]| [p[0] as usize, p[1] as usize];
+    let mut k = 0;
+    // SAFETY (every block below): list indices are below the lengths of the arrays they
+    // index (`debug_check`), `slot` keeps buffer indices below `len`, and the lanes are
+    // taken in the order `block_geometry` wrote them, so k + N stays within the block's.
+    for a in rows {
+        let (sa, sa4) = (a_side::<D, F2>(e, a), a_side::<D, F4>(e, a));
+        let mut acc = Acc::<F4>::zero();
+        let (full, tail) = groups(l.half.row(a));
+        for grp in full {
+            let idx = [0, 1, 2, 3].map(|k| grp[k] as usize);
+            let geo = unsafe { s.at::<F4>(k) };
+            let (to_a, to_b) = unsafe { fluid_pair::<D, V, F4>(c, &sa4, e, &idx, &geo) };
+            acc.add::<D>(&to_a);
+            unsafe { scatter::<D, F4>(buf, &idx.map(|b| slot(b, lo, len)), &to_b) };
+            k += LANES;
+        }
+        let (mut s0, s1) = acc.halves();
+        if let Some(idx) = tail {
+            let geo = unsafe { s.at::<F2>(k) };
+            let (to_a, to_b) = unsafe { fluid_pair::<D, V, F2>(c, &sa, e, &idx, &geo) };
+            s0.add::<D>(&to_a);
+            unsafe { scatter::<D, F2>(buf, &idx.map(|b| slot(b, lo, len)), &to_b) };
+            k += TAIL;
+        }
+        let row = Acc::total(&s0, &s1);
+        let mut g = Acc::zero();
+        for p in l.images.row(a).chunks_exact(TAIL) {
+            let geo = unsafe { s.at::<F2>(k) };
+            g.add::<D>(&unsafe { fluid_pair::<D, V, F2>(c, &sa, e, &two(p), &geo) }.0);
+            k += TAIL;
+        }
+        let images = Acc::total(&g, &Acc::zero());
+        let mut wa = Acc::zero();
+        for p in l.walls.row(a).chunks_exact(TAIL) {
+            let geo = unsafe { s.at::<F2>(k) };
+            wa.add::<D>(&unsafe { wall_pair::<D, V>(c, &sa, we, geom, two(p), &geo) });
+            k += TAIL;
+        }
+        let walls = Acc::total(&wa, &Acc::zero());
+        for f in 0..5 {
+            buf[a - lo][f] += (row[f] + images[f]) + walls[f];
+        }
+    }
 }
 
 /// m W(|r_a − r_b|) per lane, b = `idx[k]`, r_a = (x, y).
@@ -392,7 +571,9 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         let k = self.kernel;
         let (m, mw) = (fluid.mass, self.walls.mass);
         let (e, we, l) = (&self.ext, &self.wext, &self.lists);
-        per_chunk(l, &mut self.bufs, |a, buf, lo| {
+        let mut none = vec![(); self.bufs.len()];
+        per_chunk(l, &mut self.bufs, &mut none, 1, |rows, buf, lo, _| {
+            let a = rows.start;
             let (x, y) = (e.x[a], e.y[a]);
             let len = buf.len();
             // SAFETY (every block below): list indices are below the array lengths
@@ -523,44 +704,16 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             },
         };
         let (e, we, l) = (&self.ext, &self.wext, &self.lists);
-        per_chunk(l, &mut self.bufs, |a, buf, lo| {
-            let (sa, sa4) = (a_side::<D, F2>(e, a), a_side::<D, F4>(e, a));
-            let len = buf.len();
-            // SAFETY (every block below): list indices are below the lengths of the arrays
-            // they index (`debug_check`), and `slot` keeps buffer indices below `len`.
-            let slots = |idx: [usize; 4]| idx.map(|b| slot(b, lo, len));
-            let mut s = Acc::<F4>::zero();
-            let (full, tail) = groups(l.half.row(a));
-            for grp in full {
-                let idx = [0, 1, 2, 3].map(|k| grp[k] as usize);
-                let (to_a, to_b) = unsafe { fluid_pair::<K, D, V, F4>(&c, &sa4, e, &idx) };
-                s.add::<D>(&to_a);
-                unsafe { scatter::<D, F4>(buf, &slots(idx), &to_b) };
-            }
-            let (mut s0, s1) = s.halves();
-            if let Some(idx) = tail {
-                let (to_a, to_b) = unsafe { fluid_pair::<K, D, V, F2>(&c, &sa, e, &idx) };
-                s0.add::<D>(&to_a);
-                let at = [slot(idx[0], lo, len), slot(idx[1], lo, len)];
-                unsafe { scatter::<D, F2>(buf, &at, &to_b) };
-            }
-            let row = Acc::total(&s0, &s1);
-            let mut g = Acc::zero();
-            for pair in l.images.row(a).chunks_exact(TAIL) {
-                let idx = [pair[0] as usize, pair[1] as usize];
-                g.add::<D>(&unsafe { fluid_pair::<K, D, V, F2>(&c, &sa, e, &idx) }.0);
-            }
-            let images = Acc::total(&g, &Acc::zero());
-            let mut wa = Acc::zero();
-            for pair in l.walls.row(a).chunks_exact(TAIL) {
-                let (i, j) = (pair[0] as usize, pair[1] as usize);
-                wa.add::<D>(&unsafe { wall_pair::<K, D, V>(&c, &sa, we, &geom, i, j) });
-            }
-            let walls = Acc::total(&wa, &Acc::zero());
-            for f in 0..5 {
-                buf[a - lo][f] += (row[f] + images[f]) + walls[f];
-            }
-        });
+        per_chunk(
+            l,
+            &mut self.bufs,
+            &mut self.shapes,
+            BLOCK,
+            |rows, buf, lo, shapes| {
+                block_geometry::<K>(&c, e, we, l, rows.clone(), shapes);
+                block_terms::<D, V>(&c, e, we, &geom, l, rows, shapes, buf, lo);
+            },
+        );
         let mut out = std::mem::take(&mut fluid.rate);
         self.merge(&mut out);
         fluid.rate = out;
