@@ -151,20 +151,19 @@ impl Executor {
     fn rates_at(&mut self, t: f64) {
         let factor = self.wall_factor(t);
         self.physics.rates(&mut self.fluid, factor);
-        if !matches!(self.settings.body_force, BodyForce::None) {
-            let (f, force) = (&mut self.fluid, &self.settings.body_force);
-            let add = |(r, (&x, &y)): (&mut [f64; 5], (&f64, &f64))| {
-                if let Some(g) = force.at(x, y) {
-                    r[0] += g[0];
-                    r[1] += g[1];
-                }
-            };
-            // A manufactured forcing costs a few transcendentals per particle.
-            if f.len() < PAR_MIN {
-                f.rate.iter_mut().zip(f.x.iter().zip(&f.y)).for_each(add);
-            } else {
-                let at = f.x.par_iter().zip(&f.y);
-                f.rate.par_iter_mut().zip(at).for_each(add);
+        let f = &mut self.fluid;
+        match &self.settings.body_force {
+            BodyForce::None => {}
+            BodyForce::Uniform(g) => f.rate.iter_mut().for_each(|r| {
+                r[0] += g[0];
+                r[1] += g[1];
+            }),
+            // A manufactured forcing costs tens of operations per particle.
+            BodyForce::Field(field) if f.len() < PAR_MIN => field.add(&f.x, &f.y, &mut f.rate),
+            BodyForce::Field(field) => {
+                let at = f.x.par_chunks(PAR_MIN).zip(f.y.par_chunks(PAR_MIN));
+                let rate = f.rate.par_chunks_mut(PAR_MIN);
+                rate.zip(at).for_each(|(r, (x, y))| field.add(x, y, r));
             }
         }
         self.rates_fresh = true;

@@ -104,19 +104,31 @@ pub enum BodyForce {
     None,
     /// The same acceleration everywhere (it also enters the Adami wall pressure, eq. 27).
     Uniform([f64; 2]),
-    Field(Arc<dyn Fn(f64, f64) -> [f64; 2] + Send + Sync>),
+    Field(Arc<dyn ForceField>),
+}
+
+/// A body acceleration that depends on position.
+pub trait ForceField: Send + Sync {
+    /// Adds the acceleration at (x[i], y[i]) to `rate[i][0..2]`.
+    fn add(&self, x: &[f64], y: &[f64], rate: &mut [[f64; 5]]);
+}
+
+/// The field of a closure, evaluated in a loop the closure is inlined in: called through
+/// `dyn Fn` once per particle, the manufactured forcing took a tenth of a rate evaluation
+/// of the Stokes case at nx = 160.
+pub struct FieldFn<F>(pub F);
+
+impl<F: Fn(f64, f64) -> [f64; 2] + Send + Sync> ForceField for FieldFn<F> {
+    fn add(&self, x: &[f64], y: &[f64], rate: &mut [[f64; 5]]) {
+        for ((r, &x), &y) in rate.iter_mut().zip(x).zip(y) {
+            let g = (self.0)(x, y);
+            r[0] += g[0];
+            r[1] += g[1];
+        }
+    }
 }
 
 impl BodyForce {
-    #[inline]
-    pub fn at(&self, x: f64, y: f64) -> Option<[f64; 2]> {
-        match self {
-            BodyForce::None => None,
-            BodyForce::Uniform(g) => Some(*g),
-            BodyForce::Field(f) => Some(f(x, y)),
-        }
-    }
-
     /// The uniform part, for the Adami wall pressure.
     pub fn uniform(&self) -> [f64; 2] {
         match self {

@@ -6,7 +6,9 @@
 use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Energy, Exact, Lines, Problem, Reference, SteadyRule, Termination};
+use super::{
+    BodyForce, Case, Energy, Exact, FieldFn, Lines, Problem, Reference, SteadyRule, Termination,
+};
 use crate::error::Result;
 use crate::reference::analytic::{mms_laplacian, mms_max_speed, mms_velocity};
 use crate::reference::ghia::RefPoint;
@@ -97,7 +99,7 @@ impl Problem for StokesMms {
                 walls: [Some([0.0, 0.0]); 4],
                 periodic: [false, false],
             },
-            body_force: BodyForce::Field(Arc::new(force)),
+            body_force: BodyForce::Field(Arc::new(FieldFn(force))),
             force_max: force_max(nu, amplitude, length),
             wall_ramp: 0.0,
             // Transients decay on L²/ν; a window of 0.02 L²/ν and tol 1e-3 stop once the
