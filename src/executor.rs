@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Failure;
-use crate::particles::Fluid;
+use crate::particles::{Fluid, Span};
 use crate::problem::BodyForce;
 use crate::solver::{Physics, PAR_MIN};
 
@@ -151,20 +151,15 @@ impl Executor {
     fn rates_at(&mut self, t: f64) {
         let factor = self.wall_factor(t);
         self.physics.rates(&mut self.fluid, factor);
-        let f = &mut self.fluid;
         match &self.settings.body_force {
             BodyForce::None => {}
-            BodyForce::Uniform(g) => f.rate.iter_mut().for_each(|r| {
-                r[0] += g[0];
-                r[1] += g[1];
+            BodyForce::Uniform(g) => over_spans(&mut self.fluid, |s| {
+                for r in s.rate.iter_mut() {
+                    r[0] += g[0];
+                    r[1] += g[1];
+                }
             }),
-            // A manufactured forcing costs tens of operations per particle.
-            BodyForce::Field(field) if f.len() < PAR_MIN => field.add(&f.x, &f.y, &mut f.rate),
-            BodyForce::Field(field) => {
-                let at = f.x.par_chunks(PAR_MIN).zip(f.y.par_chunks(PAR_MIN));
-                let rate = f.rate.par_chunks_mut(PAR_MIN);
-                rate.zip(at).for_each(|(r, (x, y))| field.add(x, y, r));
-            }
+            BodyForce::Field(field) => over_spans(&mut self.fluid, |s| field.add(s.x, s.y, s.rate)),
         }
         self.rates_fresh = true;
     }
@@ -204,40 +199,29 @@ impl Executor {
         (dt, k)
     }
 
-    /// v += k a, and ρ += k ρ̇ without summation.
+    /// The kick `k` (see [`kick`]) over the fluid.
     fn kick(&mut self, k: f64) {
-        let f = &mut self.fluid;
-        for ((u, v), r) in f.u.iter_mut().zip(&mut f.v).zip(&f.rate) {
-            *u += k * r[0];
-            *v += k * r[1];
-        }
-        if !self.settings.summation {
-            for (rho, r) in f.rho.iter_mut().zip(&f.rate) {
-                *rho += k * r[2];
-            }
-        }
+        let summation = self.settings.summation;
+        over_spans(&mut self.fluid, |mut s| kick(&mut s, k, summation));
     }
 
-    /// ṽ = v + τ â (TVF only, â from the last rate evaluation), then x += d ṽ (or d v).
-    fn drift(&mut self, tau: f64, d: f64) {
-        let f = &mut self.fluid;
-        let xy = f.x.iter_mut().zip(&mut f.y);
-        if self.settings.transport {
-            let t = f.ut.iter_mut().zip(&mut f.vt);
-            for (((x, y), (ut, vt)), ((u, v), r)) in
-                xy.zip(t).zip(f.u.iter().zip(&f.v).zip(&f.rate))
-            {
-                *ut = u + tau * r[3];
-                *vt = v + tau * r[4];
-                *x += d * *ut;
-                *y += d * *vt;
-            }
-        } else {
-            for ((x, y), (u, v)) in xy.zip(f.u.iter().zip(&f.v)) {
-                *x += d * u;
-                *y += d * v;
-            }
-        }
+    /// The kick `k`, then the drift `(tau, d)` (see [`drift`]), in one pass: each
+    /// particle's drift reads only its own kicked velocity.
+    fn kick_drift(&mut self, k: f64, tau: f64, d: f64) {
+        let (summation, transport) = (self.settings.summation, self.settings.transport);
+        over_spans(&mut self.fluid, |mut s| {
+            kick(&mut s, k, summation);
+            drift(&mut s, tau, d, transport);
+        });
+    }
+
+    /// The drift `(tau, d)`, then the kick `k`, in one pass.
+    fn drift_kick(&mut self, tau: f64, d: f64, k: f64) {
+        let (summation, transport) = (self.settings.summation, self.settings.transport);
+        over_spans(&mut self.fluid, |mut s| {
+            drift(&mut s, tau, d, transport);
+            kick(&mut s, k, summation);
+        });
     }
 
     /// One predictor–corrector step (see [`Integrator::PredictorCorrector`]). With the
@@ -263,8 +247,7 @@ impl Executor {
             by_id(&f.rho),
         ];
         // Predictor: y½ = yⁿ + ½Δt f(yⁿ).
-        self.drift(0.5 * dt, 0.5 * dt);
-        self.kick(0.5 * dt);
+        self.drift_kick(0.5 * dt, 0.5 * dt, 0.5 * dt);
         self.rates_at(self.time + 0.5 * dt);
         // Corrector: yⁿ⁺¹ = yⁿ + Δt f(y½).
         let (tvf, summation) = (self.settings.transport, self.settings.summation);
@@ -294,8 +277,7 @@ impl Executor {
                 if !self.rates_fresh {
                     self.compute_rates();
                 }
-                self.kick(0.5 * dt);
-                self.drift(0.5 * dt, dt);
+                self.kick_drift(0.5 * dt, 0.5 * dt, dt);
                 self.rates_at(self.time + dt);
                 self.kick(0.5 * dt);
             }
@@ -303,8 +285,7 @@ impl Executor {
                 if !self.rates_fresh {
                     self.compute_rates();
                 }
-                self.kick(dt);
-                self.drift(dt, dt);
+                self.kick_drift(dt, dt, dt);
                 self.rates_fresh = false;
             }
             Integrator::PredictorCorrector => self.midpoint(dt),
@@ -441,6 +422,50 @@ impl Executor {
             .map(|i| f.u[i] * f.u[i] + f.v[i] * f.v[i])
             .sum::<f64>()
             / f.len().max(1) as f64
+    }
+}
+
+/// `each` over the fluid in spans of `PAR_MIN` particles: in parallel when there are
+/// several, serially (no hand-off to the pool) when there is one.
+fn over_spans(f: &mut Fluid, each: impl Fn(Span) + Sync + Send) {
+    let spans = f.spans(PAR_MIN);
+    if spans.len() == 1 {
+        spans.into_iter().for_each(each);
+    } else {
+        spans.into_par_iter().for_each(each);
+    }
+}
+
+/// v += k a, and ρ += k ρ̇ without summation.
+fn kick(s: &mut Span, k: f64, summation: bool) {
+    for ((u, v), r) in s.u.iter_mut().zip(s.v.iter_mut()).zip(s.rate.iter()) {
+        *u += k * r[0];
+        *v += k * r[1];
+    }
+    if !summation {
+        for (rho, r) in s.rho.iter_mut().zip(s.rate.iter()) {
+            *rho += k * r[2];
+        }
+    }
+}
+
+/// ṽ = v + τ â (TVF only, â from the last rate evaluation), then x += d ṽ (or d v).
+fn drift(s: &mut Span, tau: f64, d: f64, transport: bool) {
+    let xy = s.x.iter_mut().zip(s.y.iter_mut());
+    let uv = s.u.iter().zip(s.v.iter());
+    if transport {
+        let t = s.ut.iter_mut().zip(s.vt.iter_mut());
+        for (((x, y), (ut, vt)), ((u, v), r)) in xy.zip(t).zip(uv.zip(s.rate.iter())) {
+            *ut = u + tau * r[3];
+            *vt = v + tau * r[4];
+            *x += d * *ut;
+            *y += d * *vt;
+        }
+    } else {
+        for ((x, y), (u, v)) in xy.zip(uv) {
+            *x += d * u;
+            *y += d * v;
+        }
     }
 }
 

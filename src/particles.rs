@@ -60,6 +60,83 @@ impl Fluid {
     }
 }
 
+/// The moving arrays of a range of fluid particles, for elementwise passes that take
+/// ranges in parallel. `ut`, `vt` are empty without TVF, and `rate` before the first rate
+/// evaluation.
+pub struct Span<'a> {
+    pub x: &'a mut [f64],
+    pub y: &'a mut [f64],
+    pub u: &'a mut [f64],
+    pub v: &'a mut [f64],
+    pub rho: &'a mut [f64],
+    pub ut: &'a mut [f64],
+    pub vt: &'a mut [f64],
+    pub rate: &'a mut [[f64; 5]],
+}
+
+impl Fluid {
+    /// The particles in consecutive spans of at most `size` (at least one span).
+    pub fn spans(&mut self, size: usize) -> Vec<Span<'_>> {
+        let mut rest = Span {
+            x: &mut self.x,
+            y: &mut self.y,
+            u: &mut self.u,
+            v: &mut self.v,
+            rho: &mut self.rho,
+            ut: &mut self.ut,
+            vt: &mut self.vt,
+            rate: &mut self.rate,
+        };
+        let mut out = Vec::with_capacity(rest.x.len().div_ceil(size.max(1)));
+        while rest.x.len() > size {
+            let (head, tail) = rest.split_at(size);
+            out.push(head);
+            rest = tail;
+        }
+        out.push(rest);
+        out
+    }
+}
+
+impl<'a> Span<'a> {
+    /// The first `k` particles and the rest (an empty optional array stays empty in both).
+    fn split_at(self, k: usize) -> (Self, Self) {
+        fn cut<T>(s: &mut [T], k: usize) -> (&mut [T], &mut [T]) {
+            let k = k.min(s.len());
+            s.split_at_mut(k)
+        }
+        let (x, x2) = cut(self.x, k);
+        let (y, y2) = cut(self.y, k);
+        let (u, u2) = cut(self.u, k);
+        let (v, v2) = cut(self.v, k);
+        let (rho, rho2) = cut(self.rho, k);
+        let (ut, ut2) = cut(self.ut, k);
+        let (vt, vt2) = cut(self.vt, k);
+        let (rate, rate2) = cut(self.rate, k);
+        let head = Span {
+            x,
+            y,
+            u,
+            v,
+            rho,
+            ut,
+            vt,
+            rate,
+        };
+        let tail = Span {
+            x: x2,
+            y: y2,
+            u: u2,
+            v: v2,
+            rho: rho2,
+            ut: ut2,
+            vt: vt2,
+            rate: rate2,
+        };
+        (head, tail)
+    }
+}
+
 /// Fixed wall particles with a prescribed velocity, density and pressure.
 #[derive(Clone, Debug, Default)]
 pub struct Walls {
@@ -120,5 +197,35 @@ impl Walls {
         ] {
             a.push(a[w]);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_cover_the_particles_in_order() {
+        let n = 10;
+        let mut f = Fluid {
+            x: (0..n).map(|i| i as f64).collect(),
+            y: vec![0.0; n],
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            rho: vec![1.0; n],
+            rate: vec![[0.0; 5]; n],
+            ..Default::default()
+        };
+        let spans = f.spans(4);
+        let lens: Vec<_> = spans
+            .iter()
+            .map(|s| (s.x.len(), s.rate.len(), s.ut.len()))
+            .collect();
+        assert_eq!(lens, [(4, 4, 0), (4, 4, 0), (2, 2, 0)]);
+        let firsts: Vec<_> = spans.iter().map(|s| s.x[0]).collect();
+        assert_eq!(firsts, [0.0, 4.0, 8.0]);
+        assert_eq!(f.spans(n).len(), 1);
+        let mut empty = Fluid::default();
+        assert_eq!(empty.spans(4).len(), 1);
     }
 }
