@@ -21,6 +21,7 @@
 use rayon::prelude::*;
 
 use crate::neighbors::CellGrid;
+use crate::solver::PAR_MIN;
 
 /// Pair lanes per group of the pair loop (one `F4`); a row may end with one half
 /// group of [`TAIL`] lanes.
@@ -216,10 +217,19 @@ impl Lists {
             return true;
         }
         let lim = 0.25 * skin * skin;
-        x.iter()
-            .zip(y)
-            .zip(self.x_ref.iter().zip(&self.y_ref))
-            .any(|((&x, &y), (&x0, &y0))| (x - x0).powi(2) + (y - y0).powi(2) > lim)
+        let moved = |(x, y, x0, y0): (&[f64], &[f64], &[f64], &[f64])| {
+            let mut xy = x.iter().zip(y).zip(x0.iter().zip(y0));
+            xy.any(|((&x, &y), (&x0, &y0))| (x - x0).powi(2) + (y - y0).powi(2) > lim)
+        };
+        let (x0, y0) = (&self.x_ref[..], &self.y_ref[..]);
+        if x.len() <= PAR_MIN {
+            return moved((x, y, x0, y0));
+        }
+        fn c(v: &[f64]) -> rayon::slice::Chunks<'_, f64> {
+            v.par_chunks(PAR_MIN)
+        }
+        let parts = c(x).zip(c(y)).zip(c(x0).zip(c(y0)));
+        parts.any(|((x, y), (x0, y0))| moved((x, y, x0, y0)))
     }
 
     /// The images of sorted real particles: every shifted copy within reach of the box.
