@@ -333,18 +333,19 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         (0..N).for_each(|f| outs[f][n + src.len()] = sentinel[f]);
     }
 
-    /// Positions and velocities of the ext arrays at the current state.
+    /// Positions and velocities of the ext arrays at the current state: copied in one
+    /// pass, then each image's position shifted from its source's.
     fn refresh_kinematics(&mut self, f: &Fluid) {
         let l = &self.lists;
         let e = &mut self.ext;
+        let real = |a: usize| [f.x[a], f.y[a], f.u[a], f.v[a]];
+        let outs = [&mut e.x, &mut e.y, &mut e.u, &mut e.v];
+        Self::fill(outs, l, real, [FAR, FAR, 0.0, 0.0]);
         let n = l.n;
-        e.x[..n].copy_from_slice(&f.x);
-        e.y[..n].copy_from_slice(&f.y);
-        for (k, &s) in l.image_src.iter().enumerate() {
-            e.x[n + k] = f.x[s as usize] + l.image_shift[k][0];
-            e.y[n + k] = f.y[s as usize] + l.image_shift[k][1];
+        for (k, sh) in l.image_shift.iter().enumerate() {
+            e.x[n + k] += sh[0];
+            e.y[n + k] += sh[1];
         }
-        Self::fill([&mut e.u, &mut e.v], l, |a| [f.u[a], f.v[a]], [0.0; 2]);
     }
 
     /// The density-dependent ext fields, from `f.rho` and `f.p`.
