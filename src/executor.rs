@@ -199,10 +199,16 @@ impl Executor {
         (dt, k)
     }
 
-    /// The kick `k` (see [`kick`]) over the fluid.
-    fn kick(&mut self, k: f64) {
-        let summation = self.settings.summation;
-        over_spans(&mut self.fluid, |mut s| kick(&mut s, k, summation));
+    /// The kick `k`, if any (see [`kick`]), then whether every particle passes every check
+    /// of [`Executor::first_failure`], in one pass.
+    fn kick_check(&mut self, k: Option<f64>) -> bool {
+        let (summation, s) = (self.settings.summation, &self.settings);
+        all_spans(&mut self.fluid, |mut span| {
+            if let Some(k) = k {
+                kick(&mut span, k, summation);
+            }
+            passes(&span, s)
+        })
     }
 
     /// The kick `k`, then the drift `(tau, d)` (see [`drift`]), in one pass: each
@@ -279,7 +285,6 @@ impl Executor {
                 }
                 self.kick_drift(0.5 * dt, 0.5 * dt, dt);
                 self.rates_at(self.time + dt);
-                self.kick(0.5 * dt);
             }
             Integrator::SymplecticEuler => {
                 if !self.rates_fresh {
@@ -290,11 +295,21 @@ impl Executor {
             }
             Integrator::PredictorCorrector => self.midpoint(dt),
         }
+        // The last kick of KDK and the state check in one pass.
+        let last_kick = match self.settings.integrator {
+            Integrator::KdkLagged => Some(0.5 * dt),
+            _ => None,
+        };
+        let pass = self.kick_check(last_kick);
         self.step += 1;
         self.time += dt;
         let s = &mut self.stats;
         (s.min, s.max, s.sum) = (s.min.min(dt), s.max.max(dt), s.sum + dt);
-        self.check()
+        if pass {
+            Ok(())
+        } else {
+            self.first_failure()
+        }
     }
 
     /// Advances one step by the step rule.
@@ -338,18 +353,10 @@ impl Executor {
         Ok(())
     }
 
-    /// Non-finite values, particles through a wall, density or speed beyond the bounds.
-    /// A branch-free pass over the particles finds whether any fails; only then does
-    /// `first_failure` look for the first one in order, and say why.
-    pub fn check(&self) -> Result<(), Failure> {
-        if all_pass(&self.fluid, &self.settings) {
-            Ok(())
-        } else {
-            self.first_failure()
-        }
-    }
-
-    /// The first particle that fails a check, in particle order, as a failure.
+    /// The first particle that fails a check, in particle order, as a failure: non-finite
+    /// values, particles through a wall, density or speed beyond the bounds. A branch-free
+    /// pass over the particles ([`passes`], after every step) finds whether any fails; only
+    /// then does this look for the first one in order, and say why.
     fn first_failure(&self) -> Result<(), Failure> {
         let f = &self.fluid;
         let s = &self.settings;
@@ -436,6 +443,20 @@ fn over_spans(f: &mut Fluid, each: impl Fn(Span) + Sync + Send) {
     }
 }
 
+/// Whether `each` holds on every span of the fluid (see [`over_spans`]). Every span is
+/// visited, however many fail, as `each` may also update it.
+fn all_spans(f: &mut Fluid, each: impl Fn(Span) -> bool + Sync + Send) -> bool {
+    let spans = f.spans(PAR_MIN);
+    if spans.len() == 1 {
+        spans.into_iter().map(each).fold(true, |a, b| a & b)
+    } else {
+        spans
+            .into_par_iter()
+            .map(each)
+            .reduce(|| true, |a, b| a & b)
+    }
+}
+
 /// v += k a, and ρ += k ρ̇ without summation.
 fn kick(s: &mut Span, k: f64, summation: bool) {
     for ((u, v), r) in s.u.iter_mut().zip(s.v.iter_mut()).zip(s.rate.iter()) {
@@ -508,9 +529,9 @@ where
         .reduce(|| id, &join)
 }
 
-/// Whether every particle passes every check of `Executor::check`. Each comparison is
-/// written so that a NaN fails it, so `true` here means no failure there.
-fn all_pass(f: &Fluid, s: &Settings) -> bool {
+/// Whether every particle of a span passes every check of `Executor::first_failure`. Each
+/// comparison is written so that a NaN fails it, so `true` here means no failure there.
+fn passes(f: &Span, s: &Settings) -> bool {
     let vb2 = s.speed_bound * s.speed_bound;
     let bound = |c: usize| {
         if s.periodic[c] {
@@ -520,16 +541,13 @@ fn all_pass(f: &Fluid, s: &Settings) -> bool {
         }
     };
     let (bx, by) = (bound(0), bound(1));
-    let part = |r: Range<usize>| {
-        let mut ok = true;
-        for i in r {
-            let (x, y, u, v, rho) = (f.x[i], f.y[i], f.u[i], f.v[i], f.rho[i]);
-            let finite = x.is_finite() & y.is_finite() & u.is_finite() & v.is_finite();
-            let inside = (bx.0 <= x) & (x <= bx.1) & (by.0 <= y) & (y <= by.1);
-            let dense = (rho / s.rho0 - 1.0).abs() <= s.density_bound;
-            ok &= finite & rho.is_finite() & inside & dense & (u * u + v * v <= vb2);
-        }
-        ok
-    };
-    over_ranges(f.len(), part, |a, b| a & b, true)
+    let mut ok = true;
+    for i in 0..f.x.len() {
+        let (x, y, u, v, rho) = (f.x[i], f.y[i], f.u[i], f.v[i], f.rho[i]);
+        let finite = x.is_finite() & y.is_finite() & u.is_finite() & v.is_finite();
+        let inside = (bx.0 <= x) & (x <= bx.1) & (by.0 <= y) & (y <= by.1);
+        let dense = (rho / s.rho0 - 1.0).abs() <= s.density_bound;
+        ok &= finite & rho.is_finite() & inside & dense & (u * u + v * v <= vb2);
+    }
+    ok
 }
