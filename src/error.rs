@@ -86,6 +86,18 @@ pub enum SoftKind {
 }
 
 impl SoftKind {
+    pub const ALL: [SoftKind; 4] = [
+        SoftKind::DensityFluctuation,
+        SoftKind::Clumping,
+        SoftKind::KernelConsistency,
+        SoftKind::EnergyGrowth,
+    ];
+
+    /// The kind of a name written by [`SoftKind::name`].
+    pub fn from_name(name: &str) -> Option<SoftKind> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             SoftKind::DensityFluctuation => "density-fluctuation",

@@ -1,24 +1,50 @@
 //! Writing results without destroying anything.
 //!
 //! * Files are written to a temporary name beside the target and renamed into place, so a
-//!   reader never sees half a file.
+//!   reader never sees half a file. A report (several files) is rendered into a staging
+//!   folder first and moved into place only once every file is written ([`publish`]).
 //! * A run's folder is staged beside its target and swapped in whole at the end.
 //! * sphbench replaces or writes into only folders it made itself: each one holds the marker
-//!   file [`MARKER`]. Any other existing path is refused unless `--force` is given, and a path
-//!   that is not a folder (a regular file, a device, a symlink) is refused even then.
+//!   file [`MARKER`], which says whether it holds one run (which a later run may replace)
+//!   or a study (a store of results, which only a study writes into, never `run`). Any
+//!   other existing path is refused unless `--force` is given, and a path that is not a
+//!   folder (a regular file, a device, a symlink) is refused even then.
+//! * `--force` acts once: it lets a study write into a foreign folder without marking it,
+//!   and lets a run replace a foreign folder by its own output. It never leaves a marker in
+//!   a folder sphbench did not create, so a later command without `--force` is refused there
+//!   again.
+//! * Output paths with control characters (a newline, an escape) are refused: they end up
+//!   in scripts, logs and tables.
 //! * The checks run before any work starts, so a bad `--out` costs nothing.
 //! * A kill can leave `.NAME.partial-PID` (staging) and `.NAME.old-PID` (the previous output,
 //!   between the two renames of a swap) beside a target. The next start removes the staging
 //!   folders of dead processes and puts an orphaned previous output back if the target is
 //!   missing. Only marked folders are ever removed.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The file that marks a folder as written by sphbench.
 pub const MARKER: &str = ".sphbench-output";
 
-const MARKER_TEXT: &str =
-    "This folder was written by sphbench, which may replace it. Remove this file to protect it.\n";
+/// What a marked folder holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Owner {
+    /// One run's output (`run`, `reference`): a later run may replace it whole.
+    Run,
+    /// A study's folder (reports and a result store): studies write into it; `run` never
+    /// replaces it.
+    Study,
+}
+
+impl Owner {
+    fn text(self) -> &'static str {
+        match self {
+            Owner::Run => "This folder was written by sphbench (run output), which may replace it. Remove this file to protect it.\n",
+            Owner::Study => "This folder was written by sphbench (study folder): studies write into it, and no run replaces it. Remove this file to protect it.\n",
+        }
+    }
+}
 
 /// Why an output path was refused. Nothing has been changed when one of these is returned.
 #[derive(Debug, thiserror::Error)]
@@ -27,15 +53,77 @@ pub enum OutputError {
     NotAFolder { path: PathBuf },
     #[error("{path}: exists and was not written by sphbench (it has no {MARKER}); nothing was changed; pass --force to replace it")]
     NotOurs { path: PathBuf },
+    #[error("{path}: holds a sphbench study (reports and a result store), which a run never replaces; nothing was changed; choose another output folder")]
+    HoldsStudy { path: PathBuf },
+    #[error("{path}: holds a single run's output, not a study; nothing was changed; pass --force to write a study into it")]
+    HoldsRun { path: PathBuf },
     #[error("{path}: is the working folder or one of its parents; choose another output folder")]
     HoldsWorkingDir { path: PathBuf },
-    #[error("{path}: not a usable folder name")]
+    #[error("{path:?}: not a usable folder name")]
     BadName { path: PathBuf },
+    #[error("{path:?}: a path with a control character (newline, tab, escape) is refused: it would end up in scripts and logs")]
+    ControlCharacter { path: PathBuf },
     #[error("{path}: cannot write here: {source}")]
     Unwritable {
         path: PathBuf,
         source: std::io::Error,
     },
+}
+
+/// Refuses a path with a control character anywhere in it.
+pub fn check_path_text(path: &Path) -> Result<(), OutputError> {
+    if path.to_string_lossy().chars().any(char::is_control) {
+        return Err(OutputError::ControlCharacter {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// A name made safe for a file name: letters, digits and `. _ - + =` kept, anything else
+/// (a path separator, a space, a quote) replaced by `_`, and no `..`.
+pub fn sanitized(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._-+=".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let s = s.replace("..", "__");
+    let s = s.trim_start_matches('.').to_string();
+    if s.is_empty() {
+        "unnamed".into()
+    } else {
+        s.chars().take(200).collect()
+    }
+}
+
+/// Reads a text file that came from outside (a record, a cache, a variant file): a regular
+/// file (a FIFO or a device would block or never end), at most `limit` bytes, UTF-8.
+pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    let meta = std::fs::metadata(path)?;
+    let invalid = |m: String| std::io::Error::new(std::io::ErrorKind::InvalidData, m);
+    if !meta.is_file() {
+        return Err(invalid("not a regular file".into()));
+    }
+    if meta.len() > limit {
+        return Err(invalid(format!(
+            "{} bytes, above the limit of {limit} for this kind of file",
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > limit {
+        return Err(invalid(format!("above the limit of {limit} bytes")));
+    }
+    Ok(text)
 }
 
 /// Writes `bytes` to `path` via a temporary file in the same folder and a rename.
@@ -59,16 +147,32 @@ fn sibling(path: &Path, tag: &str) -> PathBuf {
     path.with_file_name(format!(".{name}.{tag}-{}", std::process::id()))
 }
 
-fn is_marked(dir: &Path) -> bool {
-    dir.join(MARKER).is_file()
+/// What the marked folder `dir` holds, if it carries the marker. A marker of an older
+/// version (no kind in its text) holds a study when the folder has a result store.
+pub fn owner(dir: &Path) -> Option<Owner> {
+    let marker = dir.join(MARKER);
+    if !std::fs::symlink_metadata(&marker).is_ok_and(|m| m.is_file()) {
+        return None;
+    }
+    let text = read_text(&marker, 4096).unwrap_or_default();
+    Some(if text.contains("(study folder)") {
+        Owner::Study
+    } else if text.contains("(run output)") {
+        Owner::Run
+    } else if dir.join("store").is_dir() {
+        Owner::Study
+    } else {
+        Owner::Run
+    })
 }
 
-fn mark(dir: &Path) -> std::io::Result<()> {
-    std::fs::write(dir.join(MARKER), MARKER_TEXT)
+fn mark(dir: &Path, owner: Owner) -> std::io::Result<()> {
+    write_atomic(&dir.join(MARKER), owner.text().as_bytes())
 }
 
 /// The parent folder of `target` (`.` for a bare name) and its final component.
 fn split(target: &Path) -> Result<(PathBuf, String), OutputError> {
+    check_path_text(target)?;
     let bad = || OutputError::BadName {
         path: target.to_path_buf(),
     };
@@ -98,7 +202,8 @@ fn check_not_working_dir(target: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Checks that sphbench may replace `target` (missing, or a folder it wrote, or `force`).
+/// Checks that a run may replace `target`: missing, or one run's output, or anything but a
+/// study with `force`.
 pub fn check_replaceable(target: &Path, force: bool) -> Result<(), OutputError> {
     split(target)?;
     let Ok(meta) = std::fs::symlink_metadata(target) else {
@@ -110,17 +215,23 @@ pub fn check_replaceable(target: &Path, force: bool) -> Result<(), OutputError> 
         });
     }
     check_not_working_dir(target)?;
-    if !force && !is_marked(target) {
-        return Err(OutputError::NotOurs {
+    match owner(target) {
+        Some(Owner::Run) => Ok(()),
+        Some(Owner::Study) => Err(OutputError::HoldsStudy {
             path: target.to_path_buf(),
-        });
+        }),
+        None if force => Ok(()),
+        None => Err(OutputError::NotOurs {
+            path: target.to_path_buf(),
+        }),
     }
-    Ok(())
 }
 
-/// Makes `dir` a folder sphbench may write files into (a study's report folder): creates and
-/// marks it if missing; an existing one must carry the marker, or `force` marks it.
+/// Makes `dir` a folder a study may write files into: created and marked if missing; an
+/// existing one must be a marked study folder, or `force` lets the study write into it
+/// this once, without marking it (a run's output folder becomes a study folder).
 pub fn claim_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
+    check_path_text(dir)?;
     let unwritable = |source| OutputError::Unwritable {
         path: dir.to_path_buf(),
         source,
@@ -128,20 +239,57 @@ pub fn claim_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
     match std::fs::symlink_metadata(dir) {
         Err(_) => {
             std::fs::create_dir_all(dir).map_err(unwritable)?;
-            mark(dir).map_err(unwritable)
+            mark(dir, Owner::Study).map_err(unwritable)
         }
         Ok(m) if !m.is_dir() => Err(OutputError::NotAFolder {
             path: dir.to_path_buf(),
         }),
-        Ok(_) if is_marked(dir) => {
-            clean_partial_files(dir);
-            Ok(())
-        }
-        Ok(_) if force => mark(dir).map_err(unwritable),
-        Ok(_) => Err(OutputError::NotOurs {
-            path: dir.to_path_buf(),
-        }),
+        Ok(_) => match owner(dir) {
+            Some(Owner::Study) => {
+                clean_partial_files(dir);
+                Ok(())
+            }
+            Some(Owner::Run) if force => mark(dir, Owner::Study).map_err(unwritable),
+            Some(Owner::Run) => Err(OutputError::HoldsRun {
+                path: dir.to_path_buf(),
+            }),
+            None if force => Ok(()),
+            None => Err(OutputError::NotOurs {
+                path: dir.to_path_buf(),
+            }),
+        },
     }
+}
+
+/// Renders several files into `dir` as one unit: `render` writes them into a staging
+/// folder inside `dir`, and only when it succeeds are they renamed into place. A failure
+/// leaves `dir` as it was.
+pub fn publish(
+    dir: &Path,
+    render: impl FnOnce(&Path) -> crate::Result<()>,
+) -> crate::Result<Vec<PathBuf>> {
+    let stage = dir.join(format!(".report.partial-{}", std::process::id()));
+    if stage.exists() {
+        std::fs::remove_dir_all(&stage)?;
+    }
+    std::fs::create_dir_all(&stage)?;
+    let moved = render(&stage).and_then(|()| {
+        let mut moved = Vec::new();
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&stage)?
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_file())
+            .collect();
+        files.sort();
+        for f in files {
+            let to = dir.join(f.file_name().unwrap_or_default());
+            std::fs::rename(&f, &to)?;
+            moved.push(to);
+        }
+        Ok(moved)
+    });
+    let _ = std::fs::remove_dir_all(&stage);
+    moved
 }
 
 fn pid_alive(pid: u32) -> bool {
@@ -162,7 +310,7 @@ fn clean_orphans(parent: &Path, name: &str, target: &Path) {
     for entry in rd.flatten() {
         let file = entry.file_name().to_string_lossy().into_owned();
         let path = entry.path();
-        if !path.is_dir() || !is_marked(&path) {
+        if !path.is_dir() || owner(&path).is_none() {
             continue;
         }
         if orphan_pid(&file, name, "partial").is_some_and(|p| !pid_alive(p)) {
@@ -177,7 +325,8 @@ fn clean_orphans(parent: &Path, name: &str, target: &Path) {
     }
 }
 
-/// Removes `.X.partial-PID` files of dead processes inside one of our folders.
+/// Removes `.X.partial-PID` files and report staging folders of dead processes inside one
+/// of our folders.
 fn clean_partial_files(dir: &Path) {
     let Ok(rd) = std::fs::read_dir(dir) else {
         return;
@@ -188,8 +337,16 @@ fn clean_partial_files(dir: &Path) {
             .rsplit_once(".partial-")
             .and_then(|(_, pid)| pid.parse::<u32>().ok())
             .is_some_and(|p| !pid_alive(p));
-        if file.starts_with('.') && dead && entry.path().is_file() {
+        let Ok(meta) = std::fs::symlink_metadata(entry.path()) else {
+            continue;
+        };
+        if !(file.starts_with('.') && dead) {
+            continue;
+        }
+        if meta.is_file() {
             let _ = std::fs::remove_file(entry.path());
+        } else if meta.is_dir() && file.starts_with(".report.partial-") {
+            let _ = std::fs::remove_dir_all(entry.path());
         }
     }
 }
@@ -218,7 +375,7 @@ impl StagedDir {
             std::fs::remove_dir_all(&staging).map_err(unwritable)?;
         }
         std::fs::create_dir(&staging).map_err(unwritable)?;
-        mark(&staging).map_err(unwritable)?;
+        mark(&staging, Owner::Run).map_err(unwritable)?;
         Ok(Self {
             target: target.to_path_buf(),
             staging,
@@ -370,6 +527,92 @@ mod tests {
         ));
     }
 
+    /// `--force` lets a study write into a foreign folder once, without marking it; a run
+    /// replaces only a run's output (a study folder never, `--force` or not); a control
+    /// character in a path is refused; a report is published whole or not at all.
+    #[test]
+    fn force_acts_once_and_runs_never_replace_studies() {
+        let tmp = tempfile::tempdir().unwrap();
+        let user = tmp.path().join("user");
+        std::fs::create_dir(&user).unwrap();
+        std::fs::write(user.join("thesis.tex"), "precious").unwrap();
+        assert!(matches!(
+            claim_dir(&user, false),
+            Err(OutputError::NotOurs { .. })
+        ));
+        claim_dir(&user, true).unwrap();
+        assert_eq!(owner(&user), None, "--force marked a user's folder");
+        assert!(matches!(
+            check_replaceable(&user, false),
+            Err(OutputError::NotOurs { .. })
+        ));
+        let study = tmp.path().join("study");
+        claim_dir(&study, false).unwrap();
+        assert_eq!(owner(&study), Some(Owner::Study));
+        for force in [false, true] {
+            assert!(matches!(
+                check_replaceable(&study, force),
+                Err(OutputError::HoldsStudy { .. })
+            ));
+        }
+        let run = tmp.path().join("run");
+        StagedDir::new(&run, false).unwrap().commit().unwrap();
+        assert_eq!(owner(&run), Some(Owner::Run));
+        assert!(matches!(
+            claim_dir(&run, false),
+            Err(OutputError::HoldsRun { .. })
+        ));
+        // A marker of an earlier version: a study when there is a store.
+        let legacy = tmp.path().join("legacy");
+        std::fs::create_dir_all(legacy.join("store")).unwrap();
+        std::fs::write(legacy.join(MARKER), "").unwrap();
+        assert_eq!(owner(&legacy), Some(Owner::Study));
+        for bad in ["a\nb", "tab\there", "esc\u{1b}[31m"] {
+            let p = tmp.path().join(bad);
+            assert!(matches!(
+                claim_dir(&p, true),
+                Err(OutputError::ControlCharacter { .. })
+            ));
+            assert!(matches!(
+                StagedDir::new(&p, true),
+                Err(OutputError::ControlCharacter { .. })
+            ));
+            assert!(!p.exists());
+        }
+        std::fs::write(study.join("report.md"), "old").unwrap();
+        let failed = publish(&study, |stage| {
+            std::fs::write(stage.join("report.md"), "new")?;
+            Err(crate::Error::Io(std::io::Error::other("render failed")))
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read(study.join("report.md")).unwrap(), b"old");
+        publish(&study, |stage| {
+            Ok(std::fs::write(stage.join("report.md"), "new")?)
+        })
+        .unwrap();
+        assert_eq!(std::fs::read(study.join("report.md")).unwrap(), b"new");
+        let left: Vec<_> = std::fs::read_dir(&study)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert!(
+            left.iter()
+                .all(|n| !n.to_string_lossy().contains("partial")),
+            "{left:?}"
+        );
+        let s = sanitized("recommended+description=/../../x y");
+        assert!(
+            s.starts_with("recommended+description=") && s.ends_with("x_y"),
+            "{s}"
+        );
+        assert!(
+            !s.contains('/') && !s.contains("..") && !s.contains(' '),
+            "{s}"
+        );
+        assert_eq!(sanitized("../.."), "_____");
+    }
+
     #[test]
     fn replaces_its_own_output_and_restores_after_a_kill() {
         let tmp = tempfile::tempdir().unwrap();
@@ -389,7 +632,7 @@ mod tests {
         std::fs::rename(&out, &old).unwrap();
         let orphan = tmp.path().join(format!(".run.partial-{dead}"));
         std::fs::create_dir(&orphan).unwrap();
-        mark(&orphan).unwrap();
+        mark(&orphan, Owner::Run).unwrap();
         let s = StagedDir::new(&out, false).unwrap();
         assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), b"1");
         assert!(!orphan.exists() && !old.exists());

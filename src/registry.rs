@@ -207,6 +207,10 @@ pub fn lookup(family: Family, name: &str) -> Result<&'static Component, Error> {
 
 /// The candidate closest to `name` by edit distance, if it is plausibly a misspelling.
 pub fn nearest(name: &str, candidates: &[&str]) -> Option<String> {
+    // A misspelling is short; a long input is not compared (edit distance is quadratic).
+    if name.len() > 100 {
+        return None;
+    }
     candidates
         .iter()
         .map(|c| (levenshtein(name, c), *c))

@@ -38,6 +38,19 @@ pub struct RunOptions {
 /// refused before it starts (Δt shrinks with ν, so an extreme Re would never end).
 pub const MAX_STEPS: u64 = 20_000_000;
 
+/// Nor more particle-steps than this (about a day on two cores at the measured
+/// 1.6e6 particle-steps per second of `recommended`), unless `--max-steps` says so: at
+/// nx = 1024 a million particles would otherwise be allowed twenty million steps.
+pub const MAX_WORK: f64 = 1e11;
+
+/// The step cap of a run of `particles` fluid particles: `--max-steps`, else the smaller of
+/// [`MAX_STEPS`] and [`MAX_WORK`] per particle.
+pub fn step_cap(options: &RunOptions, particles: usize) -> u64 {
+    options
+        .max_steps
+        .unwrap_or_else(|| MAX_STEPS.min((MAX_WORK / particles.max(1) as f64) as u64))
+}
+
 /// How a run ended, in one word.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -350,17 +363,19 @@ pub fn executor(case: &Case, v: &Variant, options: &RunOptions) -> Result<Execut
         density_bound: v.density_bound,
         speed_bound: 10.0 * case.velocity_scale,
         velocity_scale: case.velocity_scale,
-        max_steps: options.max_steps.unwrap_or(MAX_STEPS),
+        max_steps: MAX_STEPS,
     };
     let eos = v.eos;
     let physics = crate::dispatch::physics(v, params, walls, model);
     let rho0 = case.rho0;
-    Ok(Executor::new(
-        physics,
-        initial_fluid(case, v, options, c2),
-        settings,
-        move |r| eos.pressure(r, rho0, c2),
-    ))
+    let fluid = initial_fluid(case, v, options, c2);
+    let settings = Settings {
+        max_steps: step_cap(options, fluid.len()),
+        ..settings
+    };
+    Ok(Executor::new(physics, fluid, settings, move |r| {
+        eos.pressure(r, rho0, c2)
+    }))
 }
 
 /// The ramp of the moving walls: the problem's, or none for an impulsive start.
@@ -382,12 +397,16 @@ fn end_time(case: &Case, options: &RunOptions) -> f64 {
     }
 }
 
-/// Refuses a run that cannot end within the step cap, before any work.
+/// Refuses a run that cannot end within the step cap, before any work. The estimate takes
+/// every limit of the rule: the acoustic and viscous ones, and the force limit at the
+/// acceleration scale of the pressure, c²/h (a wall or a blow-up can make it larger).
 fn check_cost(case: &Case, ex: &Executor, options: &RunOptions) -> Result<()> {
     let r = ex.settings.step;
-    let dt = r
-        .fixed
-        .unwrap_or((r.cfl * r.h / (r.c + case.velocity_scale)).min(r.fourier * r.h * r.h / r.nu));
+    let dt = r.fixed.unwrap_or(
+        (r.cfl * r.h / (r.c + case.velocity_scale))
+            .min(r.fourier * r.h * r.h / r.nu)
+            .min(r.force * r.h / r.c),
+    );
     let steps = (end_time(case, options) / dt).ceil();
     let cap = ex.settings.max_steps;
     if !(steps <= cap as f64) {
@@ -395,10 +414,11 @@ fn check_cost(case: &Case, ex: &Executor, options: &RunOptions) -> Result<()> {
             key: "steps".into(),
             value: crate::error::short(steps),
             reason: format!(
-                "the run would take about {} steps (Δt = {} s to t = {} s), above the cap of {cap} (--max-steps)",
+                "the run would take about {} steps (Δt = {} s to t = {} s), above the cap of {cap} for {} particles (--max-steps raises it)",
                 crate::error::short(steps),
                 crate::error::short(dt),
-                crate::error::short(end_time(case, options))
+                crate::error::short(end_time(case, options)),
+                ex.fluid.len()
             ),
         });
     }

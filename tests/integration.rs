@@ -112,7 +112,9 @@ fn refuses(args: &[&str], needle: &str) {
         ),
         ("broken.toml", "name = \"x\"\nkernel = [".to_string()),
     ] {
-        std::fs::write(d.join(file), text).unwrap();
+        // Each file under its own name (a file may not pass for variants/paper.toml).
+        let own = format!("name = \"{}\"", file.trim_end_matches(".toml"));
+        std::fs::write(d.join(file), text.replace("name = \"paper\"", &own)).unwrap();
     }
     std::fs::create_dir(d.join("reference_data")).unwrap();
     let cache = std::fs::read_to_string(concat!(
@@ -174,7 +176,7 @@ refusals! {
     huge_re_is_refused: ["run", "--scene", "cavity-re1", "--re", "1e300", "--out", "o"] => "re: 1e300";
     step_cap_is_said_before_work: ["run", "--scene", "cavity-re1", "--max-steps", "10", "--out", "o"] => "cap of 10";
     out_in_proc_fails_before_work: ["run", "--scene", "stokes-mms", "--out", "/proc/xyz"] => "/proc/xyz";
-    nan_in_a_cache_row_rejects_the_cache: ["run", "--scene", "cavity-re100", "--nx", "8", "--out", "o"] => "finite number";
+    nan_in_a_cache_row_rejects_the_cache: ["run", "--scene", "cavity-re100", "--nx", "8", "--out", "o"] => "fd_cavity_re100.csv: its checksum does not match";
     reference_negative_re_is_refused: ["reference", "--re", "-1", "--out", "o"] => "re = -1";
     reference_odd_grid_is_refused: ["reference", "--re", "100", "--n", "5", "--out", "o"] => "n = 5";
     missing_variant_file_prints_its_cause_once: ["run", "--scene", "stokes-mms", "--variant", "nothere.toml", "--out", "o"] => "nothere.toml";
@@ -605,7 +607,7 @@ fn fluid_at_rest_stays_at_rest() {
     for spec in ["recommended-summation+lid_start=impulsive", "paper-adami"] {
         let p = sphbench::problem::lookup("cavity-re100").unwrap();
         let mut case = sphbench::problem::case(p, 16, None).unwrap();
-        sphbench::study::stability::make_null(&mut case);
+        sphbench::study::stability::make_null(&mut case).unwrap();
         let mut ex = sphbench::run::executor(&case, &variant(spec), &Default::default()).unwrap();
         for _ in 0..300 {
             ex.advance().unwrap();

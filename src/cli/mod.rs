@@ -39,7 +39,7 @@ enum Command {
     /// The variant matrix and convergence study: runs what the store lacks, writes the report.
     Convergence(study::StudyArgs),
     /// Re-render the convergence report from its store, running nothing.
-    Report(study::StudyArgs),
+    Report(study::PlanArgs),
     /// Stability maps: CFL and Fourier limits by bisection, disorder, c/U, h/Δx, Re.
     Stability(stability::StabilityArgs),
     /// Combine the stores of shard output folders and render the report.
@@ -85,6 +85,58 @@ impl std::fmt::Display for Quiet {
 
 impl std::error::Error for Quiet {}
 
+/// A line on standard error. A full or closed standard error loses the line; it never
+/// stops the program (there is nowhere left to say why).
+pub(crate) fn warn(line: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = writeln!(err, "{line}").and_then(|_| err.flush());
+}
+
+/// `s` as one word for a POSIX shell: bare when it is made of safe characters only, else
+/// single-quoted (a `'` inside written as `'\''`).
+pub(crate) fn shell_word(s: &str) -> String {
+    let safe = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c));
+    if safe {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// The most threads a pool may have (RAYON_NUM_THREADS and --threads).
+pub const MAX_THREADS: usize = 1024;
+
+/// A thread count from the environment variable `var`: 0 (the default, a thread per
+/// core) when unset or empty, else an integer in 1..=MAX_THREADS.
+fn threads_from_env(var: &str) -> anyhow::Result<usize> {
+    match std::env::var(var) {
+        Err(std::env::VarError::NotPresent) => Ok(0),
+        Ok(v) if v.trim().is_empty() => Ok(0),
+        Ok(v) => match v.trim().parse::<usize>() {
+            Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+            _ => anyhow::bail!(
+                "invalid {var}={v:?} (allowed: 1..={MAX_THREADS}, or unset for one thread per core)"
+            ),
+        },
+        Err(e) => anyhow::bail!("invalid {var}: {e}"),
+    }
+}
+
+/// Sets up the global thread pool from RAYON_NUM_THREADS (checked: a value rayon cannot
+/// start would make it panic at its first use), or from the cores; checks polars' own
+/// POLARS_MAX_THREADS the same way.
+fn global_pool() -> anyhow::Result<()> {
+    threads_from_env("POLARS_MAX_THREADS")?;
+    let threads = threads_from_env("RAYON_NUM_THREADS")?;
+    // An embedding program (the tests) may have set the pool up already: that one stands.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
+    Ok(())
+}
+
 /// A progress bar on standard error (hidden when it is not a terminal).
 /// On Ctrl-C (SIGINT): say what is kept and how to resume, then exit with 130.
 /// Stopping at any moment is safe, because records are renamed into place whole; the runs
@@ -97,10 +149,10 @@ pub(crate) fn on_interrupt(store: std::path::PathBuf, command: String) {
             .flatten()
             .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
             .count();
-        eprintln!(
+        warn(&format!(
             "\ninterrupted: {n} finished runs are kept in {}; run `{command}` again to resume from them",
             store.display()
-        );
+        ));
         std::process::exit(130);
     });
 }
@@ -122,7 +174,7 @@ pub(crate) fn cores_and_jobs(jobs: Option<usize>) -> anyhow::Result<(usize, usiz
 /// (indicatif draws nothing, not even `println`, when stderr is not a terminal).
 pub(crate) fn say(pb: &ProgressBar, line: String) {
     if pb.is_hidden() {
-        eprintln!("{line}");
+        warn(&line);
     } else {
         pb.println(line);
     }
@@ -139,6 +191,21 @@ pub(crate) fn progress_bar(label: String) -> ProgressBar {
     pb
 }
 
+/// The Slurm scripts `convergence ARGS --emit-slurm N` writes for the study folder `out`,
+/// with `bin` as the program they run (the scripts' own tests run them with a stub).
+pub fn slurm_scripts(
+    args: &[&str],
+    out: &std::path::Path,
+    n: usize,
+    bin: &std::path::Path,
+) -> anyhow::Result<PathBuf> {
+    let cli = Cli::try_parse_from(["sphbench", "convergence"].iter().chain(args))?;
+    let Command::Convergence(a) = cli.command else {
+        anyhow::bail!("not a convergence command");
+    };
+    slurm::write_scripts(&a, out, n, bin)
+}
+
 /// Runs the command line `args` (program name first); returns the exit code.
 pub fn main<I, T>(args: I) -> i32
 where
@@ -147,27 +214,12 @@ where
 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            // Help and version go to stdout; usage errors are one line on stderr.
-            let text = if e.use_stderr() {
-                e.render()
-                    .to_string()
-                    .lines()
-                    .next()
-                    .unwrap_or("")
-                    .to_string()
-            } else {
-                e.render().to_string()
-            };
-            if e.use_stderr() {
-                eprintln!("{text}");
-            } else {
-                let _ = Stdout.line(text.trim_end());
-            }
-            return code;
-        }
+        Err(e) => return clap_error(&e),
     };
+    if let Err(e) = global_pool() {
+        warn(&format!("error: {e}"));
+        return 1;
+    }
     let r = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Reference(a) => reference::run(a),
@@ -184,8 +236,30 @@ where
         Err(e) => {
             // One line, however deep the chain: causes joined by ": ", newlines folded.
             let msg = format!("{e:#}").replace('\n', " ");
-            eprintln!("error: {msg}");
+            warn(&format!("error: {msg}"));
             1
         }
     }
+}
+
+/// Help and version go to standard output (exit 0, or 1 if it cannot be written, as on a
+/// full device; quietly 0 if its reader closed it); a usage error is one line on standard
+/// error, everything clap says before its usage block, exit 2.
+fn clap_error(e: &clap::Error) -> i32 {
+    let text = e.render().to_string();
+    if !e.use_stderr() {
+        return match Stdout.line(text.trim_end()) {
+            Ok(()) => 0,
+            Err(err) if err.is::<Quiet>() => 0,
+            Err(_) => 1,
+        };
+    }
+    let said: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim_start().starts_with("Usage:"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    warn(&said.join(" "));
+    2
 }

@@ -22,10 +22,10 @@ pub struct RaceArgs {
     #[arg(long)]
     pub force: bool,
     /// Target u error, RMS in units of U (default: the peer's 0.0081).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub target_u: Option<f64>,
     /// Target v error, RMS in units of U (default: the peer's 0.0143).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub target_v: Option<f64>,
 }
 
@@ -127,8 +127,10 @@ pub fn run(a: RaceArgs) -> Result<()> {
         command: &command,
         environment: crate::output::environment(),
     };
-    crate::report::race_md::write(&dir, &entries, &ctx)
-        .with_context(|| format!("writing the race report in {}", dir.display()))?;
+    crate::output::publish(&dir, |stage| {
+        crate::report::race_md::write(stage, &entries, &ctx)
+    })
+    .with_context(|| format!("writing the race report in {}", dir.display()))?;
     let chosen = entries.iter().filter(|e| e.chosen).count();
     Stdout.line(&format!(
         "{} runs, {chosen} chosen; report written to {}",

@@ -23,7 +23,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "paper")]
     pub variant: String,
     /// Fluid particles per side (across the channel for channels).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 40)]
     pub nx: usize,
     /// The problem's Reynolds number, within its range.
     #[arg(long, allow_hyphen_values = true)]
@@ -48,7 +48,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub perturb: f64,
     /// Seed of the perturbation.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     pub seed: u64,
     /// A fixed time step in the problem's time unit, overriding the step rule.
     #[arg(long, allow_hyphen_values = true)]
@@ -57,16 +57,21 @@ pub struct RunArgs {
     #[arg(long)]
     pub at_rest: bool,
     /// The most steps the run may take.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub max_steps: Option<u64>,
     /// Write the particle fields for ParaView: vtk/*.vtu and particles.pvd in the output.
     #[arg(long)]
     pub vtk: bool,
     /// With --vtk: a frame every K steps (besides the checkpoints and the end).
-    #[arg(long, requires = "vtk", default_value_t = 100)]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        requires = "vtk",
+        default_value_t = 100
+    )]
     pub every: u64,
     /// Threads for this run (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     #[command(flatten)]
     pub out: OutArgs,
@@ -120,13 +125,31 @@ pub fn run(a: RunArgs) -> Result<()> {
     let variant =
         crate::variant::load(&spec).with_context(|| format!("loading variant '{spec}'"))?;
     let nx = a.nx;
-    let out = a
-        .out
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/{}-{}-nx{nx}", a.scene, variant.name)));
     let mut req = RunRequest::new(&a.scene, variant, nx)?;
     req.options = a.options()?;
+    anyhow::ensure!(
+        a.every >= 1,
+        "invalid value for every: 0 (a frame every K ≥ 1 steps)"
+    );
+    let threads = a.threads.unwrap_or(0);
+    anyhow::ensure!(
+        threads <= super::MAX_THREADS,
+        "invalid value for threads: {threads} (allowed: 1..={})",
+        super::MAX_THREADS
+    );
+    // The default folder is made of checked names only (a description or a path never
+    // reaches it).
+    let out = a.out.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(crate::output::sanitized(&format!(
+            "{}-{}-nx{nx}",
+            req.problem.name(),
+            req.variant.name
+        )))
+    });
+    let mut case = crate::problem::case(req.problem, req.nx, req.options.reynolds)?;
+    if a.at_rest {
+        crate::study::stability::make_null(&mut case)?;
+    }
     // Checked (and staged) before any work, so a bad --out costs nothing.
     let stage = StagedDir::new(&out, a.out.force)?;
     let pb = progress_bar(format!("{} nx={nx}", a.scene));
@@ -138,11 +161,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             .unwrap_or_default();
         pb.set_message(format!("step {} {r}", p.step));
     };
-    anyhow::ensure!(
-        a.every >= 1,
-        "invalid value for every: 0 (a frame every K ≥ 1 steps)"
-    );
-    let res = solve(&a, &req, stage.path(), progress)
+    let res = solve(&a, &req, case, stage.path(), progress)
         .with_context(|| format!("running {} with variant '{spec}'", a.scene))?;
     pb.finish_and_clear();
     crate::report::run_output::write_run(stage.path(), &res)
@@ -194,22 +213,14 @@ pub fn run(a: RunArgs) -> Result<()> {
 fn solve(
     a: &RunArgs,
     req: &RunRequest,
+    case: Case,
     dir: &std::path::Path,
     progress: impl FnMut(Progress) + Send,
 ) -> Result<RunResult> {
-    let threads = a.threads.unwrap_or(0);
-    anyhow::ensure!(
-        threads <= 1024,
-        "invalid value for threads: {threads} (allowed: 1..=1024)"
-    );
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting the thread pool")?;
-    let mut case = crate::problem::case(req.problem, req.nx, req.options.reynolds)?;
-    if a.at_rest {
-        crate::study::stability::make_null(&mut case);
-    }
     let series = a.vtk.then(|| vtk::Series::new(dir)).transpose()?;
     let mut o = Watch {
         progress,

@@ -65,14 +65,10 @@ pub fn run(a: StabilityArgs) -> Result<()> {
         if a.quick { " --quick" } else { "" }
     );
     let name = if a.quick { "quick" } else { "full" };
-    crate::report::stability_md::write(
-        &a.out,
-        &rows,
-        &lims,
-        name,
-        &command,
-        &crate::output::environment(),
-    )
+    let env = crate::output::environment();
+    crate::output::publish(&a.out, |stage| {
+        crate::report::stability_md::write(stage, &rows, &lims, name, &command, &env)
+    })
     .with_context(|| format!("writing the report in {}", a.out.display()))?;
     Stdout.line(&format!(
         "{} runs; report written to {}",

@@ -1,6 +1,6 @@
 //! `convergence`, `report` and `merge`: the study over the result store.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -11,8 +11,9 @@ use crate::study::convergence::{execute, resolve_with, reusable, shard, stored, 
 use crate::study::matrix::{plan, Size, FULL, QUICK};
 use crate::study::store::{self, Record};
 
+/// Where a study writes, and which plan it runs.
 #[derive(Args, Debug, Clone)]
-pub struct StudyArgs {
+pub struct PlanArgs {
     /// The small plan (minutes): one base, two resolutions, two steady and two transient problems.
     #[arg(long)]
     pub quick: bool,
@@ -20,9 +21,16 @@ pub struct StudyArgs {
     /// subfolder holds one record per run; the same command resumes.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Write into an existing folder that sphbench did not create.
+    /// Write into an existing folder that sphbench did not create (this once: the folder is
+    /// not marked as sphbench's, so the next command there needs --force again).
     #[arg(long)]
     pub force: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub plan: PlanArgs,
     /// Concurrent runs (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -51,7 +59,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
-impl StudyArgs {
+impl PlanArgs {
     fn size(&self) -> &'static Size {
         if self.quick {
             &QUICK
@@ -70,14 +78,28 @@ impl StudyArgs {
         })
     }
 
-    fn command(&self) -> String {
-        let mut c = "cargo run --release -- convergence".to_string();
+    /// `--quick`, `--out` and `--force` as given, for printed and emitted commands.
+    pub(super) fn flags(&self) -> String {
+        let mut c = String::new();
         if self.quick {
             c.push_str(" --quick");
         }
         if let Some(o) = &self.out {
-            c.push_str(&format!(" --out {}", o.display()));
+            c.push_str(&format!(
+                " --out {}",
+                super::shell_word(&o.to_string_lossy())
+            ));
         }
+        if self.force {
+            c.push_str(" --force");
+        }
+        c
+    }
+}
+
+impl StudyArgs {
+    fn command(&self) -> String {
+        let mut c = format!("cargo run --release -- convergence{}", self.plan.flags());
         if let Some((i, n)) = self.shard {
             c.push_str(&format!(" --shard {i}/{n}"));
         }
@@ -86,8 +108,9 @@ impl StudyArgs {
 }
 
 fn render(
-    a: &StudyArgs,
-    dir: &std::path::Path,
+    p: &PlanArgs,
+    command: &str,
+    dir: &Path,
     records: &[Record],
     missing: usize,
     revision: &str,
@@ -95,22 +118,36 @@ fn render(
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the peers' measured points")?;
     let ctx = crate::report::convergence_md::Context {
-        command: &a.command(),
+        command,
         revision,
         missing,
         environment: crate::output::environment(),
         peers: &peers,
     };
-    crate::report::convergence_md::write(dir, records, a.size().bases, a.size().scored, &ctx)
-        .with_context(|| format!("writing the report in {}", dir.display()))
+    crate::output::publish(dir, |stage| {
+        crate::report::convergence_md::write(stage, records, p.size().bases, p.size().scored, &ctx)
+    })
+    .with_context(|| format!("writing the report in {}", dir.display()))?;
+    Ok(())
 }
 
 /// The plan a study folder was run with (`plan.txt`: quick or full), if it says.
-fn recorded_plan(dir: &std::path::Path) -> Option<bool> {
-    match std::fs::read_to_string(dir.join("plan.txt")).ok()?.trim() {
+fn recorded_plan(dir: &Path) -> Option<bool> {
+    match crate::output::read_text(&dir.join("plan.txt"), 64)
+        .ok()?
+        .trim()
+    {
         "quick" => Some(true),
         "full" => Some(false),
         _ => None,
+    }
+}
+
+fn plan_name(quick: bool) -> &'static str {
+    if quick {
+        "quick"
+    } else {
+        "full"
     }
 }
 
@@ -119,18 +156,39 @@ fn recorded_plan(dir: &std::path::Path) -> Option<bool> {
 fn plan_of(dirs: &[PathBuf], quick_flag: bool) -> Result<bool> {
     let seen: std::collections::BTreeSet<bool> =
         dirs.iter().filter_map(|d| recorded_plan(d)).collect();
-    let name = |q: bool| if q { "quick" } else { "full" };
     match seen.into_iter().collect::<Vec<_>>().as_slice() {
         [] => Ok(quick_flag),
         [q] if *q == quick_flag || *q => Ok(*q),
-        [q] => anyhow::bail!("the study folders hold the {} plan: drop --quick", name(*q)),
+        [q] => anyhow::bail!(
+            "the study folders hold the {} plan: drop --quick",
+            plan_name(*q)
+        ),
         _ => anyhow::bail!("the study folders mix the quick and the full plan"),
     }
 }
 
+/// Refuses to put a study of one plan into a folder that holds the other, unless `force`.
+fn check_plan(dir: &Path, quick: bool, force: bool) -> Result<()> {
+    match recorded_plan(dir) {
+        Some(q) if q != quick && !force => anyhow::bail!(
+            "{} holds a study of the {} plan (see its plan.txt), and this is the {} plan: nothing was changed; use another --out, or --force to replace its report",
+            dir.display(),
+            plan_name(q),
+            plan_name(quick)
+        ),
+        _ => Ok(()),
+    }
+}
+
+fn write_plan(dir: &Path, quick: bool) -> Result<()> {
+    let name = format!("{}\n", plan_name(quick));
+    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
+        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))
+}
+
 /// Runs what the store lacks, then renders the report (unless sharded).
 pub fn convergence(a: StudyArgs) -> Result<()> {
-    let dir = a.dir();
+    let dir = a.plan.dir();
     // Checked before the output folder is claimed: bad input leaves nothing behind.
     let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
     if let Some(n) = a.emit_slurm {
@@ -139,31 +197,39 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
             "invalid value for emit-slurm: {n} (allowed: 1..=10000 shards)"
         );
     }
-    claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    check_plan(&dir, a.plan.quick, false)?;
+    claim_dir(&dir, a.plan.force).with_context(|| format!("output folder {}", dir.display()))?;
     if let Some(n) = a.emit_slurm {
         return super::slurm::emit(&a, &dir, n);
     }
-    anyhow::ensure!(
-        recorded_plan(&dir).is_none_or(|q| q == a.quick),
-        "{} holds a study of the other plan (see its plan.txt): use another --out",
-        dir.display()
-    );
-    let name = if a.quick { "quick\n" } else { "full\n" };
-    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
-        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))?;
-    let revision = store::revision();
     let st = store::in_folder(&dir);
+    st.check_folder()
+        .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
+    write_plan(&dir, a.plan.quick)?;
+    let revision = store::revision();
     let earlier = st.equivalent(&revision);
-    let all =
-        resolve_with(&plan(a.size()), &revision, &earlier).context("resolving the study plan")?;
+    let all = resolve_with(&plan(a.plan.size()), &revision, &earlier)
+        .context("resolving the study plan")?;
     let runs = shard(&all, a.shard);
     st.sweep();
-    let (held, distinct) = reusable(&runs, &st);
-    let reused = if a.fresh { 0 } else { held };
+    let holding = reusable(&runs, &st);
+    let reused = if a.fresh { 0 } else { holding.held };
+    for why in holding.rejected.iter().take(5) {
+        super::warn(&format!("rejected, to be rerun: {why}"));
+    }
     Stdout.line(&format!(
-        "{distinct} distinct runs planned; {reused} reused from {}, {} to run",
+        "{} distinct runs planned; {reused} reused from {}, {} to run{}",
+        holding.distinct,
         st.dir.display(),
-        distinct - reused
+        holding.distinct - reused,
+        if holding.rejected.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({} stored files rejected: not the planned run's record)",
+                holding.rejected.len()
+            )
+        }
     ))?;
     super::on_interrupt(st.dir.clone(), a.command());
     let how = Execution {
@@ -189,17 +255,17 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
             st.dir.display()
         ));
     }
-    render(&a, &dir, &records, 0, &revision)?;
+    render(&a.plan, &a.command(), &dir, &records, 0, &revision)?;
     Stdout.line(&format!(
         "{} runs ({reused} reused, {} run now); report written to {}",
         records.len(),
-        distinct - reused,
+        holding.distinct - reused,
         dir.join("convergence.md").display()
     ))
 }
 
 /// Re-renders the report from the store alone (with the plan the folder recorded).
-pub fn report(mut a: StudyArgs) -> Result<()> {
+pub fn report(mut a: PlanArgs) -> Result<()> {
     a.quick = plan_of(&[a.dir()], a.quick)?;
     let dir = a.dir();
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
@@ -208,7 +274,8 @@ pub fn report(mut a: StudyArgs) -> Result<()> {
     let all = resolve_with(&plan(a.size()), &revision, &st.equivalent(&revision))
         .context("resolving the study plan")?;
     let (records, missing) = stored(&shard(&all, None), &st);
-    render(&a, &dir, &records, missing, &revision)?;
+    let command = format!("cargo run --release -- convergence{}", a.flags());
+    render(&a, &command, &dir, &records, missing, &revision)?;
     Stdout.line(&format!(
         "{} records rendered ({missing} planned runs not in the store) to {}",
         records.len(),
@@ -222,14 +289,16 @@ pub struct MergeArgs {
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     #[command(flatten)]
-    pub study: StudyArgs,
+    pub plan: PlanArgs,
 }
 
-/// Copies the records of several stores into one and renders the report there.
+/// Copies the valid records of several stores into one and renders the report there.
+/// Every input is read and checked before anything is written; a record that fails its
+/// checks is left out (and named), and two different records under one key stop the merge.
 pub fn merge(mut a: MergeArgs) -> Result<()> {
     // The shards say which plan they ran, so `merge` without --quick renders that plan.
-    a.study.quick = plan_of(&a.dirs, a.study.quick)?;
-    // Every input is checked before the output folder is claimed.
+    a.plan.quick = plan_of(&a.dirs, a.plan.quick)?;
+    let mut incoming: std::collections::BTreeMap<String, (Record, PathBuf)> = Default::default();
     for d in &a.dirs {
         let from = store::in_folder(d);
         anyhow::ensure!(
@@ -238,26 +307,51 @@ pub fn merge(mut a: MergeArgs) -> Result<()> {
             d.display(),
             from.dir.display()
         );
-    }
-    let dir = a.study.dir();
-    claim_dir(&dir, a.study.force).with_context(|| format!("output folder {}", dir.display()))?;
-    let target = store::in_folder(&dir);
-    let mut n = 0;
-    for d in &a.dirs {
-        for r in store::in_folder(d).all() {
-            if target.get(&r.key).is_none() {
-                target
-                    .put(&r)
-                    .with_context(|| format!("merging {}", d.display()))?;
-                n += 1;
+        let (records, rejected) = from.all();
+        for (path, why) in &rejected {
+            super::warn(&format!("left out {}: {why}", path.display()));
+        }
+        for r in records {
+            if let Some((other, at)) = incoming.get(&r.key) {
+                anyhow::ensure!(
+                    other.same_result(&r),
+                    "two different records under key {}: in {} and in {}; nothing was changed",
+                    r.key,
+                    at.display(),
+                    d.display()
+                );
+                continue;
             }
+            incoming.insert(r.key.clone(), (r, d.clone()));
         }
     }
+    let dir = a.plan.dir();
+    check_plan(&dir, a.plan.quick, a.plan.force)?;
+    let target = store::in_folder(&dir);
+    target
+        .check_folder()
+        .map_err(|m| anyhow::anyhow!("{}: {m}", target.dir.display()))?;
+    claim_dir(&dir, a.plan.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let mut n = 0;
+    for (r, from) in incoming.values() {
+        match target.read(&r.key) {
+            Ok(held) if held.same_result(r) => continue,
+            Ok(_) => anyhow::bail!(
+                "{} already holds a different record under key {} (from {}): merge into a fresh folder",
+                target.dir.display(),
+                r.key,
+                from.display()
+            ),
+            Err(_) => {}
+        }
+        target
+            .put(r)
+            .with_context(|| format!("merging {}", from.display()))?;
+        n += 1;
+    }
     Stdout.line(&format!("{n} records merged into {}", target.dir.display()))?;
-    let name = if a.study.quick { "quick\n" } else { "full\n" };
-    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
-        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))?;
-    report(a.study)
+    write_plan(&dir, a.plan.quick)?;
+    report(a.plan)
 }
 
 #[cfg(test)]
@@ -292,7 +386,15 @@ mod tests {
             plan_of(&[f.clone()], true).is_err(),
             "--quick on full shards"
         );
-        assert!(plan_of(&[q1, f], false).is_err(), "mixed plans");
+        assert!(
+            plan_of(&[q1.clone(), f.clone()], false).is_err(),
+            "mixed plans"
+        );
         assert!(!plan_of(&[none.clone()], false).unwrap() && plan_of(&[none], true).unwrap());
+        assert!(
+            check_plan(&f, true, false).is_err(),
+            "quick into a full study"
+        );
+        assert!(check_plan(&f, true, true).is_ok() && check_plan(&q1, true, false).is_ok());
     }
 }

@@ -3,7 +3,7 @@
 //! records come back in plan order, so the tables do not depend on which run ended first.
 
 use super::matrix::Planned;
-use super::store::{key, Record, Store};
+use super::store::{key, Record, Store, Unusable};
 use crate::error::{Error, Result};
 use crate::run::{run, RunOptions, RunRequest};
 use crate::variant::Variant;
@@ -25,15 +25,70 @@ pub struct Resolved {
     pub planned: Planned,
     pub variant: Variant,
     pub key: String,
-    /// Its keys at earlier revisions shown to give the same numbers ([`Store::equivalent`]).
-    pub earlier: Vec<String>,
+    pub revision: String,
+    /// Its keys at earlier revisions shown to give the same numbers ([`Store::equivalent`]),
+    /// with those revisions.
+    pub earlier: Vec<(String, String)>,
 }
 
 impl Resolved {
     /// Its record: at this revision, else at an equivalent earlier one.
     pub fn record(&self, store: &Store) -> Option<Record> {
-        let mut keys = std::iter::once(&self.key).chain(&self.earlier);
-        keys.find_map(|k| store.get(k))
+        self.lookup(store).ok()
+    }
+
+    /// Its record, or why none counts: a file under one of its keys must hold this run
+    /// (scene, resolution, step options, components, and the revision of that key), or it
+    /// is rejected and the run is done again.
+    pub fn lookup(&self, store: &Store) -> std::result::Result<Record, Unusable> {
+        let mut rejected = None;
+        let keys = std::iter::once((&self.key, &self.revision))
+            .chain(self.earlier.iter().map(|(k, r)| (k, r)));
+        for (key, revision) in keys {
+            match store.read(key) {
+                Ok(rec) => match self.disagreement(&rec, revision) {
+                    None => return Ok(rec),
+                    Some(why) => rejected = Some(why),
+                },
+                Err(Unusable::Rejected(why)) => rejected = Some(why),
+                Err(Unusable::Missing) => {}
+            }
+        }
+        Err(rejected.map_or(Unusable::Missing, Unusable::Rejected))
+    }
+
+    /// What in a record disagrees with this planned run, if anything.
+    fn disagreement(&self, r: &Record, revision: &str) -> Option<String> {
+        use crate::registry::Family;
+        let p = &self.planned;
+        let v = &self.variant;
+        let checks = [
+            ("scene", r.scene == p.scene),
+            ("nx", r.nx == p.nx),
+            ("dt", r.dt == p.dt),
+            ("t_end", r.t_end == p.t_end),
+            ("revision", r.revision == revision),
+            ("kernel", r.kernel == v.component(Family::Kernel)),
+            ("density", r.density == v.component(Family::Density)),
+            ("viscosity", r.viscosity == v.component(Family::Viscosity)),
+            ("wall", r.wall == v.component(Family::Wall)),
+            ("eos", r.eos == v.component(Family::Eos)),
+            (
+                "integrator",
+                r.integrator == v.component(Family::Integrator),
+            ),
+        ];
+        let wrong: Vec<&str> = checks.iter().filter(|c| !c.1).map(|c| c.0).collect();
+        (!wrong.is_empty()).then(|| {
+            format!(
+                "record {} disagrees with the planned run {} {} nx={} in {}",
+                r.key,
+                p.scene,
+                p.spec,
+                p.nx,
+                wrong.join(", ")
+            )
+        })
     }
 }
 
@@ -49,7 +104,11 @@ pub fn resolve_with(plan: &[Planned], revision: &str, earlier: &[String]) -> Res
             let variant = crate::variant::load(&p.spec)?;
             Ok(Resolved {
                 key: key(p, &variant, revision),
-                earlier: earlier.iter().map(|r| key(p, &variant, r)).collect(),
+                revision: revision.to_string(),
+                earlier: earlier
+                    .iter()
+                    .map(|r| (key(p, &variant, r), r.clone()))
+                    .collect(),
                 planned: p.clone(),
                 variant,
             })
@@ -71,17 +130,35 @@ pub fn shard<'a>(all: &'a [Resolved], shard: Option<(usize, usize)>) -> Vec<&'a 
         .collect()
 }
 
+/// What the store holds of a plan's distinct runs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Holding {
+    pub distinct: usize,
+    /// Valid records of this plan's runs.
+    pub held: usize,
+    /// Files under a planned key that are not this run's record (they will be rerun), each
+    /// with the reason.
+    pub rejected: Vec<String>,
+}
+
 /// How many distinct keys of `runs` the store already holds, and how many are distinct.
-pub fn reusable(runs: &[&Resolved], store: &Store) -> (usize, usize) {
+pub fn reusable(runs: &[&Resolved], store: &Store) -> Holding {
     let mut distinct = std::collections::BTreeMap::new();
     for r in runs {
         distinct.entry(r.key.as_str()).or_insert(r);
     }
-    let held = distinct
-        .values()
-        .filter(|r| r.record(store).is_some())
-        .count();
-    (held, distinct.len())
+    let mut h = Holding {
+        distinct: distinct.len(),
+        ..Default::default()
+    };
+    for r in distinct.values() {
+        match r.lookup(store) {
+            Ok(_) => h.held += 1,
+            Err(Unusable::Rejected(why)) => h.rejected.push(why),
+            Err(Unusable::Missing) => {}
+        }
+    }
+    h
 }
 
 /// Runs one resolved plan entry to a record. A run the harness refuses (its step cap, a
@@ -282,6 +359,52 @@ mod concurrency {
         let concurrent = csv_with(&runs, 2, tmp.path());
         assert_eq!(serial.lines().count(), runs.len() + 1);
         assert_eq!(serial, concurrent);
+    }
+
+    /// A record whose scene (or components, or revision) was edited is not its planned
+    /// run's record: it is rejected with the reason and counted for rerunning.
+    #[test]
+    fn a_record_that_disagrees_with_its_planned_run_is_rerun() {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path());
+        let all = resolve(&plan(&QUICK), "rev").unwrap();
+        let r = all
+            .iter()
+            .find(|r| r.planned.scene == "stokes-mms")
+            .unwrap();
+        let rec = Record::refused(&r.planned, &r.key, "rev", &r.variant, "x");
+        st.put(&rec).unwrap();
+        assert!(r.record(&st).is_some());
+        for edit in [
+            Record {
+                scene: "cavity-re100".into(),
+                ..rec.clone()
+            },
+            Record {
+                kernel: "cubic".into(),
+                ..rec.clone()
+            },
+            Record {
+                revision: "other".into(),
+                ..rec.clone()
+            },
+            Record {
+                nx: rec.nx + 1,
+                ..rec.clone()
+            },
+        ] {
+            st.put(&edit).unwrap();
+            match r.lookup(&st) {
+                Err(Unusable::Rejected(why)) => assert!(why.contains("disagrees"), "{why}"),
+                other => panic!("{other:?}"),
+            }
+            let h = reusable(&[r], &st);
+            assert_eq!((h.held, h.rejected.len()), (0, 1));
+        }
     }
 
     /// A record stored at an equivalent earlier revision is found and keeps its revision;

@@ -45,12 +45,12 @@ pub fn load(dir: &Path) -> Result<Vec<Peer>> {
     files.sort();
     let mut out = Vec::new();
     for f in files {
-        out.extend(
-            parse(&std::fs::read_to_string(&f)?).map_err(|message| Error::Reference {
-                path: f.clone(),
-                message,
-            })?,
-        );
+        let bad = |message: String| Error::Reference {
+            path: f.clone(),
+            message,
+        };
+        let text = crate::output::read_text(&f, 1 << 20).map_err(|e| bad(e.to_string()))?;
+        out.extend(parse(&text).map_err(bad)?);
     }
     Ok(out)
 }
@@ -83,14 +83,28 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
                     .ok_or(format!("short row: {l}"))?
                     .parse()
                     .map_err(|_| format!("bad number in: {l}"))?;
-                x.is_finite()
+                (x.is_finite() && x >= 0.0)
                     .then_some(x)
-                    .ok_or(format!("a finite number is required: {l}"))
+                    .ok_or(format!("a finite number, not negative, is required: {l}"))
             };
+            let text = |k: usize| -> std::result::Result<String, String> {
+                let t = f.get(k).ok_or(format!("short row: {l}"))?;
+                (t.len() <= 200 && !t.chars().any(char::is_control))
+                    .then(|| t.to_string())
+                    .ok_or(format!("not a plain label: {l}"))
+            };
+            let scene = text(s)?;
+            if crate::problem::lookup(&scene).is_err() {
+                return Err(format!("unknown scene '{scene}' in: {l}"));
+            }
+            let nx = num(n)?;
+            if !(crate::problem::MIN_NX as f64..=crate::problem::MAX_NX as f64).contains(&nx) {
+                return Err(format!("nx out of range in: {l}"));
+            }
             Ok(Peer {
-                label: f.get(p).ok_or(format!("short row: {l}"))?.to_string(),
-                scene: f.get(s).ok_or(format!("short row: {l}"))?.to_string(),
-                nx: num(n)? as usize,
+                label: text(p)?,
+                scene,
+                nx: nx as usize,
                 wall_seconds: num(w)?,
                 steps: num(st)? as u64,
                 u_rms: num(u)?,
@@ -120,8 +134,23 @@ mod tests {
             parse("peer,scene,nx,steps,wall_seconds,u_rms,v_rms\nA,s,1,1,nan,0.1,0.1").is_err()
         );
         assert!(parse("peer,scene,nx,steps,wall_seconds,u_rms\nA,s,1,1,2,0.1").is_err());
-        let ok =
-            parse("# c\npeer,scene,nx,steps,wall_seconds,u_rms,v_rms\nA,s,50,9,2,0.1,0.3").unwrap();
+        let ok = parse(
+            "# c\npeer,scene,nx,steps,wall_seconds,u_rms,v_rms\nA,cavity-re100,50,9,2,0.1,0.3",
+        )
+        .unwrap();
+        for row in [
+            "A,cavity-re100,50,9,2,-0.1,0.3",
+            "A,bogus,50,9,2,0.1,0.3",
+            "A,cavity-re100,1e9,9,2,0.1,0.3",
+        ] {
+            assert!(
+                parse(&format!(
+                    "peer,scene,nx,steps,wall_seconds,u_rms,v_rms\n{row}"
+                ))
+                .is_err(),
+                "{row}"
+            );
+        }
         assert!((ok[0].error - 0.2).abs() < 1e-15 && ok[0].nx == 50);
     }
 }

@@ -79,19 +79,62 @@ pub struct Row {
     pub series: Vec<[f64; 5]>,
 }
 
-/// The null test: every moving wall stopped, the energy expected to stay at rest.
-pub fn make_null(case: &mut Case) {
+/// The null test: every moving wall stopped, the energy expected to stay at rest, and the
+/// run scored against a fluid at rest (its errors are the spurious currents, in units of
+/// the velocity scale). Only a problem driven by its walls alone has one: with a body force
+/// or an initial velocity, stopping the walls would not leave a fluid at rest.
+pub fn make_null(case: &mut Case) -> Result<()> {
+    let moving = case
+        .geometry
+        .walls
+        .iter()
+        .flatten()
+        .any(|w| *w != [0.0, 0.0]);
+    let driven = !matches!(case.body_force, crate::problem::BodyForce::None)
+        || case.initial_velocity.is_some();
+    if !moving || driven {
+        return Err(crate::error::Error::InvalidValue {
+            key: "at-rest".into(),
+            value: case.problem.into(),
+            reason: "the null test stops the moving walls, and this problem has none or is driven otherwise (a body force or an initial velocity); it applies to the cavities and couette".into(),
+        });
+    }
     for w in case.geometry.walls.iter_mut().flatten() {
         *w = [0.0, 0.0];
     }
     case.energy = Energy::AtRest;
+    let rest = |pts: &[crate::reference::ghia::RefPoint]| {
+        pts.iter()
+            .map(|p| crate::reference::ghia::RefPoint { value: 0.0, ..*p })
+            .collect()
+    };
+    let r = &mut case.reference;
+    r.lines = crate::problem::Lines {
+        u: rest(&r.lines.u),
+        v: rest(&r.lines.v),
+    };
+    r.dense = r.dense.take().map(|d| crate::problem::Lines {
+        u: rest(&d.u),
+        v: rest(&d.v),
+    });
+    r.secondary = None;
+    let u0 = case.velocity_scale;
+    r.exact = Some(crate::problem::Exact {
+        velocity: std::sync::Arc::new(|_, _, _| [0.0, 0.0]),
+        scale: std::sync::Arc::new(move |_| u0),
+        scale_name: "the velocity scale (the exact fluid is at rest)",
+        energy_decay_rate: None,
+    });
+    r.source = "the fluid at rest (null test: every wall stopped)".into();
+    r.label = "at rest".into();
+    Ok(())
 }
 
 /// The case built for a stress run: the problem's, or its null version.
 fn case_of(c: &StressCase, p: &Point) -> Result<Case> {
     let mut case = problem::case(problem::lookup(c.problem)?, p.nx, p.re)?;
     if c.at_rest {
-        make_null(&mut case);
+        make_null(&mut case)?;
     }
     Ok(case)
 }

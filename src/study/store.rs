@@ -14,8 +14,10 @@ use crate::error::Result;
 use crate::run::RunResult;
 
 /// One stored run: what was planned, what the variant resolved to, and the result's
-/// numbers (the table columns).
+/// numbers (the table columns). A field this version does not know makes a file not a
+/// record of this version.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Record {
     pub key: String,
     pub revision: String,
@@ -36,28 +38,52 @@ pub struct Record {
     /// NaN when the variant leaves h/Δx to the run and the run never started.
     #[serde(deserialize_with = "nan_if_null")]
     pub h_over_dx: f64,
+    #[serde(deserialize_with = "present")]
     pub dt: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub t_end: Option<f64>,
     pub status: String,
     pub reason: String,
+    #[serde(deserialize_with = "present")]
     pub soft_failure: Option<String>,
     pub steps: u64,
     #[serde(deserialize_with = "nan_if_null")]
     pub wall_seconds: f64,
     #[serde(deserialize_with = "nan_if_null")]
     pub simulated_time: f64,
+    #[serde(deserialize_with = "present")]
     pub field_rms: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub u_rms: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub v_rms: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub u_rms_ghia: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub v_rms_ghia: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub u_sem: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub v_sem: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub steady_resolution: Option<f64>,
     /// The last scored time of a transient problem: L2, L∞ and the decay-rate error.
+    #[serde(deserialize_with = "present")]
     pub l2: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub linf: Option<f64>,
+    #[serde(deserialize_with = "present")]
     pub decay_rate_error: Option<f64>,
+}
+
+/// An optional field that must be present (as null when empty): a record missing a field
+/// is not a record of this version, not one with that field empty.
+fn present<'de, D, T>(d: D) -> std::result::Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: serde::Deserialize<'de>,
+{
+    <Option<T> as serde::Deserialize>::deserialize(d)
 }
 
 /// JSON has no NaN: serde_json writes it as null, which reads back as NaN here, so a record
@@ -141,6 +167,140 @@ impl Record {
             (None, Some(u), Some(v)) => Some(0.5 * (u + v)),
             _ => None,
         }
+    }
+}
+
+/// The largest record file read (a real one is about 2 KB).
+const RECORD_LIMIT: u64 = 64 * 1024;
+
+/// Whether `key` is a store key: 16 lowercase hexadecimal digits (an FNV-1a hash). Only such
+/// a key becomes a file name, so no record can name a path.
+pub fn valid_key(key: &str) -> bool {
+    key.len() == 16
+        && key
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// Every status a record may carry.
+pub const STATUSES: &[&str] = &[
+    "steady",
+    "drifting",
+    "not-steady",
+    "completed",
+    "degenerate",
+    "failed",
+];
+
+impl Record {
+    /// Whether two records hold the same result: every field but the wall time (the same
+    /// run on another machine), NaN equal to NaN.
+    pub fn same_result(&self, other: &Record) -> bool {
+        let bare = |r: &Record| {
+            serde_json::to_value(Record {
+                wall_seconds: 0.0,
+                ..r.clone()
+            })
+            .ok()
+        };
+        bare(self) == bare(other)
+    }
+
+    /// Checks a record read from disk against the schema: a valid key, a known problem,
+    /// status, soft failure and components, resolutions and numbers in their ranges (an
+    /// error is never negative). A record that fails is not a result.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        use crate::registry::Family;
+        let text_ok = |name: &str, s: &str, max: usize| {
+            if s.len() > max || s.chars().any(char::is_control) {
+                Err(format!(
+                    "{name} is not plain text of at most {max} characters"
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        if !valid_key(&self.key) {
+            return Err(format!("key {:?} is not a store key", self.key));
+        }
+        text_ok("revision", &self.revision, 64)?;
+        for (n, s) in [
+            ("spec", &self.spec),
+            ("variant", &self.variant),
+            ("base", &self.base),
+            ("family", &self.family),
+            ("member", &self.member),
+            ("reason", &self.reason),
+        ] {
+            text_ok(n, s, 2000)?;
+        }
+        if crate::problem::lookup(&self.scene).is_err() {
+            return Err(format!("unknown scene {:?}", self.scene));
+        }
+        if !(crate::problem::MIN_NX..=crate::problem::MAX_NX).contains(&self.nx) {
+            return Err(format!("nx = {} out of range", self.nx));
+        }
+        for (family, name) in [
+            (Family::Kernel, &self.kernel),
+            (Family::Density, &self.density),
+            (Family::Viscosity, &self.viscosity),
+            (Family::Wall, &self.wall),
+            (Family::Eos, &self.eos),
+            (Family::Integrator, &self.integrator),
+        ] {
+            if crate::registry::lookup(family, name).is_err() {
+                return Err(format!("unknown {} {name:?}", family.key()));
+            }
+        }
+        if !STATUSES.contains(&self.status.as_str()) {
+            return Err(format!("unknown status {:?}", self.status));
+        }
+        if let Some(s) = &self.soft_failure {
+            if crate::error::SoftKind::from_name(s).is_none() {
+                return Err(format!("unknown soft failure {s:?}"));
+            }
+        }
+        if !(self.h_over_dx.is_nan() || (0.8..=3.0).contains(&self.h_over_dx)) {
+            return Err(format!("h_over_dx = {} out of range", self.h_over_dx));
+        }
+        let nonneg = |name: &str, x: f64| {
+            if x.is_nan() || (x.is_finite() && x >= 0.0) {
+                Ok(())
+            } else {
+                Err(format!("{name} = {x} (must be finite and not negative)"))
+            }
+        };
+        nonneg("wall_seconds", self.wall_seconds)?;
+        nonneg("simulated_time", self.simulated_time)?;
+        for (name, x) in [("dt", self.dt), ("t_end", self.t_end)] {
+            if x.is_some_and(|x| !(x.is_finite() && x > 0.0)) {
+                return Err(format!("{name} must be finite and positive"));
+            }
+        }
+        for (name, x) in [
+            ("field_rms", self.field_rms),
+            ("u_rms", self.u_rms),
+            ("v_rms", self.v_rms),
+            ("u_rms_ghia", self.u_rms_ghia),
+            ("v_rms_ghia", self.v_rms_ghia),
+            ("u_sem", self.u_sem),
+            ("v_sem", self.v_sem),
+            ("steady_resolution", self.steady_resolution),
+            ("l2", self.l2),
+            ("linf", self.linf),
+        ] {
+            if let Some(x) = x {
+                if !(x.is_finite() && x >= 0.0) {
+                    return Err(format!(
+                        "{name} = {x} (an error is finite and not negative)"
+                    ));
+                }
+            }
+        }
+        if self.decay_rate_error.is_some_and(|x| !x.is_finite()) {
+            return Err("decay_rate_error is not finite".into());
+        }
+        Ok(())
     }
 }
 
@@ -322,6 +482,14 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// Why a key has no usable record.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Unusable {
+    Missing,
+    /// A file is there but is not a valid record of that key.
+    Rejected(String),
+}
+
 /// A store folder.
 pub struct Store {
     pub dir: PathBuf,
@@ -336,22 +504,56 @@ impl Store {
         self.dir.join(format!("{key}.json"))
     }
 
-    /// The record of a key, if stored. A file that does not parse is not a result (it
-    /// cannot be half-written; it may come from another version) and reads as missing.
-    pub fn get(&self, key: &str) -> Option<Record> {
-        let text = std::fs::read_to_string(self.path(key)).ok()?;
-        serde_json::from_str(&text).ok()
+    /// The record stored under `key`, or why there is none that counts.
+    pub fn read(&self, key: &str) -> std::result::Result<Record, Unusable> {
+        if !valid_key(key) {
+            return Err(Unusable::Rejected(format!("{key:?} is not a store key")));
+        }
+        let path = self.path(key);
+        let text = match crate::output::read_text(&path, RECORD_LIMIT) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Unusable::Missing),
+            Err(e) => return Err(Unusable::Rejected(e.to_string())),
+        };
+        let r: Record = serde_json::from_str(&text)
+            .map_err(|e| Unusable::Rejected(format!("not a record of this version: {e}")))?;
+        r.validate().map_err(Unusable::Rejected)?;
+        if r.key != key {
+            return Err(Unusable::Rejected(format!(
+                "it holds the record of key {}",
+                r.key
+            )));
+        }
+        Ok(r)
     }
 
-    /// Writes a record atomically.
+    /// The record of a key, if stored and valid. A file that does not parse or fails
+    /// [`Record::validate`] is not a result and reads as missing (its run is done again).
+    pub fn get(&self, key: &str) -> Option<Record> {
+        self.read(key).ok()
+    }
+
+    /// Writes a record atomically, under its (validated) key.
     pub fn put(&self, r: &Record) -> Result<()> {
         let fail = |message: String| crate::error::Error::Store {
-            path: self.path(&r.key),
+            path: self.dir.clone(),
             message,
         };
+        r.validate()
+            .map_err(|m| fail(format!("refusing to store an invalid record: {m}")))?;
+        self.check_folder().map_err(fail)?;
         let text = serde_json::to_string_pretty(r).map_err(|e| fail(e.to_string()))?;
         crate::output::write_atomic(&self.path(&r.key), text.as_bytes())
             .map_err(|e| fail(e.to_string()))
+    }
+
+    /// A store folder is a real folder (a symlink would send the records elsewhere), or
+    /// does not exist yet.
+    pub fn check_folder(&self) -> std::result::Result<(), String> {
+        match std::fs::symlink_metadata(&self.dir) {
+            Ok(m) if !m.is_dir() => Err("is not a folder (a symlink or a file)".into()),
+            _ => Ok(()),
+        }
     }
 
     /// Removes the temporary files of writers that no longer run (a killed study leaves at
@@ -376,7 +578,8 @@ impl Store {
     /// `scripts/store_equivalence.py` only when every record it reran came out equal). A
     /// record keeps the revision it was computed at, so a report shows where it came from.
     pub fn equivalent(&self, revision: &str) -> Vec<String> {
-        let text = std::fs::read_to_string(self.dir.join("equivalent.csv")).unwrap_or_default();
+        let text =
+            crate::output::read_text(&self.dir.join("equivalent.csv"), 1 << 20).unwrap_or_default();
         let pairs: Vec<(&str, &str)> = text
             .lines()
             .skip(1)
@@ -397,17 +600,32 @@ impl Store {
         out
     }
 
-    /// Every record in the folder (for `merge` and `report`), sorted by key.
-    pub fn all(&self) -> Vec<Record> {
-        let mut out: Vec<Record> = std::fs::read_dir(&self.dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
-            .filter_map(|e| serde_json::from_str(&std::fs::read_to_string(e.path()).ok()?).ok())
-            .collect();
+    /// Every valid record in the folder (for `merge`), sorted by key, and the files that
+    /// are not, each with the reason.
+    pub fn all(&self) -> (Vec<Record>, Vec<(PathBuf, String)>) {
+        let (mut out, mut bad) = (Vec::new(), Vec::new());
+        if self.check_folder().is_err() {
+            bad.push((self.dir.clone(), "is not a folder".into()));
+            return (out, bad);
+        }
+        for e in std::fs::read_dir(&self.dir).into_iter().flatten().flatten() {
+            let path = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            let Some(stem) = name.strip_suffix(".json") else {
+                continue;
+            };
+            if stem.starts_with('.') {
+                continue;
+            }
+            match self.read(stem) {
+                Ok(r) => out.push(r),
+                Err(Unusable::Missing) => {}
+                Err(Unusable::Rejected(why)) => bad.push((path, why)),
+            }
+        }
         out.sort_by(|a: &Record, b| a.key.cmp(&b.key));
-        out
+        bad.sort();
+        (out, bad)
     }
 }
 
@@ -441,12 +659,14 @@ mod tests {
         r
     }
 
+    const K1: &str = "0123456789abcdef";
+
     /// A stored record reads back equal; a half-written or foreign file reads as missing.
     #[test]
     fn sweep_removes_only_dead_writers_temporaries() {
         let tmp = tempfile::tempdir().unwrap();
         let st = Store::new(tmp.path());
-        st.put(&record("k1", "steady")).unwrap();
+        st.put(&record(K1, "steady")).unwrap();
         let dead = tmp.path().join(".k2.json.partial-4294967295");
         let live = tmp
             .path()
@@ -455,7 +675,97 @@ mod tests {
         std::fs::write(&live, "{").unwrap();
         st.sweep();
         assert!(!dead.exists() && live.exists());
-        assert_eq!(st.all().len(), 1, "a temporary is never a record");
+        assert_eq!(st.all().0.len(), 1, "a temporary is never a record");
+    }
+
+    /// A record with a negative error or an unknown status, one copied under another key's
+    /// file name, and one whose key names a path are rejected on reading, each with a
+    /// reason; none can be written.
+    #[test]
+    fn store_records_are_validated() {
+        let tmp = tempfile::tempdir().unwrap();
+        let st = Store::new(tmp.path());
+        let good = record(K1, "steady");
+        st.put(&good).unwrap();
+        let write = |name: &str, r: &Record| {
+            std::fs::write(
+                st.dir.join(format!("{name}.json")),
+                serde_json::to_string(r).unwrap(),
+            )
+            .unwrap()
+        };
+        let cases: Vec<(&str, Record, &str)> = vec![
+            (
+                "1111111111111111",
+                Record {
+                    key: "1111111111111111".into(),
+                    l2: Some(-0.5),
+                    ..good.clone()
+                },
+                "l2",
+            ),
+            (
+                "2222222222222222",
+                Record {
+                    key: "2222222222222222".into(),
+                    status: "wonderful".into(),
+                    ..good.clone()
+                },
+                "status",
+            ),
+            ("3333333333333333", good.clone(), "holds the record of key"),
+            (
+                "4444444444444444",
+                Record {
+                    key: "../../data".into(),
+                    ..good.clone()
+                },
+                "not a store key",
+            ),
+            (
+                "5555555555555555",
+                Record {
+                    key: "5555555555555555".into(),
+                    scene: "bogus".into(),
+                    ..good.clone()
+                },
+                "scene",
+            ),
+            (
+                "6666666666666666",
+                Record {
+                    key: "6666666666666666".into(),
+                    u_rms: Some(-1e-3),
+                    ..good.clone()
+                },
+                "u_rms",
+            ),
+        ];
+        for (name, r, why) in &cases {
+            write(name, r);
+            match st.read(name) {
+                Err(Unusable::Rejected(m)) => assert!(m.contains(why), "{name}: {m}"),
+                other => panic!("{name}: {other:?}"),
+            }
+            assert!(st.get(name).is_none());
+        }
+        assert_eq!(
+            st.read("/etc/passwd"),
+            Err(Unusable::Rejected(
+                "\"/etc/passwd\" is not a store key".into()
+            ))
+        );
+        let (ok, bad) = st.all();
+        assert_eq!((ok.len(), bad.len()), (1, cases.len()));
+        for (_, r, _) in &cases[..2] {
+            assert!(st.put(r).is_err(), "an invalid record is never stored");
+        }
+        let escaping = Record {
+            key: "../escape".into(),
+            ..good.clone()
+        };
+        assert!(st.put(&escaping).is_err());
+        assert!(!tmp.path().parent().unwrap().join("escape.json").exists());
     }
 
     /// Equivalences chain from the newest revision back, and a cycle ends the chain.
@@ -475,12 +785,17 @@ mod tests {
     fn records_round_trip_and_junk_is_not_a_result() {
         let tmp = tempfile::tempdir().unwrap();
         let st = Store::new(tmp.path().join("store"));
-        let r = record("abc", "steady");
+        let r = record(K1, "steady");
         st.put(&r).unwrap();
-        assert_eq!(st.get("abc"), Some(r));
-        std::fs::write(st.dir.join("bad.json"), "{\"key\": \"bad\", \"scene\"").unwrap();
-        assert_eq!(st.get("bad"), None);
-        assert_eq!(st.all().len(), 1);
+        assert_eq!(st.get(K1), Some(r));
+        let bad = "fedcba9876543210";
+        std::fs::write(
+            st.dir.join(format!("{bad}.json")),
+            "{\"key\": \"bad\", \"scene\"",
+        )
+        .unwrap();
+        assert_eq!(st.get(bad), None);
+        assert_eq!(st.all().0.len(), 1);
         assert_eq!(fnv1a("a"), "af63dc4c8601ec8c");
     }
 

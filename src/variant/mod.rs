@@ -402,24 +402,41 @@ fn defaults() -> Map {
     map
 }
 
-/// Reads a variant file into its resolved map, following `base` (cycles refused).
+/// The largest variant file read (the shipped ones are under 2 KB).
+const FILE_LIMIT: u64 = 256 * 1024;
+
+/// The longest `base` chain followed (the shipped ones are two deep).
+pub const MAX_BASE_DEPTH: usize = 16;
+
+/// Reads a variant file into its resolved map, following `base` (cycles and chains deeper
+/// than [`MAX_BASE_DEPTH`] refused). The name and description are the file's own: a file
+/// without `name` is named after the file (its stem), never after its base.
 fn read(path: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<(Map, String, String)> {
     let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    if seen.len() >= MAX_BASE_DEPTH {
+        return Err(Error::VariantParse {
+            path: path.to_path_buf(),
+            message: format!("its base chain is deeper than {MAX_BASE_DEPTH} files"),
+        });
+    }
     if !seen.insert(canon) {
         return Err(Error::VariantParse {
             path: path.to_path_buf(),
             message: "its base chain comes back to it".into(),
         });
     }
-    let source = std::fs::read_to_string(path).map_err(|source| Error::VariantIo {
+    let source = crate::output::read_text(path, FILE_LIMIT).map_err(|source| Error::VariantIo {
         path: path.to_path_buf(),
         source,
     })?;
     let entries = parse::parse_file(&source, path)?;
-    let base = entries.iter().find(|(k, _, _)| k == "base");
-    let mut map = match base {
-        Some((_, Val::Text(b), _)) => read(&resolve(b)?, seen)?.0,
-        Some((_, v, o)) => {
+    let base = entries
+        .iter()
+        .find(|(k, _, _)| k == "base")
+        .map(|(_, v, o)| (v.clone(), o.clone()));
+    let mut map = match &base {
+        Some((Val::Text(b), _)) => read(&resolve(b)?, seen)?.0,
+        Some((v, o)) => {
             return Err(Error::InvalidValue {
                 key: format!("base ({o})"),
                 value: v.text(),
@@ -428,6 +445,8 @@ fn read(path: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<(Map, String, Strin
         }
         None => defaults(),
     };
+    map.remove("name");
+    map.remove("description");
     let mut seen_keys = BTreeSet::new();
     for (k, v, origin) in entries {
         if !seen_keys.insert(k.clone()) {
@@ -440,20 +459,72 @@ fn read(path: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<(Map, String, Strin
             parse::set(&mut map, &k, v, origin)?;
         }
     }
-    let name = text(&map, "name")
-        .ok_or_else(|| Error::VariantParse {
-            path: path.to_path_buf(),
-            message: "no name".into(),
-        })?
-        .to_string();
-    let description = text(&map, "description").unwrap_or("").to_string();
+    let name = match text(&map, "name") {
+        Some(n) => n.to_string(),
+        None => file_name(path)?,
+    };
+    check_name_is_its_own(&name, path)?;
+    let description = match (text(&map, "description"), base) {
+        (Some(d), _) => d.to_string(),
+        (None, Some((b, _))) => format!("{} with the changes in {}", b.text(), path.display()),
+        (None, None) => String::new(),
+    };
     Ok((map, name, description))
 }
 
+/// The name of a file without one: its stem, which must be a valid variant name.
+fn file_name(path: &Path) -> Result<String> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if !parse::valid_name(&stem) {
+        return Err(Error::VariantParse {
+            path: path.to_path_buf(),
+            message: format!(
+                "no name, and the file name {stem:?} is not a valid one (letters, digits and . _ - + =): add a name key"
+            ),
+        });
+    }
+    Ok(stem)
+}
+
+/// A file may not take the name of a variant of the search folders that it is not: its
+/// rows, outputs and store records would pass for that variant's.
+fn check_name_is_its_own(name: &str, path: &Path) -> Result<()> {
+    if !known_names().iter().any(|k| k == name) {
+        return Ok(());
+    }
+    let canon = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    match resolve(name) {
+        Ok(own) if canon(&own) != canon(path) => Err(Error::VariantParse {
+            path: path.to_path_buf(),
+            message: format!(
+                "it is named '{name}', the name of {}; give it a name of its own",
+                own.display()
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Reads, parses and checks a variant: a name or path, optionally followed by overrides
-/// (`recommended+viscosity=monaghan`).
+/// (`recommended+viscosity=monaghan`). Overrides set scheme keys only: a `name`, a
+/// `description` or a `base` belongs in a variant file.
 pub fn load(spec: &str) -> Result<Variant> {
     let (base, overrides) = parse::split_spec(spec)?;
+    if let Some((k, v)) = overrides
+        .iter()
+        .find(|(k, _)| matches!(k.as_str(), "name" | "description" | "base"))
+    {
+        return Err(Error::InvalidValue {
+            key: format!("variant override '{k}={}'", v.text()),
+            value: spec.to_string(),
+            reason: format!(
+                "{k} cannot be overridden inline (overrides set scheme keys); write a variant file with its own name and base"
+            ),
+        });
+    }
     let path = resolve(&base)?;
     let (map, name, description) = read(&path, &mut BTreeSet::new())?;
     let v = build(&map, name, description)?;

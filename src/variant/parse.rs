@@ -140,15 +140,27 @@ pub fn set(map: &mut Map, name: &str, val: Val, origin: Origin) -> Result<()> {
     Ok(())
 }
 
-/// Line number (1-based) of a byte offset.
-fn line_of(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
+/// Line numbers of byte offsets: the newlines found once, then a binary search per
+/// offset, so that a file of many keys parses in time linear in its size.
+struct Lines(Vec<usize>);
+
+impl Lines {
+    fn new(text: &str) -> Self {
+        Lines(text.match_indices('\n').map(|(i, _)| i).collect())
+    }
+
+    /// Line number (1-based) of a byte offset.
+    fn of(&self, offset: usize) -> usize {
+        self.0.partition_point(|&nl| nl < offset) + 1
+    }
 }
 
 /// The keys of a variant file with their lines: top-level scalars, and the
 /// `[lennard_jones]` table as `lennard_jones.*`.
 pub fn parse_file(text: &str, path: &Path) -> Result<Vec<(String, Val, Origin)>> {
     use toml::de::{DeTable, DeValue};
+    let lines = Lines::new(text);
+    let line_of = |_: &str, offset: usize| lines.of(offset);
     let malformed = |line: usize, m: String| Error::VariantParse {
         path: path.to_path_buf(),
         message: format!("line {line}: {m}"),

@@ -177,16 +177,39 @@ pub fn cache_path(re: f64) -> PathBuf {
     cache_dir().join(format!("fd_cavity_re{}.csv", re_tag(re)))
 }
 
-/// Reads the cache for `re`; None when missing or written by another solver version or grid set.
+/// The largest cache file read (a real one is about 8 KB).
+const CACHE_LIMIT: u64 = 1 << 20;
+
+/// The checksum a cache carries: FNV-1a of its solver version, Re, grids and value lines.
+fn checksum(re: f64, body: &str) -> String {
+    crate::study::store::fnv1a(&format!("{SOLVER_VERSION}|{re}|{CACHE_GRIDS:?}|{body}"))
+}
+
+/// Reads the cache for `re`; None when missing or written by another solver version or
+/// grid set. A cache is verified, not trusted: its checksum must match its Re, grids and
+/// values; it must have the middle grid's 129 nodes per line, the walls' values and
+/// velocities of a cavity; and it must agree with an independent coarse solve
+/// ([`check_against_coarse`]). One that fails is an error naming the file: its values are
+/// never scored against.
 pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
-    let path = cache_path(re);
-    let Ok(text) = std::fs::read_to_string(&path) else {
+    read_cache_at(&cache_path(re), re)
+}
+
+/// [`read_cache`] of the file at `path`.
+pub fn read_cache_at(path: &Path, re: f64) -> Result<Option<CachedReference>> {
+    let path = path.to_path_buf();
+    if std::fs::symlink_metadata(&path).is_err() {
         return Ok(None);
-    };
-    let bad = |m: &str| Error::Reference {
+    }
+    let bad = |m: &str| {
+        Error::Reference {
         path: path.clone(),
-        message: m.to_string(),
+        message: format!(
+            "{m}; delete it to solve the reference in memory, or rebuild it with `sphbench reference --report`"
+        ),
+    }
     };
+    let text = crate::output::read_text(&path, CACHE_LIMIT).map_err(|e| bad(&e.to_string()))?;
     let meta = |key: &str| {
         text.lines()
             .filter_map(|l| l.strip_prefix("# "))
@@ -194,38 +217,69 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
     };
     let grids = format!("{CACHE_GRIDS:?}");
     if meta("solver").as_deref() != Some(SOLVER_VERSION)
-        || meta("re").and_then(|r| r.parse::<f64>().ok()) != Some(re)
         || meta("grids").as_deref() != Some(grids.as_str())
     {
         return Ok(None);
     }
+    if meta("re").and_then(|r| r.parse::<f64>().ok()) != Some(re) {
+        return Err(bad(&format!(
+            "it says Re = {:?}, its name Re = {re}",
+            meta("re")
+        )));
+    }
     let num = |k: &str| {
         meta(k)
             .and_then(|v| v.parse::<f64>().ok())
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| bad(&format!("missing or non-finite {k}")))
+            .filter(|x| x.is_finite() && *x >= 0.0 && *x < 1.0)
+            .ok_or_else(|| bad(&format!("missing or implausible {k}")))
     };
+    let body: String = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    if meta("checksum").as_deref() != Some(checksum(re, &body).as_str()) {
+        return Err(bad(
+            "its checksum does not match its values (changed after it was written, or cut short)",
+        ));
+    }
+    let n = CACHE_GRIDS[1];
     let (mut u, mut v) = (Vec::new(), Vec::new());
-    for l in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
+    for l in body.lines().skip(1) {
         let f: Vec<&str> = l.split(',').collect();
         // A NaN or an infinity is a corrupt cache, not a reference value.
         let val = f
             .get(2)
             .and_then(|x| x.parse::<f64>().ok())
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| bad(&format!("bad row '{l}' (a finite number is required)")))?;
-        match f[0] {
-            "u" => u.push(val),
-            "v" => v.push(val),
+            .filter(|x| x.is_finite() && x.abs() <= 1.5)
+            .ok_or_else(|| {
+                bad(&format!(
+                    "bad row '{l}' (a velocity of at most 1.5 U is required)"
+                ))
+            })?;
+        let line = match f[0] {
+            "u" => &mut u,
+            "v" => &mut v,
             _ => return Err(bad(&format!("bad line tag in '{l}'"))),
+        };
+        let s = f.get(1).and_then(|x| x.parse::<f64>().ok());
+        if s != Some(line.len() as f64 / n as f64) {
+            return Err(bad(&format!(
+                "row '{l}' is not at the next node of a {n}-cell line"
+            )));
         }
+        line.push(val);
     }
-    if u.len() < 5 || u.len() != v.len() {
+    if u.len() != n + 1 || v.len() != n + 1 {
+        return Err(bad(&format!("u and v must each have {} nodes", n + 1)));
+    }
+    let walls = [u[0], u[n] - 1.0, v[0], v[n]];
+    if walls.iter().any(|w| w.abs() > 1e-9) {
         return Err(bad(
-            "u and v profiles must have the same number (>= 5) of points",
+            "the wall values are not a cavity's (u = 0, 1 at the walls, v = 0)",
         ));
     }
-    Ok(Some(CachedReference {
+    let c = CachedReference {
         re,
         grids: CACHE_GRIDS.to_vec(),
         u,
@@ -233,7 +287,56 @@ pub fn read_cache(re: f64) -> Result<Option<CachedReference>> {
         est_error_u: num("est_error_u")?,
         est_error_v: num("est_error_v")?,
         revision: meta("revision").unwrap_or_default(),
-    }))
+    };
+    check_against_coarse(&c).map_err(|m| bad(&m))?;
+    Ok(Some(c))
+}
+
+/// Cells of the independent solve a cache is checked against where Ghia has no table.
+const CHECK_GRID: usize = 32;
+
+/// An independent check of a cached reference, RMS on both centrelines: against Ghia et
+/// al.'s table where they tabulate the Re (within 0.02 U in u and 0.05 U in v: the cache at
+/// its own Re is within 0.0034 and 0.037, the latter Ghia's Re = 400 v table, and a cache of
+/// a neighbouring tabulated Re at least 0.088 away), else against a solve on [`CHECK_GRID`]
+/// cells (a few hundredths of a second), within twice that grid's own error (1.3e-3 at
+/// Re = 1, where the Re = 100 profiles are 3.4e-2 away). Measured with the caches of Re = 1,
+/// 100, 400 and 1000; a test checks that each cache passes and the others fail.
+pub fn check_against_coarse(c: &CachedReference) -> std::result::Result<(), String> {
+    let rms = |d: &[f64]| (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let tabulated = c.re.fract() == 0.0 && crate::reference::ghia::RE.contains(&(c.re as u32));
+    let (du, dv, tol, against) = if tabulated {
+        let re = c.re as u32;
+        let (gu, gv) = (
+            crate::reference::ghia::u_vertical(re).map_err(|e| e.to_string())?,
+            crate::reference::ghia::v_horizontal(re).map_err(|e| e.to_string())?,
+        );
+        let du: Vec<f64> = gu.iter().map(|p| c.u_at(p.s) - p.value).collect();
+        let dv: Vec<f64> = gv.iter().map(|p| c.v_at(p.s) - p.value).collect();
+        (rms(&du), rms(&dv), [0.02, 0.05], "Ghia et al. 1982's table")
+    } else {
+        let coarse = solve(CHECK_GRID, c.re, FdOptions::default()).map_err(|e| e.to_string())?;
+        let stride = (c.u.len() - 1) / CHECK_GRID;
+        let diff = |cached: &[f64], line: Vec<(f64, f64)>| -> Vec<f64> {
+            (0..=CHECK_GRID)
+                .map(|k| cached[k * stride] - line[k].1)
+                .collect()
+        };
+        let tol = 2.0 * (1e-3 + 9e-5 * c.re);
+        (
+            rms(&diff(&c.u, coarse.u_centerline())),
+            rms(&diff(&c.v, coarse.v_centerline())),
+            [tol, tol],
+            "an independent 32-cell solve",
+        )
+    };
+    if du > tol[0] || dv > tol[1] {
+        return Err(format!(
+            "its profiles differ from {against} at Re = {} by {du:.2e} (u) and {dv:.2e} (v) RMS, more than the {:.1e} and {:.1e} allowed: it is not the Re = {} cavity",
+            c.re, tol[0], tol[1], c.re
+        ));
+    }
+    Ok(())
 }
 
 /// Runs the grid study for the cache and writes it atomically.
@@ -277,12 +380,14 @@ pub fn write_cache_from(study: &GridStudy, revision: &str) -> Result<CachedRefer
     ));
     s.push_str("# profile = Richardson extrapolation (p = 2) of the two finest grids, at the middle grid's nodes\n");
     s.push_str(&format!("# est_error_u = {est_error_u:e}\n# est_error_v = {est_error_v:e}\n# revision = {revision}\n"));
-    s.push_str("line,s,value\n");
+    let mut body = String::from("line,s,value\n");
     for (tag, vals) in [("u", &c.u), ("v", &c.v)] {
         for (k, val) in vals.iter().enumerate() {
-            s.push_str(&format!("{tag},{},{val}\n", k as f64 / n as f64));
+            body.push_str(&format!("{tag},{},{val}\n", k as f64 / n as f64));
         }
     }
+    s.push_str(&format!("# checksum = {}\n", checksum(re, &body)));
+    s.push_str(&body);
     crate::output::write_atomic(&cache_path(re), s.as_bytes())?;
     Ok(c)
 }
@@ -290,7 +395,8 @@ pub fn write_cache_from(study: &GridStudy, revision: &str) -> Result<CachedRefer
 /// The cached reference for `re`, computed and written first if missing or stale (used by
 /// `reference --report`, never by a run).
 pub fn cached_reference(re: f64) -> Result<Option<CachedReference>> {
-    if let Some(c) = read_cache(re)? {
+    // A cache that fails its checks is rebuilt here.
+    if let Ok(Some(c)) = read_cache(re) {
         return Ok(Some(c));
     }
     write_cache(re, &crate::output::git_revision()).map(Some)

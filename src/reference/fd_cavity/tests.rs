@@ -116,3 +116,32 @@ fn cubic_interpolation_is_exact_for_cubics() {
         assert!((interp_cubic(&vals, s) - g(s)).abs() < 1e-12);
     }
 }
+
+/// Each shipped cache passes its independent check, and the values of any other Re put
+/// under its Re fail it (the check the cache reader applies after the checksum).
+#[test]
+fn a_cache_passes_its_own_check_and_another_re_fails_it() {
+    let res = [1.0, 100.0, 400.0, 1000.0];
+    let caches: Vec<CachedReference> = res
+        .iter()
+        .map(|&re| cache::read_cache(re).unwrap().expect("shipped cache"))
+        .collect();
+    for (i, a) in caches.iter().enumerate() {
+        for (j, b) in caches.iter().enumerate() {
+            let swapped = CachedReference {
+                re: a.re,
+                u: b.u.clone(),
+                v: b.v.clone(),
+                ..a.clone()
+            };
+            let r = cache::check_against_coarse(&swapped);
+            assert_eq!(
+                r.is_ok(),
+                i == j,
+                "Re {} with Re {}'s values: {r:?}",
+                a.re,
+                b.re
+            );
+        }
+    }
+}
