@@ -7,9 +7,11 @@ use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Failure, SoftFailure, SoftKind};
+use crate::error::{Failure, SoftFailure};
 use crate::executor::Executor;
-use crate::problem::{Case, Energy, SteadyRule, Termination};
+pub use crate::monitor::Sample;
+use crate::monitor::{Bounds, Monitor};
+use crate::problem::{Case, SteadyRule, Termination};
 
 /// Progress report passed to the observer.
 #[derive(Clone, Copy, Debug)]
@@ -43,22 +45,6 @@ pub enum Mode {
     /// A fixed end time (seconds); steady cases are scored over the last window before it,
     /// transient ones at their checkpoints up to it and at it.
     Until(f64),
-}
-
-/// One point of the diagnostics series.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
-pub struct Sample {
-    pub t: f64,
-    pub step: u64,
-    /// Kinetic energy per unit mass.
-    pub ke: f64,
-    pub min_pair: f64,
-    pub mean_nn: f64,
-    pub close: f64,
-    pub kernel_sum: f64,
-    /// max |ρ/ρ₀ − 1| and max − min of ρ/ρ₀.
-    pub density_dev: f64,
-    pub density_spread: f64,
 }
 
 /// The probes over the last window: mean, last snapshot and the spread of the snapshots
@@ -102,7 +88,11 @@ pub struct Driven {
     pub residual: Option<f64>,
     /// The change the rule can resolve: max(tolerance, 2 × its noise), units of U.
     pub resolution: Option<f64>,
-    pub soft: Option<SoftFailure>,
+    /// Every soft failure seen, and those seen after the wall ramp (which count).
+    pub flags: Vec<SoftFailure>,
+    /// The density-fluctuation bound the run was held to (`monitor::density_bound`).
+    pub density_bound: f64,
+    pub counted: Vec<SoftFailure>,
     pub window: Option<Window>,
     pub snapshots: Vec<Snapshot>,
     pub series: Vec<Sample>,
@@ -219,96 +209,10 @@ fn batch_sem(buf: &[&[[f64; 2]]], mean: &[[f64; 2]]) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// The soft-failure bounds of a case (issue 10).
-struct SoftBounds {
-    density: f64,
-    energy: Energy,
-    /// Kinetic energy per unit mass above which a fluid at rest counts as moving:
-    /// ½(0.01 U)², an RMS speed of 1 % of U.
-    rest_floor: f64,
-}
-
-/// The diagnostics sampler: every `every` seconds, one [`Sample`] and the soft checks.
-struct Monitor {
-    every: f64,
-    next: f64,
-    dx: f64,
-    rho0: f64,
-    bounds: SoftBounds,
-    series: Vec<Sample>,
-    soft: Option<SoftFailure>,
-    ke_min: f64,
-}
-
-impl Monitor {
-    fn observe(&mut self, ex: &Executor, force: bool) {
-        if !force && ex.time < self.next {
-            return;
-        }
-        self.next = ex.time + self.every;
-        let d = ex.physics.diagnostics(&ex.fluid, self.dx);
-        let (mut lo, mut hi, mut dev) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-        for &r in &ex.fluid.rho {
-            let q = r / self.rho0;
-            (lo, hi, dev) = (lo.min(q), hi.max(q), dev.max((q - 1.0).abs()));
-        }
-        let s = Sample {
-            t: ex.time,
-            step: ex.step,
-            ke: ex.kinetic_energy(),
-            min_pair: d.min_pair,
-            mean_nn: d.mean_nn,
-            close: d.close,
-            kernel_sum: d.kernel_sum,
-            density_dev: dev,
-            density_spread: hi - lo,
-        };
-        if self.soft.is_none() {
-            self.soft = self.soft_check(&s).map(|(kind, value, bound)| SoftFailure {
-                kind,
-                step: ex.step,
-                time: ex.time,
-                value,
-                bound,
-            });
-        }
-        self.ke_min = self.ke_min.min(s.ke);
-        self.series.push(s);
-    }
-
-    /// The first soft failure this sample shows, with its value and bound.
-    fn soft_check(&self, s: &Sample) -> Option<(SoftKind, f64, f64)> {
-        if s.density_dev > self.bounds.density {
-            return Some((
-                SoftKind::DensityFluctuation,
-                s.density_dev,
-                self.bounds.density,
-            ));
-        }
-        if s.min_pair < 0.5 {
-            return Some((SoftKind::Clumping, s.min_pair, 0.5));
-        }
-        if s.close > 0.01 {
-            return Some((SoftKind::Clumping, s.close, 0.01));
-        }
-        if s.kernel_sum > 0.05 {
-            return Some((SoftKind::KernelConsistency, s.kernel_sum, 0.05));
-        }
-        let prev = self.series.last()?;
-        let grows = match self.bounds.energy {
-            Energy::Driven => false,
-            // Growth beyond round-off between two samples of a decaying flow.
-            Energy::Decays => s.ke > prev.ke * (1.0 + 1e-6) && s.ke > 1e-300,
-            // Ten times the quietest state seen, and above the floor.
-            Energy::AtRest => s.ke > 10.0 * self.ke_min && s.ke > self.bounds.rest_floor,
-        };
-        grows.then_some((SoftKind::EnergyGrowth, s.ke, prev.ke))
-    }
-}
-
-/// Probe samples per window and diagnostics per run, roughly.
+/// Probe samples per window; diagnostics per run and per scored span, at least.
 const SAMPLES_PER_WINDOW: f64 = 200.0;
 const DIAGNOSTICS_PER_RUN: f64 = 200.0;
+const SAMPLES_PER_SPAN: f64 = 50.0;
 /// The dense plot lines are sampled at every this many probe samples. They only draw the
 /// profiles, and at every sample they cost more than the step itself (258 fitted points
 /// against 34 on the cavity: 18 % of a run's time on one thread, measured with perf).
@@ -336,25 +240,31 @@ pub fn drive(
     let scored = &probes.scored[..probes.lines];
     let (rule, checkpoints, t_end) = plan(case, mode);
     let u0 = case.velocity_scale;
-    let c = ex.settings.step.c;
-    let ma2 = (u0 / c).powi(2);
-    let mut monitor = Monitor {
-        every: t_end / DIAGNOSTICS_PER_RUN,
-        next: 0.0,
-        dx: case.dx(),
-        rho0: case.rho0,
-        bounds: SoftBounds {
-            density: (2.0 * ma2).max(0.01),
-            energy: case.energy,
-            rest_floor: 0.5 * (0.01 * u0).powi(2),
-        },
-        series: Vec::new(),
-        soft: None,
-        ke_min: f64::INFINITY,
-    };
+    let r = ex.settings.step;
     let window_len = rule.map(|r| r.window).unwrap_or(t_end / 20.0);
     let fixed_end = matches!(mode, Mode::Until(_));
     let score_len = rule.map_or(window_len, |r| scored_span(&r, fixed_end.then_some(t_end)));
+    let bounds = Bounds {
+        density: crate::monitor::density_bound(
+            (u0 / r.c).powi(2),
+            case.corner_pressure,
+            case.nu,
+            u0,
+            case.dx(),
+            r.c,
+        ),
+        energy: case.energy,
+        rest_floor: 0.5 * (0.01 * u0).powi(2),
+        // A warm start's first window is its start-up transient (the interpolated flow
+        // settling on the finer lattice), as the wall ramp is a cold start's.
+        grace: match ex.settings.warm {
+            true => ex.settings.wall_ramp.max(window_len),
+            false => ex.settings.wall_ramp,
+        },
+    };
+    // Enough samples over the scored span for its trends (`drift`), and over the run.
+    let every = (t_end / DIAGNOSTICS_PER_RUN).min(score_len / SAMPLES_PER_SPAN);
+    let mut monitor = Monitor::new(every, case.dx(), case.rho0, u0, r.c, bounds);
     let mut samples = Samples::new(score_len);
     let sample_every = window_len / SAMPLES_PER_WINDOW;
     let mut next_sample = 0.0;
@@ -363,14 +273,18 @@ pub fn drive(
         steady: None,
         residual: None,
         resolution: None,
-        soft: None,
+        flags: Vec::new(),
+        counted: Vec::new(),
+        density_bound: bounds.density,
         window: None,
         snapshots: Vec::new(),
         series: Vec::new(),
     };
     // The lists exist after the first rate evaluation; sample the initial state from them.
     ex.compute_rates();
-    monitor.observe(ex, true);
+    if let Err(f) = monitor.observe(ex, true) {
+        return finish(out, Some(f), monitor, samples, score_len);
+    }
     observer.step(ex, true);
     let mut each =
         |ex: &mut Executor, samples: &mut Samples, monitor: &mut Monitor, o: &mut dyn Observer| {
@@ -378,8 +292,9 @@ pub fn drive(
                 next_sample = ex.time + sample_every;
                 samples.push(ex, lines, dense_points);
             }
-            monitor.observe(ex, false);
+            monitor.observe(ex, false)?;
             o.step(ex, false);
+            Ok(())
         };
     // Scored checkpoints first (transient cases).
     for &t in &checkpoints {
@@ -390,10 +305,9 @@ pub fn drive(
             t_max: t_end,
             residual: None,
         });
-        if let Err(f) = r {
+        if let Err(f) = r.and_then(|()| monitor.observe(ex, true)) {
             return finish(out, Some(f), monitor, samples, score_len);
         }
-        monitor.observe(ex, true);
         observer.step(ex, true);
         out.snapshots.push(Snapshot {
             t: ex.time,
@@ -418,6 +332,7 @@ pub fn drive(
     // resolve). The run then goes on until the scored span, which ends with the window that
     // met the rule, is `rule.score` long.
     let mut stop_at: Option<f64> = None;
+    let mut scored_from = 0.0;
     let mut t_next = ex.time + rule.window;
     let mut previous: Option<Window> = None;
     loop {
@@ -432,6 +347,17 @@ pub fn drive(
         let ended = |t: f64| ex.time >= t * (1.0 - 1e-12);
         if stop_at.is_some_and(ended) {
             return finish(out, None, monitor, samples, score_len);
+        }
+        if stop_at.is_some() {
+            // The scored span ends early once its mean is precise enough.
+            let span = ex.time - scored_from;
+            let precise = samples
+                .lines
+                .window(span)
+                .is_some_and(|w| sem_rms(&w.sem, scored) <= SCORE_SE * u0);
+            if span >= MIN_SCORED_WINDOWS * rule.window * (1.0 - 1e-12) && precise {
+                return finish(out, None, monitor, samples, span);
+            }
         }
         if let Some(t) = stop_at {
             observer.progress(Progress {
@@ -459,9 +385,10 @@ pub fn drive(
             .residual
             .zip(out.resolution)
             .is_some_and(|(r, tol)| r < tol)
-            && ex.time >= rule.t_min.max(ex.settings.wall_ramp);
+            && ex.time >= earliest_verdict(&rule, ex.settings.warm).max(ex.settings.wall_ramp);
         if settled && !fixed_end {
             out.steady = Some(true);
+            scored_from = ex.time - rule.window;
             stop_at = Some(ex.time + score_len - rule.window);
             if stop_at.is_some_and(ended) {
                 return finish(out, None, monitor, samples, score_len);
@@ -472,6 +399,20 @@ pub fn drive(
         }
     }
 }
+
+/// The earliest time a steady verdict may come: the rule's, or, for a warm start (already
+/// past the spin-up), after [`WARM_WINDOWS`] windows.
+fn earliest_verdict(rule: &SteadyRule, warm: bool) -> f64 {
+    if warm {
+        rule.t_min.min(WARM_WINDOWS * rule.window)
+    } else {
+        rule.t_min
+    }
+}
+
+/// Windows a warm start runs before its verdict: the change between two windows must come
+/// from the flow at this resolution, not from the interpolation.
+const WARM_WINDOWS: f64 = 3.0;
 
 /// The span a steady run is scored over: `rule.score`, or for a fixed end the part of it
 /// after `rule.t_min` (the earliest time the flow may be steady), but at least one window.
@@ -517,6 +458,28 @@ fn change(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
     (s / n.max(1) as f64).sqrt()
 }
 
+/// A scored span longer than one window ends as soon as the standard error of its mean,
+/// RMS over the scored probes, is below this many U (and it holds at least
+/// [`MIN_SCORED_WINDOWS`] windows): the probe noise falls with resolution, and a span
+/// that only makes a precise mean more precise costs steps. A fifth of the 0.05 % of U by
+/// which a doubled run may move its errors (`study::longtime`); docs/physics.md, "Scored
+/// span", gives the measurement that the errors do not move by more than their standard
+/// error.
+const SCORE_SE: f64 = 1e-4;
+const MIN_SCORED_WINDOWS: f64 = 2.0;
+
+/// RMS over the scored probes of the per-probe standard errors (both components).
+fn sem_rms(sem: &[[f64; 2]], scored: &[bool]) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for (e, &k) in sem.iter().zip(scored) {
+        if k {
+            s += e[0] * e[0] + e[1] * e[1];
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt()
+}
+
 /// RMS over the scored probes of the standard error of a change of window means.
 fn noise(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
@@ -533,7 +496,8 @@ fn noise(now: &[[f64; 2]], prev: &[[f64; 2]], scored: &[bool]) -> f64 {
 /// probes, with the dense probes' window after them.
 fn finish(mut out: Driven, failure: Option<Failure>, m: Monitor, r: Samples, span: f64) -> Driven {
     out.failure = failure;
-    out.soft = m.soft;
+    out.flags = m.flags;
+    out.counted = m.counted;
     out.series = m.series;
     out.window = r.lines.window(span).map(|mut w| {
         if let Some(d) = r.dense.window(span) {

@@ -2,8 +2,9 @@
 
 use std::path::PathBuf;
 
-/// Why a simulation stopped before its end (a hard failure, issue 10): the run stops at
-/// once and the failure names the step, the time and the particle.
+/// Why a simulation stopped before its end: a hard failure, a state that will not recover
+/// (docs/physics.md, "Failure rules", justifies each). The run stops at once and the
+/// failure names the step, the time and the particle.
 #[derive(Clone, Debug, PartialEq, thiserror::Error, serde::Serialize, serde::Deserialize)]
 pub enum Failure {
     #[error("non-finite {quantity} at step {step} (t = {time:.4e} s), particle {particle}")]
@@ -23,6 +24,8 @@ pub enum Failure {
         x: f64,
         y: f64,
     },
+    /// |ρ/ρ₀ − 1| beyond the variant's bound (1 by default: ρ ≤ 0 or ρ ≥ 2ρ₀, where the
+    /// weakly-compressible model has no meaning left).
     #[error(
         "density deviation |rho/rho0 - 1| = {deviation:.3} > {bound} at step {step} (t = {time:.4e} s), particle {particle}"
     )]
@@ -33,8 +36,9 @@ pub enum Failure {
         deviation: f64,
         bound: f64,
     },
+    /// A particle faster than the sound speed: Ma > 1, outside the weakly-compressible model.
     #[error(
-        "speed {speed:.3} U > {bound} U at step {step} (t = {time:.4e} s), particle {particle}"
+        "speed {speed:.3} U above the sound speed {bound:.3} U (Ma > 1) at step {step} (t = {time:.4e} s), particle {particle}"
     )]
     Velocity {
         step: u64,
@@ -42,6 +46,25 @@ pub enum Failure {
         particle: u32,
         speed: f64,
         bound: f64,
+    },
+    /// The kinetic energy grew exponentially over several diagnostics samples, far above the
+    /// flow's own scale.
+    #[error("kinetic energy blow-up at step {step} (t = {time:.4e} s): {ke:.3e} U² per unit mass, growing {rate:.3e} per time unit for {samples} samples")]
+    EnergyBlowup {
+        step: u64,
+        time: f64,
+        ke: f64,
+        rate: f64,
+        samples: usize,
+    },
+    /// The force limit of the step rule fell far below the acoustic and viscous ones: an
+    /// acceleration that large is a blow-up, and stepping on would never end.
+    #[error("time step collapsed at step {step} (t = {time:.4e} s): {dt:.3e} s, {ratio:.1e} of the acoustic and viscous limits")]
+    StepCollapse {
+        step: u64,
+        time: f64,
+        dt: f64,
+        ratio: f64,
     },
     #[error("step cap of {cap} steps reached at t = {time:.4e} s")]
     StepCap { cap: u64, time: f64 },
@@ -54,7 +77,9 @@ impl Failure {
             Failure::NonFinite { .. } => "non-finite",
             Failure::LeftDomain { .. } => "left-domain",
             Failure::Density { .. } => "density-bound",
-            Failure::Velocity { .. } => "velocity-bound",
+            Failure::Velocity { .. } => "supersonic",
+            Failure::EnergyBlowup { .. } => "energy-blowup",
+            Failure::StepCollapse { .. } => "step-collapse",
             Failure::StepCap { .. } => "step-cap",
         }
     }
@@ -65,17 +90,23 @@ impl Failure {
             Failure::NonFinite { step, time, .. }
             | Failure::LeftDomain { step, time, .. }
             | Failure::Density { step, time, .. }
-            | Failure::Velocity { step, time, .. } => (step, time),
+            | Failure::Velocity { step, time, .. }
+            | Failure::EnergyBlowup { step, time, .. }
+            | Failure::StepCollapse { step, time, .. } => (step, time),
             Failure::StepCap { cap, time } => (cap, time),
         }
     }
 }
 
-/// A soft failure (issue 10): recorded at its first occurrence; the run goes on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// A soft failure: a state that spoils the result without making the run unstable. Each
+/// is recorded with the first and last sample it was seen at; the run goes on, and a run
+/// flagged after its wall ramp is not clean (docs/physics.md, "Failure rules").
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum SoftKind {
-    /// max |ρ/ρ₀ − 1| above max(1 %, 2 Ma²).
+    /// max |ρ/ρ₀ − 1| above the level the flow's pressure can explain.
     DensityFluctuation,
     /// A pair closer than 0.5Δx, or more than 1 % of particles with a neighbour within 0.7Δx.
     Clumping,
@@ -83,14 +114,17 @@ pub enum SoftKind {
     KernelConsistency,
     /// Kinetic energy growing where the exact solution decays or the fluid is at rest.
     EnergyGrowth,
+    /// A particle faster than 10 U (below the sound speed, which is a hard failure).
+    FastParticle,
 }
 
 impl SoftKind {
-    pub const ALL: [SoftKind; 4] = [
+    pub const ALL: [SoftKind; 5] = [
         SoftKind::DensityFluctuation,
         SoftKind::Clumping,
         SoftKind::KernelConsistency,
         SoftKind::EnergyGrowth,
+        SoftKind::FastParticle,
     ];
 
     /// The kind of a name written by [`SoftKind::name`].
@@ -104,19 +138,24 @@ impl SoftKind {
             SoftKind::Clumping => "clumping",
             SoftKind::KernelConsistency => "kernel-consistency",
             SoftKind::EnergyGrowth => "energy-growth",
+            SoftKind::FastParticle => "fast-particle",
         }
     }
 }
 
-/// The first occurrence of a soft failure.
+/// A soft failure as seen over a run: where it first fired, with its value and bound, and
+/// the last sample that still showed it.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SoftFailure {
     pub kind: SoftKind,
     pub step: u64,
     pub time: f64,
-    /// The measured value and the bound it crossed.
+    /// The measured value and the bound it crossed, at the first sample.
     pub value: f64,
     pub bound: f64,
+    /// Time (seconds) of the last sample that showed it, and how many samples did.
+    pub last_time: f64,
+    pub samples: usize,
 }
 
 #[derive(Debug, thiserror::Error)]

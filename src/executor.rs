@@ -58,6 +58,37 @@ pub struct StepRule {
     pub nu: f64,
 }
 
+impl StepRule {
+    /// The three limits at a largest speed `vmax` and acceleration `amax`: acoustic,
+    /// viscous, force (infinite without an acceleration).
+    pub fn limits(&self, vmax: f64, amax: f64) -> [f64; 3] {
+        [
+            self.cfl * self.h / (self.c + vmax),
+            self.fourier * self.h * self.h / self.nu,
+            if amax > 0.0 {
+                self.force * (self.h / amax).sqrt()
+            } else {
+                f64::INFINITY
+            },
+        ]
+    }
+
+    /// The step and the limit that set it (0 acoustic, 1 viscous, 2 force), or the fixed
+    /// step: the one formula of the step size.
+    pub fn dt(&self, vmax: f64, amax: f64) -> (f64, usize) {
+        if let Some(dt) = self.fixed {
+            return (dt, 0);
+        }
+        self.limits(vmax, amax)
+            .into_iter()
+            .enumerate()
+            .fold(
+                (f64::INFINITY, 0),
+                |m, (k, d)| if d < m.0 { (d, k) } else { m },
+            )
+    }
+}
+
 /// Step sizes taken so far.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct StepStats {
@@ -91,13 +122,24 @@ pub struct Settings {
     pub rho0: f64,
     /// A run stops once some |ρ/ρ₀ − 1| exceeds this.
     pub density_bound: f64,
-    /// ... or some speed exceeds this (in m/s; 10 U).
+    /// ... or some speed exceeds this (in m/s; the sound speed).
     pub speed_bound: f64,
+    /// ... or the step falls below this (seconds): the force limit at an acceleration no
+    /// flow here reaches, 10⁻⁴ of the acoustic and viscous limits at rest.
+    pub min_dt: f64,
     /// Velocity scale U, to report speeds in units of it.
     pub velocity_scale: f64,
     /// No run takes more steps than this.
     pub max_steps: u64,
+    /// With an integrated density: the fluid's area, to which the particle volumes m/ρ are
+    /// scaled back after every step (`density_correction = "volume"`), or None.
+    pub volume: Option<f64>,
+    /// The run began from a coarser run's end state (`run::WarmState`).
+    pub warm: bool,
 }
+
+/// The smallest step, as a fraction of the acoustic and viscous limits at rest.
+pub const MIN_DT_FRACTION: f64 = 1e-4;
 
 pub struct Executor {
     pub physics: Box<dyn Physics>,
@@ -172,31 +214,14 @@ impl Executor {
     /// The next step size by the rule, and which limit set it (0 acoustic, 1 viscous, 2 force).
     pub fn step_size(&mut self) -> (f64, usize) {
         let r = self.settings.step;
-        if let Some(dt) = r.fixed {
-            return (dt, 0);
+        if r.fixed.is_some() {
+            return r.dt(0.0, 0.0);
         }
         if !self.rates_fresh {
             self.compute_rates();
         }
         let (vmax, amax) = speed_and_acceleration(&self.fluid);
-        let limits = [
-            r.cfl * r.h / (r.c + vmax),
-            r.fourier * r.h * r.h / r.nu,
-            if amax > 0.0 {
-                r.force * (r.h / amax).sqrt()
-            } else {
-                f64::INFINITY
-            },
-        ];
-        let (k, dt) = limits
-            .iter()
-            .copied()
-            .enumerate()
-            .fold(
-                (0, f64::INFINITY),
-                |m, (k, d)| if d < m.1 { (k, d) } else { m },
-            );
-        (dt, k)
+        r.dt(vmax, amax)
     }
 
     /// The kick `k`, if any (see [`kick`]), then whether every particle passes every check
@@ -255,8 +280,15 @@ impl Executor {
         // Predictor: y½ = yⁿ + ½Δt f(yⁿ).
         self.drift_kick(0.5 * dt, 0.5 * dt, 0.5 * dt);
         self.rates_at(self.time + 0.5 * dt);
-        // Corrector: yⁿ⁺¹ = yⁿ + Δt f(y½).
+        // Corrector: yⁿ⁺¹ = yⁿ + Δt f(y½). A rebuild of the lists in the predictor's rate
+        // evaluation may have wrapped y½ by a period; yⁿ⁺¹ keeps that wrap, so that the
+        // lists (built at the wrapped y½) still hold each particle's neighbours.
         let (tvf, summation) = (self.settings.transport, self.settings.summation);
+        let s = &self.settings;
+        let period = |c: usize| s.periodic[c].then(|| s.hi[c] - s.lo[c]);
+        let wrap = |now: f64, before: f64, c: usize| {
+            period(c).map_or(0.0, |l| ((now - before) / l).round() * l)
+        };
         let f = &mut self.fluid;
         for k in 0..f.len() {
             let (id, r) = (f.id[k] as usize, f.rate[k]);
@@ -265,8 +297,9 @@ impl Executor {
             } else {
                 (f.u[k], f.v[k])
             };
-            f.x[k] = y0[0][id] + dt * tu;
-            f.y[k] = y0[1][id] + dt * tv;
+            let (sx, sy) = (wrap(f.x[k], y0[0][id], 0), wrap(f.y[k], y0[1][id], 1));
+            f.x[k] = y0[0][id] + dt * tu + sx;
+            f.y[k] = y0[1][id] + dt * tv + sy;
             f.u[k] = y0[2][id] + dt * r[0];
             f.v[k] = y0[3][id] + dt * r[1];
             if !summation {
@@ -295,6 +328,9 @@ impl Executor {
             }
             Integrator::PredictorCorrector => self.midpoint(dt),
         }
+        if let Some(area) = self.settings.volume.filter(|_| !self.settings.summation) {
+            self.conserve_volume(area);
+        }
         // The last kick of KDK and the state check in one pass.
         let last_kick = match self.settings.integrator {
             Integrator::KdkLagged => Some(0.5 * dt),
@@ -309,6 +345,19 @@ impl Executor {
             Ok(())
         } else {
             self.first_failure()
+        }
+    }
+
+    /// Scales every density by one factor so that the particle volumes fill `area`:
+    /// Σ m/ρ_a = A. The box holds its mass and its area, so the mean density is M/A exactly;
+    /// the integrated continuity equation lets it drift (its wall sums and the transport
+    /// velocity do not cancel over the fluid), and the drift reaches every pressure.
+    fn conserve_volume(&mut self, area: f64) {
+        let f = &mut self.fluid;
+        let volume: f64 = f.rho.iter().map(|&r| f.mass / r).sum();
+        let k = volume / area;
+        if k.is_finite() && k > 0.0 {
+            f.rho.iter_mut().for_each(|r| *r *= k);
         }
     }
 
@@ -329,11 +378,12 @@ impl Executor {
     }
 
     /// Steps until `t_end` (the last step shortened to land on it), calling `each` after
-    /// every step. Stops with a failure, or when the step cap is reached.
+    /// every step (which may stop the run with a failure it sees). Stops with a failure, or
+    /// when the step cap is reached.
     pub fn advance_until(
         &mut self,
         t_end: f64,
-        each: &mut dyn FnMut(&mut Executor),
+        each: &mut dyn FnMut(&mut Executor) -> Result<(), Failure>,
     ) -> Result<(), Failure> {
         // Below this, t_end counts as reached (round-off of the sum of steps).
         let eps = 1e-12 * t_end.abs().max(f64::MIN_POSITIVE);
@@ -345,10 +395,18 @@ impl Executor {
                 });
             }
             let (dt, k) = self.step_size();
+            if dt < self.settings.min_dt {
+                return Err(Failure::StepCollapse {
+                    step: self.step,
+                    time: self.time,
+                    dt,
+                    ratio: dt / (self.settings.min_dt / MIN_DT_FRACTION),
+                });
+            }
             self.count_limit(k);
             let dt = dt.min(t_end - self.time);
             self.advance_by(dt)?;
-            each(self);
+            each(self)?;
         }
         Ok(())
     }

@@ -4,12 +4,14 @@
 
 pub mod cli;
 pub mod dispatch;
+pub mod drift;
 pub mod driver;
 pub mod error;
 pub mod executor;
 pub mod frame;
 pub mod kernel;
 pub mod metrics;
+pub mod monitor;
 pub mod neighbors;
 pub mod output;
 pub mod particles;

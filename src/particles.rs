@@ -158,6 +158,8 @@ pub struct Walls {
     pub factor: f64,
     /// Continuity uses the prescribed velocity (else zero), for walls without dummy update.
     pub continuity_prescribed: bool,
+    /// The walls enter the continuity sum (`wall_continuity = "excluded"`: not).
+    pub in_continuity: bool,
 }
 
 impl Walls {

@@ -652,7 +652,7 @@ fn every_hard_failure_type_is_typed() {
     ex.settings.max_steps = 3;
     assert!(
         matches!(
-            ex.advance_until(1e9, &mut |_| {}),
+            ex.advance_until(1e9, &mut |_| Ok(())),
             Err(Failure::StepCap { cap: 3, .. })
         ),
         "step cap"
@@ -754,18 +754,9 @@ fn every_soft_failure_type_is_recorded() {
     }
 }
 
-/// The paper's three cases at nx = 20, with the paper's scheme and with `recommended`,
-/// pinned to every printed digit (any change of any bit fails). Deliberate changes of the
-/// numerics update them in the same commit and say so:
-/// - 5a861fa (problems refactor): bit-identical to f0b4ef3;
-/// - af02761 (Verlet-list pair loop): summation order changed, values moved in the last digits;
-/// - the step rule from the state (c + max|v|, per-operator Fourier number), MLS probes,
-///   the 0.3 density bound and the rolling steady window: every value moved;
-/// - the Re ≤ 10 cavity windows of 0.5 L²/ν: cavity-re1 `recommended` now steady at 1.5
-///   L²/ν (was not-steady at the 2 L²/ν cap), the other rows unchanged;
-/// - the Re > 10 cavity errors scored over 24 L/U after the steady verdict: cavity-re100
-///   `recommended` runs on from 24 to 46 L/U (20965 → 40219 steps), its errors move from
-///   1.949 / 1.424 % to 2.081 / 1.404 %; the other rows unchanged.
+/// Five problems at nx = 20, with the paper's scheme and with `recommended-summation`,
+/// pinned to every printed digit: any change of any bit fails, and a deliberate change of
+/// the numerics updates the pins in the same commit, which says what moved and why.
 #[test]
 fn paper_cases_are_pinned() {
     let pins: &[(&str, &str, u64, &str, [Option<f64>; 3])] = PINS;
@@ -798,7 +789,17 @@ type Pin = (
     [Option<f64>; 3],
 );
 const PINS: &[Pin] = &[
-    ("stokes-mms", "paper", 1, "failed", [None, None, None]),
+    (
+        "stokes-mms",
+        "paper",
+        3800,
+        "not-steady",
+        [
+            Some(130.0975697319111),
+            Some(0.1419084293816846),
+            Some(0.14190842938167184),
+        ],
+    ),
     (
         "stokes-mms",
         "recommended-summation",
@@ -810,15 +811,15 @@ const PINS: &[Pin] = &[
             Some(0.008379035949888659),
         ],
     ),
-    ("cavity-re1", "paper", 22, "failed", [None, None, None]),
+    ("cavity-re1", "paper", 60, "failed", [None, None, None]),
     (
         "cavity-re1",
         "recommended-summation",
         5477,
-        "steady",
+        "drifting",
         [None, Some(0.007844808391896092), Some(0.006669000046446445)],
     ),
-    ("cavity-re100", "paper", 5, "failed", [None, None, None]),
+    ("cavity-re100", "paper", 13, "failed", [None, None, None]),
     (
         "cavity-re100",
         "recommended-summation",
@@ -840,7 +841,13 @@ const PINS: &[Pin] = &[
         "completed",
         [Some(0.30142453027219246), None, None],
     ),
-    ("poiseuille", "paper", 3, "failed", [None, None, None]),
+    (
+        "poiseuille",
+        "paper",
+        438,
+        "failed",
+        [Some(9.457998394094673), None, None],
+    ),
     (
         "poiseuille",
         "recommended-summation",

@@ -109,15 +109,15 @@ pub(crate) fn shell_word(s: &str) -> String {
 pub const MAX_THREADS: usize = 1024;
 
 /// A thread count from the environment variable `var`: 0 (the default, a thread per
-/// core) when unset or empty, else an integer in 1..=MAX_THREADS.
+/// core) when unset, empty or 0, else an integer in 1..=MAX_THREADS.
 fn threads_from_env(var: &str) -> anyhow::Result<usize> {
     match std::env::var(var) {
         Err(std::env::VarError::NotPresent) => Ok(0),
         Ok(v) if v.trim().is_empty() => Ok(0),
         Ok(v) => match v.trim().parse::<usize>() {
-            Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+            Ok(n) if n <= MAX_THREADS => Ok(n),
             _ => anyhow::bail!(
-                "invalid {var}={v:?} (allowed: 1..={MAX_THREADS}, or unset for one thread per core)"
+                "invalid {var}={v:?} (allowed: 1..={MAX_THREADS}, or 0 or unset for one thread per core)"
             ),
         },
         Err(e) => anyhow::bail!("invalid {var}: {e}"),

@@ -70,6 +70,14 @@ pub struct RunArgs {
         default_value_t = 100
     )]
     pub every: u64,
+    /// Start from the end state (state.csv) of an earlier run of the same problem in this
+    /// folder, usually at half the resolution: a warm start.
+    #[arg(long, conflicts_with = "cold")]
+    pub warm_from: Option<PathBuf>,
+    /// Run from rest even where the case is reached by grid sequencing (the cavities at
+    /// Re > 10 from nx = 80 on: nx/4 or nx/2 first, each level starting from the one below).
+    #[arg(long)]
+    pub cold: bool,
     /// Threads for this run (default: all cores).
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
@@ -116,6 +124,8 @@ impl RunArgs {
             seed: self.seed,
             dt: self.dt.map(|d| finite("dt", d, 1e-12, 1e3)).transpose()?,
             max_steps: self.max_steps,
+            warm: None,
+            cold: self.cold,
         })
     }
 }
@@ -127,6 +137,18 @@ pub fn run(a: RunArgs) -> Result<()> {
     let nx = a.nx;
     let mut req = RunRequest::new(&a.scene, variant, nx)?;
     req.options = a.options()?;
+    if let Some(dir) = &a.warm_from {
+        let state = crate::run::WarmState::read(&dir.join("state.csv"))
+            .with_context(|| format!("reading the warm start in {}", dir.display()))?;
+        anyhow::ensure!(
+            state.scene == req.problem.name(),
+            "{} holds a state of {}, not of {}",
+            dir.display(),
+            state.scene,
+            req.problem.name()
+        );
+        req.options.warm = Some(std::sync::Arc::new(state));
+    }
     anyhow::ensure!(
         a.every >= 1,
         "invalid value for every: 0 (a frame every K ≥ 1 steps)"
@@ -229,7 +251,11 @@ fn solve(
         series,
         error: None,
     };
-    let res = pool.install(|| crate::run::run_case(&case, &req.variant, &req.options, &mut o))?;
+    // The null test is its own case; every other run may climb its grid sequence.
+    let res = pool.install(|| match a.at_rest {
+        true => crate::run::run_case(&case, &req.variant, &req.options, &mut o),
+        false => crate::run::run(req, &mut o),
+    })?;
     if let Some(e) = o.error {
         return Err(e).context("writing the VTK frames");
     }

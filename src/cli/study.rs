@@ -246,15 +246,31 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         pb.set_message(line.clone());
         super::say(&pb, format!("[{k}/{n}] {line} ({:.1} s)", r.wall_seconds));
     };
-    let records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
-    pb.finish_and_clear();
+    let mut records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
     if a.shard.is_some() {
+        pb.finish_and_clear();
         return Stdout.line(&format!(
-            "{} runs of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`",
+            "{} runs of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`, then run `convergence` once more for the follow-up runs",
             records.len(),
             st.dir.display()
         ));
     }
+    // The follow-ups: planned from the matrix's records, run after it.
+    let next = crate::study::followups::plan(a.plan.size(), &records);
+    let next = resolve_with(&next, &revision, &earlier).context("resolving the follow-ups")?;
+    let next = shard(&next, None);
+    if !next.is_empty() {
+        let h = reusable(&next, &st);
+        Stdout.line(&format!(
+            "{} follow-up runs (long-time check, finer levels); {} reused, {} to run",
+            h.distinct,
+            if a.fresh { 0 } else { h.held },
+            h.distinct - if a.fresh { 0 } else { h.held }
+        ))?;
+        records
+            .extend(execute(&next, &st, how, &revision, &done).context("running the follow-ups")?);
+    }
+    pb.finish_and_clear();
     render(&a.plan, &a.command(), &dir, &records, 0, &revision)?;
     Stdout.line(&format!(
         "{} runs ({reused} reused, {} run now); report written to {}",
@@ -273,7 +289,12 @@ pub fn report(mut a: PlanArgs) -> Result<()> {
     let st = store::in_folder(&dir);
     let all = resolve_with(&plan(a.size()), &revision, &st.equivalent(&revision))
         .context("resolving the study plan")?;
-    let (records, missing) = stored(&shard(&all, None), &st);
+    let (mut records, mut missing) = stored(&shard(&all, None), &st);
+    let next = crate::study::followups::plan(a.size(), &records);
+    let next = resolve_with(&next, &revision, &st.equivalent(&revision))
+        .context("resolving the follow-ups")?;
+    let (more, lacking) = stored(&shard(&next, None), &st);
+    (records, missing) = ([records, more].concat(), missing + lacking);
     let command = format!("cargo run --release -- convergence{}", a.flags());
     render(&a, &command, &dir, &records, missing, &revision)?;
     Stdout.line(&format!(

@@ -197,6 +197,8 @@ impl Problem for Cavity {
             initial_velocity: None,
             initial_pressure: None,
             energy: Energy::Driven,
+            corner_pressure: 4.0,
+            sequenced: re > 10.0,
         })
     }
 }

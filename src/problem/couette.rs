@@ -95,6 +95,8 @@ impl Problem for Couette {
             initial_velocity: None,
             initial_pressure: None,
             energy: Energy::Driven,
+            corner_pressure: 0.0,
+            sequenced: false,
         })
     }
 }

@@ -190,6 +190,7 @@ impl BoxGeometry {
         }
         let n = w.x.len();
         w.continuity_prescribed = continuity_prescribed;
+        w.in_continuity = true;
         (w.u, w.v, w.uc, w.vc) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         w.set_factor(1.0);
         w.rho = vec![rho0; n];

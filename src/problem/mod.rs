@@ -251,7 +251,18 @@ pub struct Case {
     /// Initial pressure, where the flow needs one from the start.
     pub initial_pressure: Option<InitialPressure>,
     pub energy: Energy,
+    /// The pressure of a singular corner the exact flow has, as K in p ≈ K μU/Δx at the
+    /// nearest particles (0 without one). A lid meeting a fixed wall is Taylor's scraping
+    /// corner, p ~ μU/r; measured at the corner particles of cavity-re100, K = 3.9 at
+    /// nx = 80 and 4.9 at nx = 40 (`monitor::density_bound`).
+    pub corner_pressure: f64,
+    /// A convective steady case whose spin-up dominates a fine run: from nx = 2·[`LADDER_BASE`]
+    /// on, `run` reaches it by grid sequencing (`run::ladder`).
+    pub sequenced: bool,
 }
+
+/// The coarsest level of a grid sequence.
+pub const LADDER_BASE: usize = 40;
 
 /// An initial pressure field p(x, y), and the lattice displacement ξ(x, y) that realises it
 /// under summation density: −∇·ξ = p/(ρ₀c²) = δρ/ρ₀ (to first order, for every EOS here),
@@ -266,6 +277,16 @@ pub struct InitialPressure {
 impl Case {
     pub fn dx(&self) -> f64 {
         self.geometry.dx
+    }
+
+    /// The name of the time unit: L/U, or L²/ν for the viscous problems.
+    pub fn time_unit_name(&self) -> &'static str {
+        let convective = self.length / self.velocity_scale;
+        if (self.time_unit / convective - 1.0).abs() < 1e-9 {
+            "L/U"
+        } else {
+            "L²/ν"
+        }
     }
 
     /// Factor on the prescribed wall velocities at time t.

@@ -124,6 +124,8 @@ impl Problem for Poiseuille {
             initial_velocity: None,
             initial_pressure: None,
             energy: Energy::Driven,
+            corner_pressure: 0.0,
+            sequenced: false,
         })
     }
 }

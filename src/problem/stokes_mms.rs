@@ -127,6 +127,8 @@ impl Problem for StokesMms {
             initial_velocity: None,
             initial_pressure: None,
             energy: Energy::Driven,
+            corner_pressure: 0.0,
+            sequenced: false,
         })
     }
 }

@@ -130,6 +130,8 @@ impl Problem for TaylorGreen {
                 }),
             }),
             energy: Energy::Decays,
+            corner_pressure: 0.0,
+            sequenced: false,
         })
     }
 }

@@ -22,11 +22,11 @@ pub struct Context<'a> {
     pub peers: &'a [crate::study::peers::Peer],
 }
 
-/// The rank of each record within its scene and nx: steady rows only, by error (equal keys
-/// share a rank); `None` for every other status.
+/// The rank of each record within its scene and nx: clean steady rows only, by error
+/// (equal keys share a rank); `None` for every other row.
 pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
     let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.status == "steady") {
+    for r in rows.iter().filter(|r| r.ranked()) {
         if let Some(e) = r.error() {
             groups
                 .entry((&r.scene, r.nx))
@@ -40,7 +40,7 @@ pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
     }
     rows.iter()
         .map(|r| {
-            if r.status != "steady" {
+            if !r.ranked() {
                 return None;
             }
             let g = groups.get(&(r.scene.as_str(), r.nx))?;
@@ -83,6 +83,16 @@ pub fn table(rows: &[Record]) -> Result<DataFrame> {
                 .map(|r| r.soft_failure.as_deref())
                 .collect::<Vec<_>>(),
         ),
+        Column::new("soft_failure_time".into(), o(|r| r.soft_failure_time)),
+        Column::new(
+            "drift".into(),
+            rows.iter().map(|r| r.drift.as_deref()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "clean".into(),
+            rows.iter().map(|r| r.clean).collect::<Vec<_>>(),
+        ),
+        Column::new("density_dev".into(), o(|r| r.density_dev)),
         Column::new(
             "steps".into(),
             rows.iter().map(|r| r.steps).collect::<Vec<_>>(),
@@ -877,15 +887,7 @@ mod tests {
     /// Only steady rows get a rank; equal keys share one.
     #[test]
     fn only_steady_rows_are_ranked() {
-        let base: Record = serde_json::from_str(&serde_json::json!({
-            "key": "k", "revision": "r", "scene": "cavity-re100", "spec": "s", "variant": "v", "nx": 20,
-            "base": "b", "family": "f", "member": "m", "kernel": "quintic", "density": "d", "viscosity": "v",
-            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": null, "t_end": null,
-            "status": "steady", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
-            "simulated_time": 1.0, "field_rms": null, "u_rms": 0.02, "v_rms": 0.02, "u_rms_ghia": null,
-            "v_rms_ghia": null, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": null,
-            "linf": null, "decay_rate_error": null
-        }).to_string()).unwrap();
+        let base = Record::example();
         let with = |key: &str, status: &str, e: f64| Record {
             key: key.into(),
             status: status.into(),
@@ -907,15 +909,19 @@ mod tests {
     /// errors whose differences quarter, none from a plateau, none from a sign change.
     #[test]
     fn temporal_orders_need_shrinking_differences() {
-        let base: Record = serde_json::from_str(&serde_json::json!({
-            "key": "k", "revision": "r", "scene": "taylor-green", "spec": "s", "variant": "v", "nx": 16,
-            "base": "b", "family": "temporal", "member": "m", "kernel": "quintic", "density": "d", "viscosity": "v",
-            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": 1.0, "t_end": 0.2,
-            "status": "completed", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
-            "simulated_time": 0.2, "field_rms": null, "u_rms": null, "v_rms": null, "u_rms_ghia": null,
-            "v_rms_ghia": null, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": 0.1,
-            "linf": null, "decay_rate_error": null
-        }).to_string()).unwrap();
+        let base = Record {
+            scene: "taylor-green".into(),
+            nx: 16,
+            family: "temporal".into(),
+            dt: Some(1.0),
+            t_end: Some(0.2),
+            status: "completed".into(),
+            simulated_time: 0.2,
+            u_rms: None,
+            v_rms: None,
+            l2: Some(0.1),
+            ..Record::example()
+        };
         let run = |integ: &str, dt: f64, l2: f64| Record {
             integrator: integ.into(),
             dt: Some(dt),
@@ -944,15 +950,13 @@ mod tests {
     /// the Ghia table lists the base on every cavity that has Ghia's numbers.
     #[test]
     fn family_columns_follow_the_family_and_ghia_sits_beside_fd() {
-        let base: Record = serde_json::from_str(&serde_json::json!({
-            "key": "k", "revision": "r", "scene": "cavity-re100", "spec": "s", "variant": "v", "nx": 20,
-            "base": "b", "family": "base", "member": "base", "kernel": "quintic", "density": "d", "viscosity": "v",
-            "wall": "w", "eos": "e", "integrator": "i", "h_over_dx": 1.0, "dt": null, "t_end": null,
-            "status": "steady", "reason": "", "soft_failure": null, "steps": 1, "wall_seconds": 1.0,
-            "simulated_time": 1.0, "field_rms": null, "u_rms": 0.02, "v_rms": 0.02, "u_rms_ghia": 0.03,
-            "v_rms_ghia": 0.01, "u_sem": null, "v_sem": null, "steady_resolution": null, "l2": null,
-            "linf": null, "decay_rate_error": null
-        }).to_string()).unwrap();
+        let base = Record {
+            family: "base".into(),
+            member: "base".into(),
+            u_rms_ghia: Some(0.03),
+            v_rms_ghia: Some(0.01),
+            ..Record::example()
+        };
         let row = |key: &str, scene: &str, nx: usize, family: &str, member: &str| Record {
             key: key.into(),
             scene: scene.into(),

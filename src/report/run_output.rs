@@ -44,7 +44,13 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
         serde_json::to_string_pretty(res).map_err(|e| std::io::Error::other(e.to_string()))?;
     std::fs::write(p.join("summary.json"), summary + "\n")?;
     std::fs::write(p.join("field.csv"), field_csv(&res.fields))?;
-    std::fs::write(p.join("series.csv"), series_csv(&res.series))?;
+    if let Some(state) = &res.end_state {
+        std::fs::write(p.join("state.csv"), state.to_csv())?;
+    }
+    std::fs::write(
+        p.join("series.csv"),
+        series_csv(&res.series, res.time_unit, res.velocity_scale),
+    )?;
     let pr = &res.profiles;
     if !pr.u_line.is_empty() {
         std::fs::write(
@@ -147,24 +153,27 @@ pub fn field_csv(fields: &[(f64, Vec<[f64; 6]>)]) -> String {
     out
 }
 
-/// series.csv: the diagnostics series (time unit as in summary.json's simulated time).
-pub fn series_csv(series: &[crate::driver::Sample]) -> String {
+/// series.csv: the diagnostics series, t in the run's time unit (summary.json's
+/// `time_unit`), the kinetic energy per unit mass in U², speeds in U.
+pub fn series_csv(series: &[crate::driver::Sample], time_unit: f64, u0: f64) -> String {
     let mut out = String::from(
-        "t,step,kinetic_energy,min_pair_over_dx,mean_nn_over_dx,close_fraction,kernel_sum_dev,density_dev,density_spread\n",
+        "t,step,kinetic_energy,min_pair_over_dx,mean_nn_over_dx,close_fraction,kernel_sum_dev,density_dev,density_rms,density_spread,max_speed\n",
     );
     for s in series {
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{}",
-            s.t,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            s.t / time_unit,
             s.step,
-            s.ke,
+            s.ke / (u0 * u0),
             s.min_pair,
             s.mean_nn,
             s.close,
             s.kernel_sum,
             s.density_dev,
-            s.density_spread
+            s.density_rms,
+            s.density_spread,
+            s.max_speed
         );
     }
     out

@@ -40,6 +40,7 @@ struct C {
     f_scale: f64,
     eta2: f64,
     m: f64,
+    /// The wall mass in the continuity sum (0 where the walls are left out of it).
     m_wall: f64,
     diff: f64,
     pb: f64,
@@ -688,7 +689,11 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             f_scale: self.kernel.f_scale(),
             eta2: 0.01 * prm.h * prm.h,
             m: fluid.mass,
-            m_wall: self.walls.mass,
+            m_wall: if self.walls.in_continuity {
+                self.walls.mass
+            } else {
+                0.0
+            },
             diff: 2.0 * prm.delta_sph * prm.h * prm.c2.sqrt(),
             pb: prm.background_pressure,
         };

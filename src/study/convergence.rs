@@ -2,7 +2,7 @@
 //! stored ones, runs the rest on `jobs` workers and stores each record as it ends. The
 //! records come back in plan order, so the tables do not depend on which run ended first.
 
-use super::matrix::Planned;
+use super::matrix::{Planned, Start};
 use super::store::{key, Record, Store, Unusable};
 use crate::error::{Error, Result};
 use crate::run::{run, RunOptions, RunRequest};
@@ -168,11 +168,15 @@ fn run_one(r: &Resolved, revision: &str) -> Record {
     let options = RunOptions {
         dt: p.dt,
         t_end: p.t_end,
+        cold: p.start == Start::Cold,
         ..Default::default()
     };
     let outcome = RunRequest::new(p.scene, r.variant.clone(), p.nx).and_then(|mut req| {
         req.options = options;
-        run(&req, &mut |_| {})
+        match p.start {
+            Start::WarmFrom(from) => crate::run::run_warm_from(&req, from, &mut |_| {}),
+            _ => run(&req, &mut |_| {}),
+        }
     });
     match outcome {
         Ok(res) => Record::of(p, &r.key, revision, &r.variant, &res),

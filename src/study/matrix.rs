@@ -19,6 +19,31 @@ pub struct Planned {
     /// Fixed time step and end time in the scene's time unit (temporal-order runs only).
     pub dt: Option<f64>,
     pub t_end: Option<f64>,
+    /// How the run starts (as `run` does, from rest, or from a coarser run's end).
+    pub start: Start,
+}
+
+/// How a planned run starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Start {
+    /// As `sphbench run` does: from rest, or up its grid sequence (`run::ladder`).
+    #[default]
+    Default,
+    /// From rest, even where `run` would climb a grid sequence (`--cold`).
+    Cold,
+    /// From the end state of the same run at this coarser nx, itself run from rest.
+    WarmFrom(usize),
+}
+
+impl Start {
+    /// The key's word for it (empty for the default, so that default runs keep their key).
+    pub fn key(self) -> String {
+        match self {
+            Start::Default => String::new(),
+            Start::Cold => "|cold".into(),
+            Start::WarmFrom(n) => format!("|warm-from-{n}"),
+        }
+    }
 }
 
 /// The scenes and resolutions of a study size.
@@ -47,6 +72,15 @@ pub struct Size {
     /// cavity, without families of their own: the project's recommendation, which is not
     /// the base the families vary (its families, about 450 runs at its cost, are not planned).
     pub scored: &'static [&'static str],
+    /// The deep levels, where users run: (variant, problem, resolutions) beyond the matrix,
+    /// for the three-grid statistics (`study::analysis::gci`).
+    pub deep: &'static [(&'static str, &'static str, &'static [usize])],
+    /// Ladders that may converge: (problem, resolutions) on which `recommended` runs with
+    /// h/Δx ∝ nx^{1/3} and, apart, with c/U ∝ nx^{1/2}, both from their values at nx = 40.
+    pub ladders: &'static [(&'static str, &'static [usize])],
+    /// Warm and cold starts side by side: (variant, problem, resolutions); each runs cold
+    /// and warm from nx/2.
+    pub warm_check: &'static [(&'static str, &'static str, &'static [usize])],
 }
 
 pub const FULL: Size = Size {
@@ -67,6 +101,25 @@ pub const FULL: Size = Size {
     ],
     family_fine: &[("density", "taylor-green", 50)],
     scored: &["recommended"],
+    deep: &[
+        ("recommended", "stokes-mms", &[80, 160]),
+        ("recommended", "taylor-green", &[40, 80, 160]),
+        ("recommended", "poiseuille", &[40, 80, 160]),
+        ("recommended", "couette", &[40, 80, 160]),
+        ("recommended", "cavity-re100", &[80, 160]),
+        ("recommended", "cavity-re1", &[80, 160]),
+        ("recommended-summation", "stokes-mms", &[80, 160]),
+        ("recommended-summation", "taylor-green", &[40, 80, 160]),
+        ("recommended-summation", "poiseuille", &[40, 80]),
+        ("recommended-summation", "couette", &[40, 80]),
+        ("recommended-summation", "cavity-re100", &[80]),
+        ("recommended-summation", "cavity-re1", &[80]),
+    ],
+    ladders: &[
+        ("taylor-green", &[40, 80, 160]),
+        ("cavity-re100", &[40, 80, 160]),
+    ],
+    warm_check: &[("recommended", "cavity-re100", &[40, 80])],
 };
 
 pub const QUICK: Size = Size {
@@ -83,6 +136,9 @@ pub const QUICK: Size = Size {
     high_re: &[],
     family_fine: &[("density", "taylor-green", 32)],
     scored: &["recommended"],
+    deep: &[("recommended", "stokes-mms", &[48])],
+    ladders: &[],
+    warm_check: &[],
 };
 
 /// The single departures from the paper's printed scheme the search combines: the choices
@@ -123,6 +179,7 @@ fn planned(
         member: member.into(),
         dt: None,
         t_end: None,
+        start: Start::Default,
     }
 }
 
@@ -352,7 +409,46 @@ pub fn plan(size: &Size) -> Vec<Planned> {
             ));
         }
     }
+    for &(spec, scene, nxs) in size.deep {
+        out.extend(
+            nxs.iter()
+                .map(|&nx| planned(scene, spec.into(), nx, spec, "base", "base")),
+        );
+    }
+    for &(scene, nxs) in size.ladders {
+        for &nx in nxs {
+            for (family, spec) in ladder_specs(nx) {
+                out.push(planned(scene, spec, nx, "recommended", family, "base"));
+            }
+        }
+    }
+    for &(spec, scene, nxs) in size.warm_check {
+        for &nx in nxs {
+            for (member, start) in [("cold", Start::Cold), ("warm", Start::WarmFrom(nx / 2))] {
+                let mut p = planned(scene, spec.into(), nx, spec, "warm-start", member);
+                p.start = start;
+                out.push(p);
+            }
+        }
+    }
     out
+}
+
+/// `recommended` on the two ladders at nx: h/Δx = (nx/40)^{1/3} (its h/Δx at 40 is 1) and
+/// c/U = 10 (nx/40)^{1/2} (its c at 40 is 10 U), each to three digits.
+pub fn ladder_specs(nx: usize) -> [(&'static str, String); 2] {
+    let r = nx as f64 / 40.0;
+    let three = |x: f64| (x * 1000.0).round() / 1000.0;
+    [
+        (
+            "ladder-h",
+            format!("recommended+h_over_dx={}", three(r.powf(1.0 / 3.0))),
+        ),
+        (
+            "ladder-c",
+            format!("recommended+c_over_u={}", three(10.0 * r.sqrt())),
+        ),
+    ]
 }
 
 #[cfg(test)]

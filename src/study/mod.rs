@@ -1,6 +1,7 @@
 //! Studies: many runs as data (a plan), a result store, and tables for the renderers.
 
 pub mod convergence;
+pub mod followups;
 pub mod matrix;
 pub mod peers;
 pub mod pool;

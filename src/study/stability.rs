@@ -103,6 +103,7 @@ pub fn make_null(case: &mut Case) -> Result<()> {
         *w = [0.0, 0.0];
     }
     case.energy = Energy::AtRest;
+    (case.corner_pressure, case.sequenced) = (0.0, false);
     let rest = |pts: &[crate::reference::ghia::RefPoint]| {
         pts.iter()
             .map(|p| crate::reference::ghia::RefPoint { value: 0.0, ..*p })
@@ -271,7 +272,7 @@ fn particle_of(f: &crate::error::Failure) -> Option<u32> {
         | LeftDomain { particle, .. }
         | Density { particle, .. }
         | Velocity { particle, .. } => Some(*particle),
-        StepCap { .. } => None,
+        EnergyBlowup { .. } | StepCollapse { .. } | StepCap { .. } => None,
     }
 }
 

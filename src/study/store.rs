@@ -44,8 +44,28 @@ pub struct Record {
     pub t_end: Option<f64>,
     pub status: String,
     pub reason: String,
+    /// The soft failure that counts (the first after the wall ramp) and when it fired, in
+    /// the time unit.
     #[serde(deserialize_with = "present")]
     pub soft_failure: Option<String>,
+    #[serde(deserialize_with = "present")]
+    pub soft_failure_time: Option<f64>,
+    /// The drifting quantities of a steady-looking run, with their rates.
+    #[serde(deserialize_with = "present")]
+    pub drift: Option<String>,
+    /// Finished as intended, not drifting, no soft failure after the ramp.
+    pub clean: bool,
+    /// max |ρ/ρ₀ − 1| over the scored span.
+    #[serde(deserialize_with = "present")]
+    pub density_dev: Option<f64>,
+    /// The cost: fluid particles, the threads the run had, particle-steps over every level
+    /// of a grid sequence, and the wall time of its lower levels (part of `wall_seconds`).
+    pub particles: usize,
+    pub threads: usize,
+    pub particle_steps: f64,
+    pub climbed_seconds: f64,
+    /// How it started: `rest`, or the coarser levels it climbed (`40>80`).
+    pub start: String,
     pub steps: u64,
     #[serde(deserialize_with = "nan_if_null")]
     pub wall_seconds: f64,
@@ -125,6 +145,27 @@ impl Record {
             status: r.status.label().into(),
             reason: r.reason.clone(),
             soft_failure: r.soft_failure.map(|s| s.kind.name().to_string()),
+            soft_failure_time: r.soft_failure.map(|s| s.time),
+            drift: (r.status == crate::run::Status::Drifting).then(|| r.reason.clone()),
+            clean: r.clean,
+            density_dev: r.scored_density_dev,
+            particles: r.n_fluid,
+            threads: rayon::current_num_threads(),
+            particle_steps: r.n_fluid as f64 * r.steps as f64
+                + r.sequence
+                    .iter()
+                    .map(|l| (l.nx * l.nx) as f64 * l.steps as f64)
+                    .sum::<f64>(),
+            climbed_seconds: r.sequence.iter().map(|l| l.wall_seconds).sum(),
+            start: match r.sequence.as_slice() {
+                [] => "rest".into(),
+                levels => levels
+                    .iter()
+                    .map(|l| l.nx.to_string())
+                    .chain([r.nx.to_string()])
+                    .collect::<Vec<_>>()
+                    .join(">"),
+            },
             steps: r.steps,
             wall_seconds: r.wall_seconds,
             simulated_time: r.simulated_time_scaled,
@@ -155,6 +196,12 @@ impl Record {
         r.reason = format!("refused: {why}");
         r.h_over_dx = v.h_over_dx.unwrap_or(f64::NAN);
         r
+    }
+
+    /// Whether the run is ranked: steady and clean (a completed transient run is clean but
+    /// has no steady rank).
+    pub fn ranked(&self) -> bool {
+        self.status == "steady" && self.clean
     }
 
     /// The figure of merit: for a problem scored in time (taylor-green, the channels) the
@@ -297,10 +344,96 @@ impl Record {
                 }
             }
         }
+        for (name, x) in [
+            ("soft_failure_time", self.soft_failure_time),
+            ("density_dev", self.density_dev),
+        ] {
+            if x.is_some_and(|x| !(x.is_finite() && x >= 0.0)) {
+                return Err(format!("{name} must be finite and not negative"));
+            }
+        }
+        text_ok("start", &self.start, 200)?;
+        for (name, x) in [
+            ("particle_steps", self.particle_steps),
+            ("climbed_seconds", self.climbed_seconds),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("{name} = {x} (must be finite and not negative)"));
+            }
+        }
+        if self.threads > crate::cli::MAX_THREADS || self.particles > 1 << 22 {
+            return Err("threads or particles out of range".into());
+        }
+        if self.clean && !matches!(self.status.as_str(), "steady" | "completed") {
+            return Err(format!("a {} run cannot be clean", self.status));
+        }
+        if self.clean && self.soft_failure.is_some() {
+            return Err("a run with a soft failure cannot be clean".into());
+        }
+        if self
+            .drift
+            .as_ref()
+            .is_some_and(|d| d.len() > 2000 || d.chars().any(char::is_control))
+        {
+            return Err("drift is not plain text".into());
+        }
         if self.decay_rate_error.is_some_and(|x| !x.is_finite()) {
             return Err("decay_rate_error is not finite".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+impl Record {
+    /// A steady, clean cavity-re100 record at nx = 20 with 2 % errors, for tests to vary.
+    pub fn example() -> Record {
+        Record {
+            key: "k".into(),
+            revision: "r".into(),
+            scene: "cavity-re100".into(),
+            spec: "s".into(),
+            variant: "v".into(),
+            nx: 20,
+            base: "b".into(),
+            family: "f".into(),
+            member: "m".into(),
+            kernel: "quintic".into(),
+            density: "d".into(),
+            viscosity: "v".into(),
+            wall: "w".into(),
+            eos: "e".into(),
+            integrator: "i".into(),
+            h_over_dx: 1.0,
+            dt: None,
+            t_end: None,
+            status: "steady".into(),
+            reason: String::new(),
+            soft_failure: None,
+            soft_failure_time: None,
+            drift: None,
+            clean: true,
+            density_dev: None,
+            particles: 400,
+            threads: 1,
+            particle_steps: 400.0,
+            climbed_seconds: 0.0,
+            start: "rest".into(),
+            steps: 1,
+            wall_seconds: 1.0,
+            simulated_time: 1.0,
+            field_rms: None,
+            u_rms: Some(0.02),
+            v_rms: Some(0.02),
+            u_rms_ghia: None,
+            v_rms_ghia: None,
+            u_sem: None,
+            v_sem: None,
+            steady_resolution: None,
+            l2: None,
+            linf: None,
+            decay_rate_error: None,
+        }
     }
 }
 
@@ -318,12 +451,13 @@ pub fn fnv1a(text: &str) -> String {
 pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
     let settings: Vec<String> = v.settings.iter().map(|(k, x)| format!("{k}={x}")).collect();
     fnv1a(&format!(
-        "{revision}|{}|{}|{:?}|{:?}|{}",
+        "{revision}|{}|{}|{:?}|{:?}|{}{}",
         p.scene,
         p.nx,
         p.dt,
         p.t_end,
-        settings.join(";")
+        settings.join(";"),
+        p.start.key()
     ))
 }
 
@@ -648,6 +782,7 @@ mod tests {
             member: "base".into(),
             dt: None,
             t_end: None,
+            start: Default::default(),
         };
         std::env::set_var(
             "SPHBENCH_VARIANTS",
@@ -818,6 +953,7 @@ mod tests {
             member: "m".into(),
             dt: None,
             t_end: None,
+            start: Default::default(),
         };
         let k = key(&p, &v, "r1");
         assert_ne!(k, key(&p, &v, "r2"));

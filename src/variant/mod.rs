@@ -36,6 +36,8 @@ pub enum WallContinuity {
     #[default]
     Kinematic,
     Prescribed,
+    /// The walls are left out of the continuity sum.
+    Excluded,
 }
 
 /// Lennard-Jones wall parameters (paper eq. 11, corrected cut-off) and the wall row.
@@ -47,9 +49,12 @@ pub struct LennardJonesSpec {
     pub r0_over_dx: f64,
     /// D in units of U_max².
     pub d_over_umax2: f64,
-    /// Row spacing in Δx and particle mass in ρ₀Δx².
+    /// Row spacing in Δx, particle mass in ρ₀Δx² and density in ρ₀.
     pub spacing: f64,
     pub mass: f64,
+    pub density: f64,
+    /// Wall particles carry zero pressure (else the EOS at their density).
+    pub zero_pressure: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,6 +114,8 @@ pub struct Variant {
     pub tvf_background: f64,
     pub density_bound: f64,
     pub wall_continuity: WallContinuity,
+    /// Integrated densities scaled back to fill the fluid's area after every step.
+    pub volume_correction: bool,
     pub lid_start: LidStart,
     pub cfl: f64,
     pub fourier: Option<f64>,
@@ -241,6 +248,8 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         d_over_umax2: num(map, "lennard_jones.d_over_umax2").unwrap_or(1.0),
         spacing: num(map, "wall_spacing").unwrap_or(0.5),
         mass: num(map, "wall_mass").unwrap_or(1.0),
+        density: num(map, "wall_density").unwrap_or(1.0),
+        zero_pressure: text(map, "wall_pressure") == Some("zero"),
     };
     if lj.n1 <= lj.n2 {
         return Err(Error::InvalidValue {
@@ -273,11 +282,13 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         c_over_u: num(map, "c_over_u"),
         delta_sph: num(map, "delta_sph").unwrap_or(0.1),
         tvf_background: num(map, "tvf_background").unwrap_or(1.0),
-        density_bound: num(map, "density_bound").unwrap_or(0.3),
+        density_bound: num(map, "density_bound").unwrap_or(1.0),
         wall_continuity: match text(map, "wall_continuity") {
             Some("prescribed") => WallContinuity::Prescribed,
+            Some("excluded") => WallContinuity::Excluded,
             _ => WallContinuity::Kinematic,
         },
+        volume_correction: text(map, "density_correction") == Some("volume"),
         lid_start: match text(map, "lid_start") {
             Some("impulsive") => LidStart::Impulsive,
             _ => LidStart::Ramp,

@@ -1,0 +1,98 @@
+//! The runs a study plans from its own results: the long-time check (each base, and the
+//! three best clean variants of each steady problem, run again to twice the end of their
+//! steady run) and the three best clean variants of each problem one level finer. They
+//! depend on the matrix's records, so they run after it (a sharded study leaves them to the
+//! unsharded `convergence` that follows the merge).
+
+use super::matrix::{Planned, Size, Start};
+use super::store::Record;
+
+/// The level the finer follow-ups run at.
+pub const FINER_NX: usize = 80;
+
+/// How many ranked variants of each problem are followed up.
+pub const BEST: usize = 3;
+
+/// The follow-up runs of `size` given the records of its plan.
+pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
+    let mut out = Vec::new();
+    let finest = size.nx.iter().copied().max().unwrap_or(0);
+    let bases: Vec<&str> = size.bases.iter().chain(size.scored).copied().collect();
+    for &scene in size.scenes {
+        let here: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.scene == scene && r.nx == finest && r.dt.is_none() && r.t_end.is_none())
+            .collect();
+        let mut chosen: Vec<&Record> = bases
+            .iter()
+            .filter_map(|b| {
+                here.iter()
+                    .find(|r| r.family == "base" && r.spec == *b && r.status != "failed")
+                    .copied()
+            })
+            .collect();
+        for r in best(&here) {
+            if !chosen.iter().any(|c| c.key == r.key) {
+                chosen.push(r);
+            }
+        }
+        for r in chosen.iter().filter(|r| r.simulated_time.is_finite()) {
+            out.push(Planned {
+                scene,
+                spec: r.spec.clone(),
+                nx: r.nx,
+                base: r.base.clone(),
+                family: "longtime".into(),
+                member: r.spec.clone(),
+                dt: None,
+                // Twice the end of the steady run, to the digit the record holds.
+                t_end: Some(2.0 * r.simulated_time),
+                start: Start::Default,
+            });
+        }
+    }
+    for &scene in size.scenes.iter().chain(size.transient) {
+        let nx = records
+            .iter()
+            .filter(|r| r.scene == scene && r.family != "longtime")
+            .map(|r| r.nx)
+            .filter(|&n| n < FINER_NX)
+            .max();
+        let Some(nx) = nx else { continue };
+        let here: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.scene == scene && r.nx == nx && r.dt.is_none() && r.t_end.is_none())
+            .collect();
+        for r in best(&here) {
+            out.push(Planned {
+                scene,
+                spec: r.spec.clone(),
+                nx: FINER_NX,
+                base: r.base.clone(),
+                family: "finer".into(),
+                member: r.spec.clone(),
+                dt: None,
+                t_end: None,
+                start: Start::Default,
+            });
+        }
+    }
+    out
+}
+
+/// The [`BEST`] best distinct clean runs among `rows`: steady ones by their error, or, on
+/// a problem without a steady end, completed ones by their last scored L2.
+fn best<'a>(rows: &[&'a Record]) -> Vec<&'a Record> {
+    let mut clean: Vec<&Record> = rows
+        .iter()
+        .filter(|r| r.clean && r.error().is_some())
+        .copied()
+        .collect();
+    clean.sort_by(|a, b| {
+        let e = |r: &Record| r.error().unwrap_or(f64::INFINITY);
+        e(a).total_cmp(&e(b)).then(a.key.cmp(&b.key))
+    });
+    clean.dedup_by(|a, b| a.key == b.key);
+    clean.truncate(BEST);
+    clean
+}
