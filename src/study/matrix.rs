@@ -105,7 +105,7 @@ pub const FULL: Size = Size {
         ("recommended", "stokes-mms", &[80, 160]),
         ("recommended", "taylor-green", &[40, 80, 160]),
         ("recommended", "poiseuille", &[40, 80, 160]),
-        ("recommended", "couette", &[40, 80, 160]),
+        ("recommended", "couette", &[40, 80]),
         ("recommended", "cavity-re100", &[80, 160]),
         ("recommended", "cavity-re1", &[80, 160]),
         ("recommended-summation", "stokes-mms", &[80, 160]),

@@ -489,12 +489,12 @@ pub fn revision() -> String {
     format!("src-{}", fnv1a(&text))
 }
 
-/// Source text without what a formatter may change: whitespace, commas (trailing ones come
-/// and go), `use` and `mod x;` declarations (reordered) and the braces of match-arm and
-/// closure bodies; and without the unit tests, which cannot change a result. A `cargo fmt`
-/// or a test edit keeps the store valid; any change to a token that matters does not.
+/// Source text without what cannot change a number: comments, whitespace, commas (trailing
+/// ones come and go), `use` and `mod x;` declarations (reordered), the braces of match-arm
+/// and closure bodies, and the unit tests. A comment, a `cargo fmt` or a test edit keeps the
+/// store valid; any change to a token that matters does not.
 fn canonical(src: &str) -> String {
-    let src = without_tests(src);
+    let src = without_tests(&without_comments(src));
     let mut out = String::with_capacity(src.len());
     let mut rest = src.as_str();
     while let Some(i) = find_use(rest) {
@@ -507,6 +507,77 @@ fn canonical(src: &str) -> String {
         .filter(|c| !c.is_whitespace() && *c != ',')
         .collect();
     drop_arm_braces(&flat)
+}
+
+/// The text without its comments (`//` to the end of the line, `/* … */` nested, doc
+/// comments included); string, raw-string and character literals are kept whole, so a `//`
+/// inside one stays.
+fn without_comments(src: &str) -> String {
+    let b = src.as_bytes();
+    let mut out = String::with_capacity(src.len());
+    let (mut i, mut kept) = (0, 0);
+    let mut cut = |out: &mut String, from: usize, to: usize, kept: &mut usize| {
+        out.push_str(&src[*kept..from]);
+        *kept = to;
+    };
+    while i < b.len() {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                let end = src[i..].find('\n').map_or(b.len(), |n| i + n);
+                cut(&mut out, i, end, &mut kept);
+                i = end;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                let (mut depth, mut j) = (0usize, i);
+                while j < b.len() {
+                    if b[j] == b'/' && b.get(j + 1) == Some(&b'*') {
+                        (depth, j) = (depth + 1, j + 2);
+                    } else if b[j] == b'*' && b.get(j + 1) == Some(&b'/') {
+                        (depth, j) = (depth - 1, j + 2);
+                        if depth == 0 {
+                            break;
+                        }
+                    } else {
+                        j += 1;
+                    }
+                }
+                cut(&mut out, i, j.min(b.len()), &mut kept);
+                i = j;
+            }
+            b'r' if matches!(b.get(i + 1), Some(b'"') | Some(b'#'))
+                && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_')) =>
+            {
+                let hashes = b[i + 1..].iter().take_while(|&&c| c == b'#').count();
+                if b.get(i + 1 + hashes) != Some(&b'"') {
+                    i += 1;
+                    continue;
+                }
+                let close = format!("\"{}", "#".repeat(hashes));
+                let body = i + 2 + hashes;
+                i = src[body..].find(&close).map_or(b.len(), |n| body + n + close.len());
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                i += 1;
+            }
+            // A character literal ('x', '\n', '\u{..}'); a lifetime ('a) has no closing quote.
+            b'\'' => {
+                let close = if b.get(i + 1) == Some(&b'\\') {
+                    src[i + 2..].find('\'').map(|n| i + 2 + n)
+                } else {
+                    let ch = src[i + 1..].chars().next().map_or(1, char::len_utf8);
+                    (b.get(i + 1 + ch) == Some(&b'\'')).then_some(i + 1 + ch)
+                };
+                i = close.map_or(i + 1, |c| c + 1);
+            }
+            _ => i += 1,
+        }
+    }
+    out.push_str(&src[kept.min(src.len())..]);
+    out
 }
 
 /// The text without its `#[cfg(test)] mod tests { … }` blocks (braces counted outside
@@ -999,6 +1070,34 @@ mod tests {
             } else {
                 out.push(e.path());
             }
+        }
+    }
+
+    /// A comment-only change keeps the revision (and so every store key), whatever the
+    /// comment holds; a `//` inside a string or a character stays code.
+    #[test]
+    fn comments_do_not_change_the_revision() {
+        let code = "/// Doc with a { brace.\nfn f(x: f64) -> f64 { x * 2.0 } // note\n/* block /* nested */ } */\nconst U: &str = \"http://x\";\nconst C: char = '/';\nfn g<'a>(s: &'a str) -> &'a str { s }\nconst R: &str = r#\"a // b\"#;\n";
+        let edited = code
+            .replace("Doc with a { brace.", "Other words entirely, and a } brace.")
+            .replace("// note", "// a different note")
+            .replace("nested", "changed");
+        assert_eq!(canonical(code), canonical(&edited));
+        assert_ne!(canonical(code), canonical(&code.replace("x * 2.0", "x * 3.0")));
+        assert_ne!(canonical(code), canonical(&code.replace("http://x", "http://y")));
+        assert_ne!(canonical(code), canonical(&code.replace("a // b", "a // c")));
+        assert!(canonical(code).contains("http://x") && canonical(code).contains("'/'"));
+        // Every numerics file of this crate: removing all its comments keeps the revision.
+        let mut files = Vec::new();
+        collect(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut files);
+        for f in files {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let stripped: String = text
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("//"))
+                .collect::<Vec<_>>()
+                .join("\n");
+            assert_eq!(canonical(&text), canonical(&stripped), "{}", f.display());
         }
     }
 
