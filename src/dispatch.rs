@@ -1,11 +1,12 @@
 //! The one match over a variant's families: it picks the monomorphised pair loop and hands
-//! it to the executor as a trait object. Nothing else in the crate is generic over the
-//! scheme, so the build compiles 5 kernels × 5 density forms × 2 viscous operators = 50
-//! pair loops and one of everything else.
+//! it to the executor as a trait object. The kernel's branch comes from the kernel list
+//! (`kernel::KernelKind::visit`); nothing else in the crate is generic over the scheme, so
+//! the build compiles kernels × 5 density forms × 2 viscous operators pair loops and one of
+//! everything else. The wall model is a runtime value the pair loop matches per wall pair.
 
-use crate::kernel::{CubicSpline, Gaussian, Kernel, QuinticSpline, WendlandC2, WendlandC4};
+use crate::kernel::{Kernel, KernelVisitor};
 use crate::particles::Walls;
-use crate::registry::{DensityKind, KernelKind, ViscosityKind};
+use crate::registry::{DensityKind, ViscosityKind};
 use crate::scheme::density::{
     Continuity, ContinuityDeltaSph, ContinuityTvf, DensityForm, Summation, SummationTvf,
 };
@@ -14,12 +15,26 @@ use crate::solver::{PairLoop, Params, Physics, WallModel};
 use crate::variant::Variant;
 
 pub fn physics(v: &Variant, params: Params, walls: Walls, wall: WallModel) -> Box<dyn Physics> {
-    match v.kernel {
-        KernelKind::Cubic => with_kernel::<CubicSpline>(v, params, walls, wall),
-        KernelKind::Quintic => with_kernel::<QuinticSpline>(v, params, walls, wall),
-        KernelKind::WendlandC2 => with_kernel::<WendlandC2>(v, params, walls, wall),
-        KernelKind::WendlandC4 => with_kernel::<WendlandC4>(v, params, walls, wall),
-        KernelKind::Gaussian => with_kernel::<Gaussian>(v, params, walls, wall),
+    v.kernel.visit(Build {
+        v,
+        params,
+        walls,
+        wall,
+    })
+}
+
+/// The pair loop of a variant, once its kernel type is known.
+struct Build<'a> {
+    v: &'a Variant,
+    params: Params,
+    walls: Walls,
+    wall: WallModel,
+}
+
+impl KernelVisitor for Build<'_> {
+    type Out = Box<dyn Physics>;
+    fn visit<K: Kernel>(self) -> Box<dyn Physics> {
+        with_kernel::<K>(self.v, self.params, self.walls, self.wall)
     }
 }
 
@@ -58,21 +73,20 @@ fn with_density<K: Kernel, D: DensityForm>(
 /// (see `scheme::viscosity::lattice_rate`).
 pub fn lattice_rates(v: &Variant, hdx: f64) -> (f64, f64) {
     use crate::scheme::viscosity::lattice_rate;
-    fn with<K: Kernel>(op: ViscosityKind, hdx: f64) -> (f64, f64) {
-        let morris = lattice_rate::<K, Morris>(hdx);
-        let own = match op {
-            ViscosityKind::Morris => morris,
-            ViscosityKind::Monaghan => lattice_rate::<K, MonaghanLaminar>(hdx),
-        };
-        (own, morris)
+    struct Rates(ViscosityKind, f64);
+    impl KernelVisitor for Rates {
+        type Out = (f64, f64);
+        fn visit<K: Kernel>(self) -> (f64, f64) {
+            let Rates(op, hdx) = self;
+            let morris = lattice_rate::<K, Morris>(hdx);
+            let own = match op {
+                ViscosityKind::Morris => morris,
+                ViscosityKind::Monaghan => lattice_rate::<K, MonaghanLaminar>(hdx),
+            };
+            (own, morris)
+        }
     }
-    match v.kernel {
-        KernelKind::Cubic => with::<CubicSpline>(v.viscosity, hdx),
-        KernelKind::Quintic => with::<QuinticSpline>(v.viscosity, hdx),
-        KernelKind::WendlandC2 => with::<WendlandC2>(v.viscosity, hdx),
-        KernelKind::WendlandC4 => with::<WendlandC4>(v.viscosity, hdx),
-        KernelKind::Gaussian => with::<Gaussian>(v.viscosity, hdx),
-    }
+    v.kernel.visit(Rates(v.viscosity, hdx))
 }
 
 /// Whether the variant's density form sums ρ (else integrates it) and moves particles with

@@ -40,24 +40,7 @@ impl Family {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum KernelKind {
-    Cubic,
-    Quintic,
-    WendlandC2,
-    WendlandC4,
-    Gaussian,
-}
-
-impl KernelKind {
-    /// Support radius in units of h.
-    pub fn support(self) -> f64 {
-        match self {
-            KernelKind::Quintic | KernelKind::Gaussian => 3.0,
-            _ => 2.0,
-        }
-    }
-}
+pub use crate::kernel::KernelKind;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum DensityKind {
@@ -120,17 +103,8 @@ macro_rules! component {
     };
 }
 
+/// The components besides the kernels, which `kernel::COMPONENTS` lists from their types.
 pub static COMPONENTS: &[Component] = &[
-    component!(Kernel, "cubic", Value::Kernel(KernelKind::Cubic),
-        "cubic B-spline M4, support 2h, sigma = 10/(7 pi)", "Monaghan & Lattanzio 1985"),
-    component!(Kernel, "quintic", Value::Kernel(KernelKind::Quintic),
-        "quintic B-spline M6, support 3h, sigma = 7/(478 pi)", "Morris, Fox & Zhu 1997"),
-    component!(Kernel, "wendland-c2", Value::Kernel(KernelKind::WendlandC2),
-        "Wendland C2, support 2h, sigma = 7/(4 pi)", "Wendland 1995; Dehnen & Aly 2012"),
-    component!(Kernel, "wendland-c4", Value::Kernel(KernelKind::WendlandC4),
-        "Wendland C4, support 2h, sigma = 9/(4 pi)", "Wendland 1995; Dehnen & Aly 2012"),
-    component!(Kernel, "gaussian", Value::Kernel(KernelKind::Gaussian),
-        "Gaussian truncated at 3h, renormalised", "Gingold & Monaghan 1977"),
     component!(Density, "continuity", Value::Density(DensityKind::Continuity),
         "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)", "Monaghan 1992; Morris et al. 1997"),
     component!(Density, "continuity-delta", Value::Density(DensityKind::ContinuityDeltaSph),
@@ -173,9 +147,14 @@ pub static COMPONENTS: &[Component] = &[
         "Monaghan 1989; PySPH WCSPHStep"),
 ];
 
+/// Every component: the kernels, then the rest.
+pub fn all() -> impl Iterator<Item = &'static Component> {
+    crate::kernel::COMPONENTS.iter().chain(COMPONENTS)
+}
+
 /// The components of a family, in registry order.
 pub fn of(family: Family) -> impl Iterator<Item = &'static Component> {
-    COMPONENTS.iter().filter(move |c| c.family == family)
+    all().filter(move |c| c.family == family)
 }
 
 /// Names of a family, in registry order.
@@ -185,10 +164,7 @@ pub fn names(family: Family) -> Vec<&'static str> {
 
 /// The registry name of a component value.
 pub fn name_of(value: Value) -> &'static str {
-    COMPONENTS
-        .iter()
-        .find(|c| c.value == value)
-        .map_or("?", |c| c.name)
+    all().find(|c| c.value == value).map_or("?", |c| c.name)
 }
 
 /// Checks `name` against the family; an unknown name is answered with the allowed ones and
@@ -248,8 +224,35 @@ mod tests {
             sorted.dedup();
             assert_eq!(sorted.len(), ns.len(), "{fam:?}");
         }
-        for c in COMPONENTS {
+        for c in all() {
             assert_eq!(name_of(c.value), c.name);
+        }
+    }
+
+    /// Every registry kernel carries its type's name, support and inflection point, and
+    /// every kernel type is in the registry.
+    #[test]
+    fn registry_kernels_agree_with_their_types() {
+        use crate::kernel::{Kernel, KernelVisitor};
+        struct Of;
+        impl KernelVisitor for Of {
+            type Out = (&'static str, f64, f64, f64);
+            fn visit<K: Kernel>(self) -> Self::Out {
+                (K::NAME, K::SUPPORT, K::INFLECTION, K::SIGMA_2D)
+            }
+        }
+        let kernels: Vec<&Component> = of(Family::Kernel).collect();
+        assert_eq!(kernels.len(), KernelKind::ALL.len());
+        for c in kernels {
+            let Value::Kernel(k) = c.value else {
+                panic!("{} is not a kernel", c.name)
+            };
+            let (name, support, inflection, _) = k.visit(Of);
+            assert_eq!((c.name, k.name()), (name, name));
+            assert_eq!(k.support(), support);
+            assert_eq!(k.inflection(), inflection);
+            assert!(inflection > 0.0 && inflection < support, "{name}");
+            assert_eq!(lookup(Family::Kernel, name).unwrap().value, c.value);
         }
     }
 

@@ -58,17 +58,35 @@ fn user_folder(at: &Path) -> PathBuf {
     at.to_path_buf()
 }
 
-/// A real record of the committed study (the template every mutation starts from).
+/// A real record (the template every mutation starts from): the first stokes-mms run of
+/// the quick plan, run once into a temporary store at this revision.
 fn real_record() -> serde_json::Value {
-    let dir = manifest().join("reports/store");
-    let first = std::fs::read_dir(&dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .min()
-        .unwrap();
-    serde_json::from_str(&std::fs::read_to_string(first).unwrap()).unwrap()
+    use sphbench::study::convergence::{execute, resolve, Execution};
+    use sphbench::study::matrix::{plan, QUICK};
+    use sphbench::study::store::{revision, Store};
+    static RECORD: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    RECORD
+        .get_or_init(|| {
+            std::env::set_var("SPHBENCH_VARIANTS", manifest().join("variants"));
+            let revision = revision();
+            let all = resolve(&plan(&QUICK), &revision).unwrap();
+            let first = all
+                .iter()
+                .find(|r| r.planned.scene == "stokes-mms" && r.planned.nx == 16)
+                .expect("the quick plan runs stokes-mms at nx = 16");
+            let tmp = tempfile::tempdir().unwrap();
+            let st = Store::new(tmp.path().join("store"));
+            let how = Execution {
+                jobs: 1,
+                threads: 1,
+                fresh: true,
+                shard: None,
+            };
+            execute(&[first], &st, how, &revision, &|_, _, _| {}).unwrap();
+            let text = std::fs::read_to_string(st.dir.join(format!("{}.json", first.key)));
+            serde_json::from_str(&text.unwrap()).unwrap()
+        })
+        .clone()
 }
 
 /// A shard folder whose store holds `records` under the given file names.

@@ -7,7 +7,9 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::output::claim_dir;
-use crate::study::convergence::{execute, resolve_with, reusable, shard, stored, Execution};
+use crate::study::convergence::{
+    execute, resolve_with, reusable, shard, stored_or_missing, Execution,
+};
 use crate::study::matrix::{plan, Size, FULL, QUICK};
 use crate::study::store::{self, Record};
 
@@ -112,9 +114,13 @@ fn render(
     command: &str,
     dir: &Path,
     records: &[Record],
-    missing: usize,
+    missing: &[String],
     revision: &str,
 ) -> Result<()> {
+    let mut records = records.to_vec();
+    crate::study::analysis::verdicts::mark_drifting(&mut records);
+    let long_time = crate::study::analysis::verdicts::long_time(&records);
+    let sequences = crate::study::analysis::verdicts::sequences(&records);
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the peers' measured points")?;
     let ctx = crate::report::convergence_md::Context {
@@ -123,9 +129,11 @@ fn render(
         missing,
         environment: crate::output::environment(),
         peers: &peers,
+        long_time: &long_time,
+        sequences: &sequences,
     };
     crate::output::publish(dir, |stage| {
-        crate::report::convergence_md::write(stage, records, p.size().bases, p.size().scored, &ctx)
+        crate::report::convergence_md::write(stage, &records, p.size().bases, p.size().scored, &ctx)
     })
     .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(())
@@ -271,7 +279,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
             .extend(execute(&next, &st, how, &revision, &done).context("running the follow-ups")?);
     }
     pb.finish_and_clear();
-    render(&a.plan, &a.command(), &dir, &records, 0, &revision)?;
+    render(&a.plan, &a.command(), &dir, &records, &[], &revision)?;
     Stdout.line(&format!(
         "{} runs ({reused} reused, {} run now); report written to {}",
         records.len(),
@@ -289,14 +297,15 @@ pub fn report(mut a: PlanArgs) -> Result<()> {
     let st = store::in_folder(&dir);
     let all = resolve_with(&plan(a.size()), &revision, &st.equivalent(&revision))
         .context("resolving the study plan")?;
-    let (mut records, mut missing) = stored(&shard(&all, None), &st);
+    let (mut records, mut missing) = stored_or_missing(&shard(&all, None), &st);
     let next = crate::study::followups::plan(a.size(), &records);
     let next = resolve_with(&next, &revision, &st.equivalent(&revision))
         .context("resolving the follow-ups")?;
-    let (more, lacking) = stored(&shard(&next, None), &st);
-    (records, missing) = ([records, more].concat(), missing + lacking);
+    let (more, lacking) = stored_or_missing(&shard(&next, None), &st);
+    (records, missing) = ([records, more].concat(), [missing, lacking].concat());
     let command = format!("cargo run --release -- convergence{}", a.flags());
-    render(&a, &command, &dir, &records, missing, &revision)?;
+    render(&a, &command, &dir, &records, &missing, &revision)?;
+    let missing = missing.len();
     Stdout.line(&format!(
         "{} records rendered ({missing} planned runs not in the store) to {}",
         records.len(),

@@ -14,6 +14,9 @@ pub struct CubicSpline;
 impl Kernel for CubicSpline {
     const NAME: &'static str = "cubic";
     const SUPPORT: f64 = 2.0;
+    const INFLECTION: f64 = 2.0 / 3.0;
+    const SUMMARY: &'static str = "cubic B-spline M4, support 2h, sigma = 10/(7 pi)";
+    const CITATION: &'static str = "Monaghan & Lattanzio 1985";
     const SIGMA_2D: f64 = 10.0 / (7.0 * std::f64::consts::PI);
 
     #[inline(always)]

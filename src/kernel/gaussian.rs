@@ -10,6 +10,9 @@ pub struct Gaussian;
 impl Kernel for Gaussian {
     const NAME: &'static str = "gaussian";
     const SUPPORT: f64 = 3.0;
+    const INFLECTION: f64 = std::f64::consts::FRAC_1_SQRT_2;
+    const SUMMARY: &'static str = "Gaussian truncated at 3h, renormalised";
+    const CITATION: &'static str = "Gingold & Monaghan 1977";
     // e⁻⁹ = 1.2340980408667956e-4
     const SIGMA_2D: f64 = 1.0 / (std::f64::consts::PI * (1.0 - 1.234_098_040_866_795_6e-4));
 

@@ -9,17 +9,85 @@
 //! its support, so the pair loop can evaluate neighbour-list candidates outside the support
 //! (and the padding sentinel) without a test: they add exact zeros.
 
-mod cubic_spline;
-mod gaussian;
-mod quintic_spline;
-mod wendland_c2;
-mod wendland_c4;
+/// Every kernel: its file, its type and its registry variant, one line each. The line
+/// declares the module, names the kernel in [`KernelKind`] (parsing, `list`, the study
+/// plans) and gives [`KernelKind::visit`] its branch, so that a new kernel is its file plus
+/// its line here (docs/extending.md).
+macro_rules! kernels {
+    ($($file:ident :: $ty:ident => $kind:ident,)*) => {
+        $(mod $file; pub use $file::$ty;)*
 
-pub use cubic_spline::CubicSpline;
-pub use gaussian::Gaussian;
-pub use quintic_spline::QuinticSpline;
-pub use wendland_c2::WendlandC2;
-pub use wendland_c4::WendlandC4;
+        /// The kernels, as the registry names them.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+        pub enum KernelKind {
+            $($kind,)*
+        }
+
+        impl KernelKind {
+            pub const ALL: &'static [KernelKind] = &[$(KernelKind::$kind,)*];
+
+            /// Calls the visitor with this kernel's type.
+            pub fn visit<V: KernelVisitor>(self, v: V) -> V::Out {
+                match self {
+                    $(KernelKind::$kind => v.visit::<$ty>(),)*
+                }
+            }
+        }
+
+        /// The registry entries of the kernels, from each type's own constants.
+        pub(crate) const COMPONENTS: &[crate::registry::Component] = &[$(
+            crate::registry::Component {
+                family: crate::registry::Family::Kernel,
+                name: <$ty as Kernel>::NAME,
+                summary: <$ty as Kernel>::SUMMARY,
+                citation: <$ty as Kernel>::CITATION,
+                value: crate::registry::Value::Kernel(KernelKind::$kind),
+            },
+        )*];
+    };
+}
+
+kernels! {
+    cubic_spline::CubicSpline => Cubic,
+    quintic_spline::QuinticSpline => Quintic,
+    wendland_c2::WendlandC2 => WendlandC2,
+    wendland_c4::WendlandC4 => WendlandC4,
+    gaussian::Gaussian => Gaussian,
+}
+
+/// Code generic over a kernel, called with the type behind a [`KernelKind`].
+pub trait KernelVisitor {
+    type Out;
+    fn visit<K: Kernel>(self) -> Self::Out;
+}
+
+/// A kernel's constants, read through its type.
+struct Constants;
+
+impl KernelVisitor for Constants {
+    type Out = (&'static str, f64, f64);
+    fn visit<K: Kernel>(self) -> Self::Out {
+        (K::NAME, K::SUPPORT, K::INFLECTION)
+    }
+}
+
+impl KernelKind {
+    /// Registry name.
+    pub fn name(self) -> &'static str {
+        self.visit(Constants).0
+    }
+
+    /// Support radius in units of h.
+    pub fn support(self) -> f64 {
+        self.visit(Constants).1
+    }
+
+    /// Inflection point q* (maximum of |w'|), in units of h: with h/Δx above 1/q* the
+    /// nearest neighbours sit inside it (the pairing instability's onset argument).
+    pub fn inflection(self) -> f64 {
+        self.visit(Constants).2
+    }
+}
 
 use crate::simd::Real;
 
@@ -29,6 +97,11 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     const NAME: &'static str;
     /// Support radius in units of h.
     const SUPPORT: f64;
+    /// Inflection point q* of w (the maximum of |w'|), in units of h.
+    const INFLECTION: f64;
+    /// One line on the kernel, and where it comes from (`sphbench list`).
+    const SUMMARY: &'static str;
+    const CITATION: &'static str;
     /// 2D normalisation σ₂ so that ∫ W dA = 1.
     const SIGMA_2D: f64;
     /// Dimensionless shape w(q), zero for q ≥ `SUPPORT`.

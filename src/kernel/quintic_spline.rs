@@ -19,6 +19,9 @@ fn shells<T: Real>(q: T) -> (T, T, T) {
 impl Kernel for QuinticSpline {
     const NAME: &'static str = "quintic";
     const SUPPORT: f64 = 3.0;
+    const INFLECTION: f64 = 0.759_30;
+    const SUMMARY: &'static str = "quintic B-spline M6, support 3h, sigma = 7/(478 pi)";
+    const CITATION: &'static str = "Morris, Fox & Zhu 1997";
     const SIGMA_2D: f64 = 7.0 / (478.0 * std::f64::consts::PI);
 
     #[inline(always)]

@@ -10,6 +10,9 @@ pub struct WendlandC2;
 impl Kernel for WendlandC2 {
     const NAME: &'static str = "wendland-c2";
     const SUPPORT: f64 = 2.0;
+    const INFLECTION: f64 = 0.5;
+    const SUMMARY: &'static str = "Wendland C2, support 2h, sigma = 7/(4 pi)";
+    const CITATION: &'static str = "Wendland 1995; Dehnen & Aly 2012";
     const SIGMA_2D: f64 = 7.0 / (4.0 * std::f64::consts::PI);
 
     #[inline(always)]

@@ -9,6 +9,9 @@ pub struct WendlandC4;
 impl Kernel for WendlandC4 {
     const NAME: &'static str = "wendland-c4";
     const SUPPORT: f64 = 2.0;
+    const INFLECTION: f64 = 0.471_14;
+    const SUMMARY: &'static str = "Wendland C4, support 2h, sigma = 9/(4 pi)";
+    const CITATION: &'static str = "Wendland 1995; Dehnen & Aly 2012";
     const SIGMA_2D: f64 = 9.0 / (4.0 * std::f64::consts::PI);
 
     #[inline(always)]

@@ -10,23 +10,29 @@ use polars::prelude::{Column, DataFrame};
 use super::markdown::{first_seen, table as md};
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
+use crate::study::analysis::verdicts::{repeats, status_of, usable, LongTime, SequenceRow};
 use crate::study::store::Record;
 
 /// What the renderer is told beside the records.
 pub struct Context<'a> {
     pub command: &'a str,
     pub revision: &'a str,
-    pub missing: usize,
+    /// Planned runs without a record, as `scene nx spec` lines.
+    pub missing: &'a [String],
     pub environment: String,
     /// Other codes' measured points, marked on the work-precision figures.
     pub peers: &'a [crate::study::peers::Peer],
+    /// The analysis of the records (`study::analysis`): the long-time check and the
+    /// sequences of resolutions.
+    pub long_time: &'a [LongTime],
+    pub sequences: &'a [SequenceRow],
 }
 
 /// The rank of each record within its scene and nx: clean steady rows only, by error
 /// (equal keys share a rank); `None` for every other row.
 pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
     let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.ranked()) {
+    for r in rows.iter().filter(|r| r.ranked() && !repeats(r)) {
         if let Some(e) = r.error() {
             groups
                 .entry((&r.scene, r.nx))
@@ -40,7 +46,7 @@ pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
     }
     rows.iter()
         .map(|r| {
-            if !r.ranked() {
+            if !r.ranked() || repeats(r) {
                 return None;
             }
             let g = groups.get(&(r.scene.as_str(), r.nx))?;
@@ -137,17 +143,21 @@ fn se(r: &Record) -> String {
     pct(r.u_sem.zip(r.v_sem).map(|(a, b)| a.max(b)))
 }
 
-/// A short reason for a table cell.
+/// A short reason for a table cell: the status and its flag, drift or failure.
 fn short_reason(r: &Record) -> String {
-    let why: String = r
-        .reason
+    let full = status_of(r);
+    let short: String = full
         .split(" at step")
         .next()
         .unwrap_or("")
         .chars()
-        .take(60)
+        .take(80)
         .collect();
-    format!("{} ({why})", r.status)
+    if short.len() < full.len() && !short.ends_with(')') {
+        format!("{short}…)")
+    } else {
+        short
+    }
 }
 
 /// Status counts per scene.
@@ -159,7 +169,14 @@ fn statuses(out: &mut String, rows: &[Record]) {
             .entry(&r.status)
             .or_default() += 1;
     }
-    let names = ["steady", "completed", "not-steady", "degenerate", "failed"];
+    let names = [
+        "steady",
+        "completed",
+        "drifting",
+        "not-steady",
+        "degenerate",
+        "failed",
+    ];
     let head: Vec<String> = std::iter::once("scene".to_string())
         .chain(names.iter().map(|s| s.to_string()))
         .collect();
@@ -189,12 +206,17 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
     scenes.sort();
     scenes.dedup();
     for scene in scenes {
-        let Some(nx) = rows
+        // The resolution with the most ranked variants (the finest such): the deep levels
+        // hold one or two schemes, not a ranking.
+        let mut per_nx: BTreeMap<usize, std::collections::BTreeSet<&str>> = BTreeMap::new();
+        for (r, _) in rows
             .iter()
-            .filter(|r| r.scene == scene && r.status == "steady")
-            .map(|r| r.nx)
-            .max()
-        else {
+            .zip(rank)
+            .filter(|(r, k)| r.scene == scene && k.is_some())
+        {
+            per_nx.entry(r.nx).or_default().insert(&r.key);
+        }
+        let Some((&nx, _)) = per_nx.iter().max_by_key(|(nx, keys)| (keys.len(), **nx)) else {
             continue;
         };
         let mut ranked: Vec<(usize, &Record)> = rows
@@ -207,7 +229,7 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
         ranked.dedup_by(|a, b| a.1.key == b.1.key);
         let _ = writeln!(
             out,
-            "### {scene}, nx = {nx} ({} steady variants)\n",
+            "### {scene}, nx = {nx} ({} clean steady variants)\n",
             ranked.len()
         );
         let head = [
@@ -319,7 +341,7 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
 }
 
 fn counts(r: &Record) -> bool {
-    r.status == "steady" || r.status == "completed"
+    usable(r)
 }
 
 /// The verdict line of a family: at the finest nx of each scene, the member with the lowest
@@ -373,43 +395,6 @@ fn verdict<'a>(
         parts.push(format!("{text}{fails}"));
     }
     format!("**Verdict ({family}).** {}.", parts.join("; "))
-}
-
-/// Observed orders of the base on each scene (least-squares slope of log error on log nx).
-fn orders(out: &mut String, rows: &[Record], bases: &[&str]) {
-    let head = ["base", "scene", "errors by nx", "observed order"].map(String::from);
-    let mut body = Vec::new();
-    for base in bases {
-        let mut scenes: Vec<&str> = rows
-            .iter()
-            .filter(|r| r.base == *base && r.family == "base")
-            .map(|r| r.scene.as_str())
-            .collect();
-        scenes.sort();
-        scenes.dedup();
-        for scene in scenes {
-            let mut pts: Vec<(usize, f64)> = rows
-                .iter()
-                .filter(|r| r.base == *base && r.family == "base" && r.scene == scene && counts(r))
-                .filter_map(|r| r.error().map(|e| (r.nx, e)))
-                .collect();
-            pts.sort_by_key(|p| p.0);
-            let fit: Vec<(f64, f64)> = pts
-                .iter()
-                .map(|(n, e)| ((*n as f64).ln(), e.ln()))
-                .collect();
-            let order = crate::metrics::slope(&fit)
-                .map(|s| format!("{:.2}", -s))
-                .unwrap_or_else(|| "–".into());
-            let list = pts
-                .iter()
-                .map(|(n, e)| format!("{n}: {}", pct(Some(*e))))
-                .collect::<Vec<_>>()
-                .join(", ");
-            body.push(vec![format!("`{base}`"), scene.to_string(), list, order]);
-        }
-    }
-    md(out, &head, &body);
 }
 
 /// A base on every cavity Ghia tabulates: the error against the FD reference beside
@@ -802,7 +787,7 @@ pub fn write(
     let rank = ranks(rows);
     let mut out = String::new();
     let _ = writeln!(out, "# Convergence and variant matrix\n");
-    let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Rankings and \"best\" lines use only `steady` rows; `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing > 0 { format!("; {} planned runs have no record yet and are absent", ctx.missing) } else { String::new() });
+    let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Rankings, \"best\" lines, family verdicts and orders use only clean rows that finished as intended: `steady` (or, for a problem scored in time, `completed`) with no soft failure after the wall ramp and no drift. Flagged rows (a soft failure, `drifting`), `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing.is_empty() { String::new() } else { format!("; {} planned runs have no record yet and are absent (listed at the end)", ctx.missing.len()) });
     let _ = writeln!(out, "## Statuses\n");
     statuses(&mut out, rows);
     let _ = writeln!(out, "## Rankings\n");
@@ -811,8 +796,20 @@ pub fn write(
     for base in &headline {
         against_ghia(&mut out, rows, base);
     }
-    let _ = writeln!(out, "## Observed orders of the bases\n");
-    orders(&mut out, rows, &[bases, scored].concat());
+    let _ = writeln!(out, "## Runs that finished but are not clean\n");
+    super::verification_md::flagged_runs(&mut out, rows);
+    let _ = writeln!(out, "## Long-time check\n");
+    super::verification_md::long_time(&mut out, ctx.long_time);
+    let _ = writeln!(
+        out,
+        "## Convergence over resolutions: three-grid statistics\n"
+    );
+    super::verification_md::sequences(&mut out, ctx.sequences, rows);
+    let _ = writeln!(out, "## Warm starts against cold starts\n");
+    super::verification_md::warm_starts(
+        &mut out,
+        &crate::study::analysis::verdicts::warm_pairs(rows),
+    );
     let _ = writeln!(out, "## One factor at a time\n");
     for base in bases {
         let _ = writeln!(out, "### Around `{base}`\n");
@@ -875,6 +872,13 @@ pub fn write(
         "`recommended-summation+density=summation` (without the transport velocity)",
         true,
     );
+    if !ctx.missing.is_empty() {
+        let _ = writeln!(out, "## Planned runs not in the store\n\nThe same command runs them (the store resumes); nothing in this report stands in for them.\n");
+        for m in ctx.missing {
+            let _ = writeln!(out, "- {m}");
+        }
+        out.push('\n');
+    }
     let _ = writeln!(out, "## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())

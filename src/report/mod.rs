@@ -8,4 +8,5 @@ pub mod run_output;
 pub mod stability_maps;
 pub mod stability_md;
 pub mod svg;
+pub mod verification_md;
 pub mod vtk;

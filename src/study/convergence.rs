@@ -198,9 +198,16 @@ pub fn execute(
         .filter(|&i| seen.insert(runs[i].key.as_str()))
         .filter(|&i| how.fresh || runs[i].record(store).is_none())
         .collect();
-    // Largest nx first (a run's cost grows as nx³), so that the longest runs do not start
-    // last and leave one worker idle; the records still come back in plan order.
-    missing.sort_by_key(|&i| std::cmp::Reverse(runs[i].planned.nx));
+    // The recommendation's runs first, then the first base's matrix, then the rest, so that
+    // a study stopped early (and resumed later) holds the rows the report leads with; within
+    // a tier, largest nx first (a run's cost grows as nx³), so that the longest runs do not
+    // start last and leave one worker idle. The records still come back in plan order.
+    missing.sort_by_key(|&i| {
+        (
+            tier(&runs[i].planned),
+            std::cmp::Reverse(runs[i].planned.nx),
+        )
+    });
     let work = |k: usize| -> Result<Record> {
         let rec = run_one(runs[missing[k]], revision);
         store.put(&rec)?;
@@ -217,11 +224,29 @@ pub fn execute(
     Ok(records)
 }
 
+/// The order in which the missing runs start: 0 for `recommended`, 1 for the runs around
+/// the first base and the paper, 2 for the other bases, the ladders and the deep levels of
+/// the bases.
+fn tier(p: &Planned) -> u8 {
+    match (p.spec.as_str(), p.base.as_str()) {
+        ("recommended", _) => 0,
+        (_, "paper") => 1,
+        _ if p.base == crate::study::matrix::FULL.bases[0] && p.nx <= 50 => 1,
+        _ => 2,
+    }
+}
+
 /// The records of a plan that the store holds (for `report` and `merge`), in plan order;
 /// planned runs without a record are returned as their count.
 pub fn stored(all: &[&Resolved], store: &Store) -> (Vec<Record>, usize) {
+    let (records, missing) = stored_or_missing(all, store);
+    (records, missing.len())
+}
+
+/// As [`stored`], with the planned runs that have no record, as `scene nx spec` lines.
+pub fn stored_or_missing(all: &[&Resolved], store: &Store) -> (Vec<Record>, Vec<String>) {
     let mut out = Vec::new();
-    let mut missing = 0;
+    let mut missing = Vec::new();
     for r in all {
         match r.record(store) {
             Some(rec) => out.push(Record {
@@ -231,9 +256,13 @@ pub fn stored(all: &[&Resolved], store: &Store) -> (Vec<Record>, usize) {
                 spec: r.planned.spec.clone(),
                 ..rec
             }),
-            None => missing += 1,
+            None => missing.push(format!(
+                "{} nx={} `{}`",
+                r.planned.scene, r.planned.nx, r.planned.spec
+            )),
         }
     }
+    missing.dedup();
     (out, missing)
 }
 

@@ -94,11 +94,7 @@ pub const FULL: Size = Size {
     h_over_dx_nx: &[20, 40],
     factorial: true,
     departures: 4,
-    high_re: &[
-        ("cavity-re400", 50),
-        ("cavity-re1000", 50),
-        ("cavity-re1000", 100),
-    ],
+    high_re: &[("cavity-re400", 50), ("cavity-re1000", 50)],
     family_fine: &[("density", "taylor-green", 50)],
     scored: &["recommended"],
     deep: &[
@@ -107,7 +103,7 @@ pub const FULL: Size = Size {
         ("recommended", "poiseuille", &[40, 80, 160]),
         ("recommended", "couette", &[40, 80]),
         ("recommended", "cavity-re100", &[80, 160]),
-        ("recommended", "cavity-re1", &[80, 160]),
+        ("recommended", "cavity-re1", &[80]),
         ("recommended-summation", "stokes-mms", &[80, 160]),
         ("recommended-summation", "taylor-green", &[40, 80, 160]),
         ("recommended-summation", "poiseuille", &[40, 80]),
@@ -117,7 +113,7 @@ pub const FULL: Size = Size {
     ],
     ladders: &[
         ("taylor-green", &[40, 80, 160]),
-        ("cavity-re100", &[40, 80, 160]),
+        ("cavity-re100", &[40, 80]),
     ],
     warm_check: &[("recommended", "cavity-re100", &[40, 80])],
 };

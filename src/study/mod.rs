@@ -1,5 +1,6 @@
 //! Studies: many runs as data (a plan), a result store, and tables for the renderers.
 
+pub mod analysis;
 pub mod convergence;
 pub mod followups;
 pub mod matrix;

@@ -516,7 +516,7 @@ fn without_comments(src: &str) -> String {
     let b = src.as_bytes();
     let mut out = String::with_capacity(src.len());
     let (mut i, mut kept) = (0, 0);
-    let mut cut = |out: &mut String, from: usize, to: usize, kept: &mut usize| {
+    let cut = |out: &mut String, from: usize, to: usize, kept: &mut usize| {
         out.push_str(&src[*kept..from]);
         *kept = to;
     };
@@ -554,7 +554,9 @@ fn without_comments(src: &str) -> String {
                 }
                 let close = format!("\"{}", "#".repeat(hashes));
                 let body = i + 2 + hashes;
-                i = src[body..].find(&close).map_or(b.len(), |n| body + n + close.len());
+                i = src[body..]
+                    .find(&close)
+                    .map_or(b.len(), |n| body + n + close.len());
             }
             b'"' => {
                 i += 1;
@@ -1079,17 +1081,32 @@ mod tests {
     fn comments_do_not_change_the_revision() {
         let code = "/// Doc with a { brace.\nfn f(x: f64) -> f64 { x * 2.0 } // note\n/* block /* nested */ } */\nconst U: &str = \"http://x\";\nconst C: char = '/';\nfn g<'a>(s: &'a str) -> &'a str { s }\nconst R: &str = r#\"a // b\"#;\n";
         let edited = code
-            .replace("Doc with a { brace.", "Other words entirely, and a } brace.")
+            .replace(
+                "Doc with a { brace.",
+                "Other words entirely, and a } brace.",
+            )
             .replace("// note", "// a different note")
             .replace("nested", "changed");
         assert_eq!(canonical(code), canonical(&edited));
-        assert_ne!(canonical(code), canonical(&code.replace("x * 2.0", "x * 3.0")));
-        assert_ne!(canonical(code), canonical(&code.replace("http://x", "http://y")));
-        assert_ne!(canonical(code), canonical(&code.replace("a // b", "a // c")));
+        assert_ne!(
+            canonical(code),
+            canonical(&code.replace("x * 2.0", "x * 3.0"))
+        );
+        assert_ne!(
+            canonical(code),
+            canonical(&code.replace("http://x", "http://y"))
+        );
+        assert_ne!(
+            canonical(code),
+            canonical(&code.replace("a // b", "a // c"))
+        );
         assert!(canonical(code).contains("http://x") && canonical(code).contains("'/'"));
         // Every numerics file of this crate: removing all its comments keeps the revision.
         let mut files = Vec::new();
-        collect(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut files);
+        collect(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
+            &mut files,
+        );
         for f in files {
             let text = std::fs::read_to_string(&f).unwrap();
             let stripped: String = text

@@ -1,0 +1,236 @@
+//! The verification sections of reports/convergence.md: flagged runs, the long-time check,
+//! the sequences of resolutions with their three-grid statistics, and warm against cold
+//! starts. Each takes the tables of `study::analysis` and only formats them.
+
+use std::fmt::Write as _;
+
+use super::markdown::table as md;
+use crate::study::analysis::gci::{Behaviour, Sequence, SAFETY};
+use crate::study::analysis::verdicts::{
+    flagged, status_of, LongTime, SequenceRow, WarmPair, LONG_TIME_FLOOR,
+};
+use crate::study::store::Record;
+
+fn pct(x: f64) -> String {
+    if x.is_finite() {
+        format!("{:.3} %", 100.0 * x)
+    } else {
+        "–".into()
+    }
+}
+
+fn opt(x: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    x.map(f).unwrap_or_else(|| "–".into())
+}
+
+/// Every run that finished but is not clean, with its flag and when it fired.
+pub fn flagged_runs(out: &mut String, rows: &[Record]) {
+    let mut seen = std::collections::BTreeSet::new();
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .filter(|r| flagged(r) && seen.insert(r.key.as_str()))
+        .map(|r| {
+            vec![
+                r.scene.clone(),
+                r.nx.to_string(),
+                format!("`{}`", r.variant),
+                r.status.clone(),
+                r.soft_failure.clone().unwrap_or_else(|| "–".into()),
+                opt(r.soft_failure_time, |t| format!("{t:.3}")),
+                r.drift.clone().unwrap_or_else(|| "–".into()),
+                opt(r.error(), pct),
+            ]
+        })
+        .collect();
+    let _ = writeln!(out, "{} distinct runs finished but are not clean. None of them is ranked, and none enters a \"best\" line, a verdict or an order. A flag counts from the end of the wall ramp (the lid's start; no grace where nothing ramps): a flag that fires during the ramp and does not fire again after it is not counted, because the ramp's transient is part of the start, not of the scheme's state, and the runs that recover from it score as their unflagged neighbours do (the flag's first time is printed, in L/U). `drift`: a monitored quantity whose trend over the scored span exceeds its noise, or the long-time check below.\n", body.len());
+    if body.is_empty() {
+        return;
+    }
+    let head = [
+        "scene",
+        "nx",
+        "variant",
+        "status",
+        "flag",
+        "first at t",
+        "drift",
+        "error",
+    ]
+    .map(String::from);
+    md(out, &head, &body);
+}
+
+/// The long-time check: each run again to twice its steady end.
+pub fn long_time(out: &mut String, checks: &[LongTime]) {
+    let _ = writeln!(out, "Each base, and the three best clean variants of each steady problem, run again from rest to twice the end of their steady run. A change beyond max({:.2} % of U, 2 standard errors of the difference) marks the first row `drifting`, and so does a rerun that fails, flags or drifts: it is then not ranked.\n", 100.0 * LONG_TIME_FLOOR);
+    if checks.is_empty() {
+        let _ = writeln!(out, "No long-time rerun is in the store yet.\n");
+        return;
+    }
+    let head = [
+        "scene",
+        "nx",
+        "variant",
+        "t",
+        "u, v",
+        "2t",
+        "u, v (2t)",
+        "change",
+        "threshold",
+        "verdict",
+    ]
+    .map(String::from);
+    let body: Vec<Vec<String>> = checks
+        .iter()
+        .map(|c| {
+            vec![
+                c.scene.clone(),
+                c.nx.to_string(),
+                format!("`{}`", c.variant),
+                format!("{:.1}", c.t_first),
+                format!("{}, {}", pct(c.first.0), pct(c.first.1)),
+                format!("{:.1}", c.t_long),
+                c.long.map_or(c.long_status.clone(), |(u, v)| {
+                    format!("{}, {}", pct(u), pct(v))
+                }),
+                opt(c.change, pct),
+                pct(c.threshold),
+                if c.drifting {
+                    "drifting".into()
+                } else {
+                    "steady".into()
+                },
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+}
+
+fn verdict(s: &Sequence) -> String {
+    let mut parts = Vec::new();
+    if let Some(nx) = s.saturated_from {
+        parts.push(format!("saturated from nx = {nx}"));
+    }
+    match s.three.map(|t| t.behaviour) {
+        Some(Behaviour::Monotone) if s.saturated_from.is_none() => parts.push("converging".into()),
+        Some(Behaviour::Monotone) => {}
+        Some(Behaviour::Oscillating) => parts.push("not monotone: no order fitted".into()),
+        Some(Behaviour::NotConverging) => {
+            parts.push("falls no slower on the finer pair: no order fitted".into())
+        }
+        None if !s.monotone => parts.push("not monotone".into()),
+        None => {}
+    }
+    if parts.is_empty() {
+        "–".into()
+    } else {
+        parts.join("; ")
+    }
+}
+
+/// The sequences: errors by resolution, per-pair orders, and the three-grid statistics.
+pub fn sequences(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
+    let _ = writeln!(out, "Every base and scored variant over all its resolutions, clean runs only (a flagged or failed level is named and left out). Per-pair order p = ln(E_c/E_f)/ln(nx_f/nx_c). On the finest three grids of ratio 2 (Roache 1998; ASME V&V 20): R = (E₁ − E₂)/(E₂ − E₃); where 0 < R < 1, the observed order p = ln((E₃ − E₂)/(E₂ − E₁))/ln 2, the Richardson limit E∞ = E₁ + (E₁ − E₂)/(2^p − 1) (the error left as Δx → 0: zero if the scheme converges to the solution, its floor if it saturates), the fine-grid GCI₁₂ = {SAFETY} |E₂ − E₁|/(2^p − 1) in % of U, and the asymptotic ratio GCI₂₃/(2^p GCI₁₂), ≈ 1 in the asymptotic range. `saturated from nx`: the first pair whose error falls by less than the combined standard error (at least 0.01 % of U), or rises. Wall time: the finest level, its grid sequence included.\n");
+    let head = [
+        "variant",
+        "scene",
+        "errors by nx",
+        "pair orders",
+        "R",
+        "p (3 grids)",
+        "E∞",
+        "GCI₁₂",
+        "asympt.",
+        "verdict",
+        "left out",
+        "wall s (finest)",
+    ]
+    .map(String::from);
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let s = &r.seq;
+            let t = s.three;
+            let finest = s.levels.last().and_then(|l| {
+                records.iter().find(|x| {
+                    x.scene == r.scene
+                        && x.nx == l.nx
+                        && x.family == r.family
+                        && (x.spec == r.variant || x.base == r.variant && r.family != "base")
+                })
+            });
+            vec![
+                if r.family == "base" {
+                    format!("`{}`", r.variant)
+                } else {
+                    format!("`{}` ({})", r.variant, r.family)
+                },
+                r.scene.clone(),
+                s.levels
+                    .iter()
+                    .map(|l| format!("{}: {}", l.nx, pct(l.error)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                s.pair_orders
+                    .iter()
+                    .map(|p| opt(*p, |x| format!("{x:.2}")))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                opt(t.map(|t| t.ratio), |x| format!("{x:.2}")),
+                opt(t.and_then(|t| t.order), |x| format!("{x:.2}")),
+                opt(t.and_then(|t| t.extrapolated), pct),
+                opt(t.and_then(|t| t.gci_fine), pct),
+                opt(t.and_then(|t| t.asymptotic), |x| format!("{x:.2}")),
+                verdict(s),
+                r.left_out
+                    .iter()
+                    .map(|(nx, st)| format!("{nx}: {st}"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                opt(finest.map(|f| f.wall_seconds), |x| format!("{x:.0}")),
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+}
+
+/// Warm starts beside cold ones at the same resolution.
+pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
+    let _ = writeln!(out, "A warm start begins from the steady state of nx/2, moved onto the finer lattice by moving least squares, and is scored after three steady windows of its own. It is equivalent when the two agree within their scored noise.\n");
+    if pairs.is_empty() {
+        let _ = writeln!(out, "No warm/cold pair is in the store yet.\n");
+        return;
+    }
+    let head = [
+        "scene",
+        "nx",
+        "variant",
+        "cold u, v",
+        "warm u, v",
+        "cold status",
+        "warm status",
+        "cold s",
+        "warm s (its coarse level)",
+        "time ratio",
+    ]
+    .map(String::from);
+    let body: Vec<Vec<String>> = pairs
+        .iter()
+        .map(|p| {
+            let uv = |r: &Record| format!("{}, {}", opt(r.u_rms, pct), opt(r.v_rms, pct));
+            vec![
+                p.cold.scene.clone(),
+                p.cold.nx.to_string(),
+                format!("`{}`", p.cold.variant),
+                uv(p.cold),
+                uv(p.warm),
+                status_of(p.cold),
+                status_of(p.warm),
+                format!("{:.0}", p.cold.wall_seconds),
+                format!("{:.0} ({:.0})", p.warm.wall_seconds, p.warm.climbed_seconds),
+                format!("{:.2}", p.warm.wall_seconds / p.cold.wall_seconds.max(1e-9)),
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+}

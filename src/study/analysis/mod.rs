@@ -1,0 +1,5 @@
+//! What the studies conclude from their records: statistics as data, computed here and
+//! rendered by `report`, which only formats them.
+
+pub mod gci;
+pub mod verdicts;

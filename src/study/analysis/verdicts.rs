@@ -1,0 +1,304 @@
+//! Which records a verdict may use, and the checks that can still take a record out: the
+//! long-time check, the flagged runs, the warm/cold pairs and the sequences of resolutions.
+
+use super::gci::{analyse, Level, Sequence};
+use crate::study::store::Record;
+
+/// Finished as intended (steady, or a transient run that reached its end) and clean: no
+/// soft failure after the wall ramp and no drift. Only such runs feed a verdict.
+pub fn usable(r: &Record) -> bool {
+    (r.status == "steady" || r.status == "completed") && r.clean
+}
+
+/// A run that finished but is not clean: its flag, when it fired, or its drift.
+pub fn flagged(r: &Record) -> bool {
+    r.status == "drifting" || ((r.status == "steady" || r.status == "completed") && !r.clean)
+}
+
+/// Runs that repeat another planned run in another form (the long-time check, the warm
+/// start) or that vary Δt: none of them takes a rank of its own.
+pub fn repeats(r: &Record) -> bool {
+    ["longtime", "warm-start", "temporal", "temporal-no-tvf"].contains(&r.family.as_str())
+        || r.dt.is_some()
+        || r.t_end.is_some()
+}
+
+/// The larger standard error of a record's u and v errors (zero if it has none).
+pub fn se(r: &Record) -> f64 {
+    r.u_sem.unwrap_or(0.0).max(r.v_sem.unwrap_or(0.0))
+}
+
+/// The smallest change that marks a steady row drifting in the long-time check: 0.05 %
+/// of U, or two standard errors of the change.
+pub const LONG_TIME_FLOOR: f64 = 5e-4;
+
+/// A steady run beside its rerun to twice its steady end.
+#[derive(Clone, Debug)]
+pub struct LongTime {
+    /// The key of the original run.
+    pub key: String,
+    pub scene: String,
+    pub variant: String,
+    pub nx: usize,
+    pub t_first: f64,
+    pub t_long: f64,
+    pub first: (f64, f64),
+    /// The rerun's errors, `None` if it did not finish clean (its status says why).
+    pub long: Option<(f64, f64)>,
+    pub long_status: String,
+    /// max(|Δu|, |Δv|), and the threshold it is held to.
+    pub change: Option<f64>,
+    pub threshold: f64,
+    pub drifting: bool,
+}
+
+/// Each long-time rerun beside the steady run it repeats.
+pub fn long_time(rows: &[Record]) -> Vec<LongTime> {
+    rows.iter()
+        .filter(|l| l.family == "longtime")
+        .filter_map(|l| {
+            let first = rows.iter().find(|r| {
+                r.family != "longtime"
+                    && r.spec == l.spec
+                    && r.scene == l.scene
+                    && r.nx == l.nx
+                    && r.t_end.is_none()
+                    && r.dt.is_none()
+            })?;
+            let (u0, v0) = (first.u_rms?, first.v_rms?);
+            let long = usable(l).then_some(l.u_rms.zip(l.v_rms)).flatten();
+            let threshold = LONG_TIME_FLOOR.max(2.0 * se(first).hypot(se(l)));
+            let change = long.map(|(u1, v1)| (u1 - u0).abs().max((v1 - v0).abs()));
+            Some(LongTime {
+                key: first.key.clone(),
+                scene: l.scene.clone(),
+                variant: l.variant.clone(),
+                nx: l.nx,
+                t_first: first.simulated_time,
+                t_long: l.simulated_time,
+                first: (u0, v0),
+                long,
+                long_status: if usable(l) {
+                    l.status.clone()
+                } else {
+                    status_of(l)
+                },
+                change,
+                threshold,
+                // A rerun that fails, flags or drifts leaves the first verdict unconfirmed.
+                drifting: change.map_or(true, |c| c > threshold),
+            })
+        })
+        .collect()
+}
+
+/// A record's status with its flag or drift, for a table cell.
+pub fn status_of(r: &Record) -> String {
+    match (&r.soft_failure, &r.drift) {
+        (_, Some(d)) => format!("{} ({})", r.status, d),
+        (Some(f), None) => format!(
+            "{} ({f} at t = {:.3})",
+            r.status,
+            r.soft_failure_time.unwrap_or(f64::NAN)
+        ),
+        (None, None) if r.reason.is_empty() => r.status.clone(),
+        (None, None) => format!("{} ({})", r.status, r.reason),
+    }
+}
+
+/// Marks `drifting` every steady row whose long-time check moved it beyond its threshold:
+/// it is then neither clean nor ranked.
+pub fn mark_drifting(rows: &mut [Record]) {
+    for c in long_time(rows).into_iter().filter(|c| c.drifting) {
+        for r in rows
+            .iter_mut()
+            .filter(|r| r.key == c.key && r.family != "longtime")
+        {
+            r.status = "drifting".into();
+            r.clean = false;
+            r.drift = Some(match c.change {
+                Some(d) => format!(
+                    "long-time check: error moved {:.3} % of U from t = {:.1} to {:.1}",
+                    100.0 * d,
+                    c.t_first,
+                    c.t_long
+                ),
+                None => format!("long-time check: the rerun ended {}", c.long_status),
+            });
+        }
+    }
+}
+
+/// One variant's errors over its resolutions on one problem.
+#[derive(Clone, Debug)]
+pub struct SequenceRow {
+    pub variant: String,
+    pub scene: String,
+    /// `base`, or the ladder (`ladder-h`, `ladder-c`).
+    pub family: String,
+    pub seq: Sequence,
+    /// Planned levels without a usable record: (nx, status).
+    pub left_out: Vec<(usize, String)>,
+}
+
+/// The sequences of the bases, the scored variants and the ladders, over every resolution
+/// they ran at; only usable runs enter the statistics.
+pub fn sequences(rows: &[Record]) -> Vec<SequenceRow> {
+    let mut groups: Vec<(String, String, String)> = Vec::new();
+    for r in rows.iter().filter(|r| !repeats(r)) {
+        if ["base", "ladder-h", "ladder-c"].contains(&r.family.as_str()) {
+            let label = if r.family == "base" {
+                r.spec.clone()
+            } else {
+                r.base.clone()
+            };
+            let g = (label, r.scene.clone(), r.family.clone());
+            if !groups.contains(&g) {
+                groups.push(g);
+            }
+        }
+    }
+    groups
+        .into_iter()
+        .filter_map(|(variant, scene, family)| {
+            let here: Vec<&Record> = rows
+                .iter()
+                .filter(|r| !repeats(r) && r.scene == scene && r.family == family)
+                .filter(|r| {
+                    if family == "base" {
+                        r.spec == variant
+                    } else {
+                        r.base == variant
+                    }
+                })
+                .collect();
+            let mut levels = Vec::new();
+            let mut left_out = Vec::new();
+            for r in &here {
+                match r.error().filter(|_| usable(r)) {
+                    Some(e) if !levels.iter().any(|l: &Level| l.nx == r.nx) => levels.push(Level {
+                        nx: r.nx,
+                        error: e,
+                        se: se(r),
+                    }),
+                    Some(_) => {}
+                    None => left_out.push((r.nx, status_of(r))),
+                }
+            }
+            left_out.sort_by_key(|l| l.0);
+            (here.len() >= 2).then(|| SequenceRow {
+                variant,
+                scene,
+                family,
+                seq: analyse(&levels),
+                left_out,
+            })
+        })
+        .collect()
+}
+
+/// A cold run beside its warm start from nx/2, at one resolution.
+#[derive(Clone, Debug)]
+pub struct WarmPair<'a> {
+    pub cold: &'a Record,
+    pub warm: &'a Record,
+}
+
+/// The planned warm/cold pairs.
+pub fn warm_pairs(rows: &[Record]) -> Vec<WarmPair<'_>> {
+    let of = |m: &'static str| {
+        rows.iter()
+            .filter(move |r| r.family == "warm-start" && r.member == m)
+    };
+    of("cold")
+        .filter_map(|cold| {
+            let warm = of("warm")
+                .find(|w| w.scene == cold.scene && w.nx == cold.nx && w.spec == cold.spec)?;
+            Some(WarmPair { cold, warm })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn steady(key: &str, u: f64, se: f64) -> Record {
+        Record {
+            key: key.into(),
+            spec: "s".into(),
+            family: "base".into(),
+            u_rms: Some(u),
+            v_rms: Some(u),
+            u_sem: Some(se),
+            v_sem: Some(se),
+            simulated_time: 46.0,
+            ..Record::example()
+        }
+    }
+
+    fn long(of: &Record, u: f64) -> Record {
+        Record {
+            key: format!("{}-long", of.key),
+            family: "longtime".into(),
+            t_end: Some(92.0),
+            simulated_time: 92.0,
+            u_rms: Some(u),
+            v_rms: Some(u),
+            ..of.clone()
+        }
+    }
+
+    /// A change of 0.35 % of U over the doubled run marks the row drifting (the symptom
+    /// that opened this check); one within two standard errors does not.
+    #[test]
+    fn the_long_time_check_marks_a_drifting_row() {
+        let a = steady("a", 0.0044, 1e-4);
+        let b = steady("b", 0.0044, 1e-4);
+        let mut rows = vec![a.clone(), long(&a, 0.0079), b.clone(), long(&b, 0.0045)];
+        mark_drifting(&mut rows);
+        assert_eq!(rows[0].status, "drifting");
+        assert!(!rows[0].clean && flagged(&rows[0]) && !usable(&rows[0]));
+        assert!(rows[0].drift.as_deref().unwrap().contains("0.350 %"));
+        assert_eq!(rows[2].status, "steady");
+        assert!(usable(&rows[2]));
+    }
+
+    /// A rerun that fails does not confirm its steady row.
+    #[test]
+    fn a_failed_rerun_leaves_the_row_unconfirmed() {
+        let a = steady("a", 0.004, 1e-4);
+        let mut l = long(&a, 0.004);
+        l.status = "failed".into();
+        l.reason = "supersonic".into();
+        let mut rows = vec![a, l];
+        mark_drifting(&mut rows);
+        assert_eq!(rows[0].status, "drifting");
+    }
+
+    /// A flagged level stays out of the sequence and is listed with its flag.
+    #[test]
+    fn sequences_use_clean_levels_only() {
+        let at = |nx: usize, e: f64, clean: bool| Record {
+            key: format!("k{nx}"),
+            nx,
+            clean,
+            soft_failure: (!clean).then(|| "clumping".to_string()),
+            soft_failure_time: (!clean).then_some(3.0),
+            ..steady("x", e, 0.0)
+        };
+        let rows = vec![
+            at(20, 0.04, true),
+            at(40, 0.01, true),
+            at(80, 0.0025, true),
+            at(160, 0.001, false),
+        ];
+        let s = &sequences(&rows)[0];
+        assert_eq!(s.seq.levels.len(), 3);
+        assert_eq!(
+            s.left_out,
+            vec![(160, "steady (clumping at t = 3.000)".to_string())]
+        );
+        assert!((s.seq.three.unwrap().order.unwrap() - 2.0).abs() < 1e-9);
+    }
+}
