@@ -26,7 +26,7 @@ pub enum Integrator {
     SymplecticEuler,
     /// Monaghan's predictor–corrector (midpoint): y½ = yⁿ + ½Δt f(yⁿ), yⁿ⁺¹ = yⁿ + Δt f(y½)
     /// for y = (x, v, ρ). Two rate evaluations per step; second order in every term
-    /// (PHYSICS.md §8; PySPH's two-stage `WCSPHStep` is the same scheme).
+    /// (docs/physics.md §8; PySPH's two-stage `WCSPHStep` is the same scheme).
     PredictorCorrector,
 }
 

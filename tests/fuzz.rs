@@ -1,4 +1,4 @@
-//! Property-based fuzz test of the command line and the variant files (issue 12): seeded
+//! Property-based fuzz test of the command line and the variant files: seeded
 //! random mutations of valid argument lists and of the shipped variant files, run
 //! in-process through `sphbench::cli::main` with a step cap. Every case must end in an exit
 //! code (a one-line error or a run); none may panic, and nothing may be written outside the

@@ -4,7 +4,7 @@ use crate::simd::Real;
 /// Cubic B-spline M4 (Monaghan & Lattanzio 1985), support 2h, σ₂ = 10/(7π).
 ///
 /// The paper's eq. (6) prints the outer branch as (2 − s³)/4; the correct branch is (2 − s)³/4
-/// (PHYSICS.md §12, erratum 4), and the normalisation σ₂/h² is missing from the print.
+/// (docs/physics.md §12, erratum 4), and the normalisation σ₂/h² is missing from the print.
 ///
 /// Branch-free: with t₂ = max(2 − q, 0) and t₁ = max(1 − q, 0), w = t₂³/4 − t₁³, which
 /// expands to 1 − 3q²/2 + 3q³/4 for q < 1 and to (2 − q)³/4 for 1 ≤ q < 2.

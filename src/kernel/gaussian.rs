@@ -2,7 +2,7 @@ use super::Kernel;
 use crate::simd::Real;
 
 /// Gaussian truncated at 3h (Gingold & Monaghan 1977), renormalised for the lost tail:
-/// σ₂ = 1/(π(1 − e⁻⁹)) (PHYSICS.md §2). The kernel jumps by e⁻⁹σ₂/h² at r = 3h. The one
+/// σ₂ = 1/(π(1 − e⁻⁹)) (docs/physics.md §2). The kernel jumps by e⁻⁹σ₂/h² at r = 3h. The one
 /// kernel that is a function of r² alone: w'(q)/q = −2e^{−q²}, no division.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Gaussian;

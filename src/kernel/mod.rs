@@ -2,7 +2,7 @@
 //! associated constants and functions, and the solver is generic over it, so every kernel
 //! compiles to its own branch-free pair loop.
 //!
-//! Convention (PHYSICS.md §1–2): W(r, h) = σ₂/h² · w(q), q = r/h, and
+//! Convention (docs/physics.md §1–2): W(r, h) = σ₂/h² · w(q), q = r/h, and
 //! ∇_a W_ab = F_ab r_ab with F_ab = (1/r) dW/dr = σ₂/h⁴ · w'(q)/q ≤ 0.
 //!
 //! Each kernel is written once over [`Real`], branch-free, and is exactly zero at and beyond
@@ -252,7 +252,7 @@ mod tests {
 
     #[test]
     fn cubic_self_contribution() {
-        // PHYSICS.md §2: W(0) = 0.45473/h² for the 2D cubic spline.
+        // docs/physics.md §2: W(0) = 0.45473/h² for the 2D cubic spline.
         let k = Scaled::<CubicSpline>::new(1.0);
         assert!((k.w(0.0) - 0.454_73).abs() < 1e-5);
     }

@@ -1,4 +1,4 @@
-//! Start-up of plane Couette flow (Morris, Fox & Zhu 1997 §5.1; PHYSICS.md §9): the plate
+//! Start-up of plane Couette flow (Morris, Fox & Zhu 1997 §5.1; docs/physics.md §9): the plate
 //! at y = 0 at rest, the plate at y = L moving in its own plane at V₀ from t = 0, periodic
 //! along x. L = 1e-3 m and ν = 1e-6 m²/s as in Morris' test, V₀ set by Re = V₀L/ν (Morris:
 //! V₀ = 1.25e-5 m/s, Re = 0.0125). The series solution
@@ -105,7 +105,7 @@ impl Problem for Couette {
 mod tests {
     use super::*;
 
-    /// PHYSICS.md §9's reference values (V₀ = ν = L = 1), to the printed digits.
+    /// docs/physics.md §9's reference values (V₀ = ν = L = 1), to the printed digits.
     #[test]
     fn series_matches_the_reference_table() {
         let table = [

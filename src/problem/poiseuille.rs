@@ -1,5 +1,5 @@
 //! Body-force-driven (Poiseuille) channel flow from rest (Morris, Fox & Zhu 1997 §5.1;
-//! PHYSICS.md §9): plates at y = 0 and y = L at rest, a body force F along x from t = 0,
+//! docs/physics.md §9): plates at y = 0 and y = L at rest, a body force F along x from t = 0,
 //! periodic along x. L = 1e-3 m, ν = 1e-6 m²/s and F set by Re = u_max L/ν with
 //! u_max = FL²/(8ν) (Morris' case: Re = 0.0125, F = 1e-4 m/s²). The series solution
 //!   u(y, t) = F y(L − y)/(2ν) − Σₙ 4FL²/(νπ³(2n+1)³) sin((2n+1)πy/L) e^{−(2n+1)²π²νt/L²}
@@ -134,7 +134,7 @@ impl Problem for Poiseuille {
 mod tests {
     use super::*;
 
-    /// PHYSICS.md §9's reference values (F = ν = L = 1), to the printed digits.
+    /// docs/physics.md §9's reference values (F = ν = L = 1), to the printed digits.
     #[test]
     fn series_matches_the_reference_table() {
         let table = [

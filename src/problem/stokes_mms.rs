@@ -1,4 +1,4 @@
-//! Stokes manufactured solution (Coelho & Bertoldi §III, with PHYSICS.md §12's corrections):
+//! Stokes manufactured solution (Coelho & Bertoldi §III, with docs/physics.md §12's corrections):
 //! unit square, ν = 1, velocity amplitude chosen so that Re = max|u| L/ν = 1e-6, walls at
 //! rest, F = −ν∇²u. The forcing omits (u·∇)u, which is O(Re) relative to it (erratum 3), so
 //! `--re` is limited to Re ≤ 1e-2, where that term is below 0.1 % of the forcing.

@@ -1,4 +1,4 @@
-//! Taylor–Green vortex (Taylor & Green 1937; PHYSICS.md §10), the decaying periodic vortex
+//! Taylor–Green vortex (Taylor & Green 1937; docs/physics.md §10), the decaying periodic vortex
 //! array of Adami, Hu & Adams 2013 and PySPH's `taylor_green` example: periodic [0, 1]²,
 //! U = 1, Re = UL/ν, and the exact incompressible solution
 //!   u = −U e^{bt} cos 2πx sin 2πy,  v = U e^{bt} sin 2πx cos 2πy,  b = −8π²/Re,
@@ -141,7 +141,7 @@ mod tests {
     use super::*;
 
     /// The field is divergence free and satisfies u_t + u·∇u = −∇p/ρ + ν∇²u with the
-    /// PHYSICS.md §10 pressure, by central differences.
+    /// docs/physics.md §10 pressure, by central differences.
     #[test]
     fn exact_solution_solves_navier_stokes() {
         let (re, e) = (100.0, 1e-5);

@@ -1,4 +1,4 @@
-//! The Stokes manufactured solution on the unit square (PHYSICS.md §12):
+//! The Stokes manufactured solution on the unit square (docs/physics.md §12):
 //! u₁ = f(x) f'(y), u₂ = −f(y) f'(x), f(s) = s²(1 − s)², ψ = f(x) f(y).
 //!
 //! The paper's eq. (14) prints u₂ with (1 − x₁)², which is neither divergence-free nor zero on
@@ -37,7 +37,7 @@ pub fn mms_laplacian(x: f64, y: f64) -> [f64; 2] {
     ]
 }
 
-/// max |u| over the unit square (PHYSICS.md §12: 0.012028), found by a fine scan once.
+/// max |u| over the unit square (docs/physics.md §12: 0.012028), found by a fine scan once.
 pub fn mms_max_speed() -> f64 {
     let n = 400;
     let mut m: f64 = 0.0;
@@ -92,7 +92,7 @@ mod tests {
 
     #[test]
     fn corrected_expansion_matches_and_printed_forcing_does_not() {
-        // −∇²u with ν = 1, expanded in x as PHYSICS.md §12 gives it.
+        // −∇²u with ν = 1, expanded in x as docs/physics.md §12 gives it.
         let f1c = |x: f64, y: f64| {
             (-24.0 * y + 12.0) * x.powi(4)
                 + (48.0 * y - 24.0) * x.powi(3)

@@ -10,7 +10,7 @@ use polars::prelude::{Column, DataFrame};
 use super::markdown::{first_seen, table as md};
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
-use crate::study::analysis::verdicts::{repeats, status_of, usable, LongTime, SequenceRow};
+use crate::study::analysis::verdicts::{ranks, status_of, usable, LongTime, SequenceRow};
 use crate::study::store::Record;
 
 /// What the renderer is told beside the records.
@@ -26,33 +26,6 @@ pub struct Context<'a> {
     /// sequences of resolutions.
     pub long_time: &'a [LongTime],
     pub sequences: &'a [SequenceRow],
-}
-
-/// The rank of each record within its scene and nx: clean steady rows only, by error
-/// (equal keys share a rank); `None` for every other row.
-pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
-    let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.ranked() && !repeats(r)) {
-        if let Some(e) = r.error() {
-            groups
-                .entry((&r.scene, r.nx))
-                .or_default()
-                .push((e, &r.key));
-        }
-    }
-    for g in groups.values_mut() {
-        g.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(b.1)));
-        g.dedup_by(|a, b| a.1 == b.1);
-    }
-    rows.iter()
-        .map(|r| {
-            if !r.ranked() || repeats(r) {
-                return None;
-            }
-            let g = groups.get(&(r.scene.as_str(), r.nx))?;
-            g.iter().position(|(_, k)| *k == r.key).map(|i| i + 1)
-        })
-        .collect()
 }
 
 /// The CSV table: one row per planned run, in plan order.
@@ -547,55 +520,33 @@ fn departures(out: &mut String, rows: &[Record]) {
 /// Temporal order per integrator from the Δt-halving runs of one family:
 /// p = log2((E₁ − E₂)/(E₂ − E₃)).
 fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consistent: bool) {
-    let t: Vec<&Record> = rows.iter().filter(|r| r.family == family).collect();
+    let t = crate::study::analysis::temporal::temporal(rows, family);
     if t.is_empty() {
         return;
     }
     let _ = writeln!(out, "### {scheme}\n");
-    let mut integ: Vec<&str> = t.iter().map(|r| r.integrator.as_str()).collect();
-    integ.dedup();
     let head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"].map(String::from);
-    let mut body = Vec::new();
-    for i in integ {
-        let mut e: Vec<(f64, Option<f64>, &str)> = t
-            .iter()
-            .filter(|r| r.integrator == i)
-            .map(|r| {
-                (
-                    r.dt.unwrap_or(0.0),
-                    r.l2.filter(|_| counts(r)),
-                    r.status.as_str(),
-                )
-            })
-            .collect();
-        e.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let nx = t
-            .iter()
-            .find(|r| r.integrator == i)
-            .map(|r| r.nx)
-            .unwrap_or(0);
-        let list = e
-            .iter()
-            .map(|(_, l, s)| {
-                l.map(|x| format!("{x:.6e}"))
-                    .unwrap_or_else(|| s.to_string())
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-        let order = match e.as_slice() {
-            [(_, Some(a), _), (_, Some(b), _), (_, Some(c), _)] if (b - c).abs() > 0.0 => {
-                format!("{:.2}", ((a - b) / (b - c)).abs().log2())
-            }
-            _ => "–".into(),
-        };
-        body.push(vec![format!("`{i}`"), nx.to_string(), list, order]);
-    }
+    let body: Vec<Vec<String>> = t
+        .iter()
+        .map(|r| {
+            let list = r
+                .errors
+                .iter()
+                .map(|e| match e {
+                    Ok(x) => format!("{x:.6e}"),
+                    Err(status) => status.clone(),
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            let order = r.raw_order.map_or("–".into(), |p| format!("{p:.2}"));
+            vec![format!("`{}`", r.integrator), r.nx.to_string(), list, order]
+        })
+        .collect();
     md(out, &head, &body);
-    let falls = t.iter().all(|r| r.l2.is_some());
-    let (orders, not): (Vec<_>, Vec<_>) = converging(&t).into_iter().partition(|x| x.1.is_some());
+    let (orders, not): (Vec<_>, Vec<_>) = t.iter().partition(|r| r.order.is_some());
     let mut say = Vec::new();
-    if !falls {
-        say.push("Some runs did not complete; see the table.".to_string());
+    if t.iter().any(|r| r.errors.iter().any(|e| e.is_err())) {
+        say.push("Some runs did not complete clean; see the table.".to_string());
     }
     if !consistent {
         say.push(
@@ -604,41 +555,15 @@ fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consi
     } else if !orders.is_empty() {
         let list: Vec<String> = orders
             .iter()
-            .map(|(i, p)| format!("{i} {:.2}", p.unwrap_or(f64::NAN)))
+            .map(|r| format!("{} {:.2}", r.integrator, r.order.unwrap_or(f64::NAN)))
             .collect();
         say.push(format!("The differences shrink geometrically for {}: these are temporal orders (the spatial error, which sets most of the L2 itself, cancels in the differences).", list.join(", ")));
     }
     if consistent && !not.is_empty() {
-        let list: Vec<&str> = not.iter().map(|x| x.0).collect();
-        say.push(format!("For {} the differences do not shrink by at least 1.4× per halving (or change sign): the error is set by something that accumulates per step or per unit time, not by the time-integration error, so those numbers are not a temporal order.", list.join(", ")));
+        let list: Vec<&str> = not.iter().map(|r| r.integrator.as_str()).collect();
+        say.push(format!("For {} the differences do not shrink by at least {}× per halving (or change sign): the error is set by something that accumulates per step or per unit time, not by the time-integration error, so those numbers are not a temporal order.", list.join(", "), crate::study::analysis::temporal::SHRINK));
     }
     let _ = writeln!(out, "{}\n", say.join(" "));
-}
-
-/// Per integrator: the observed order where the successive differences E₁ − E₂, E₂ − E₃ have
-/// one sign and shrink by at least 1.4× (an order above 0.5), else None.
-fn converging<'a>(t: &[&'a Record]) -> Vec<(&'a str, Option<f64>)> {
-    let mut out: Vec<(&str, Option<f64>)> = Vec::new();
-    for r in t {
-        if out.iter().any(|x| x.0 == r.integrator) {
-            continue;
-        }
-        let mut e: Vec<(f64, f64)> = t
-            .iter()
-            .filter(|x| x.integrator == r.integrator)
-            .filter_map(|x| Some((x.dt?, x.l2?)))
-            .collect();
-        e.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let order = match e.as_slice() {
-            [a, b, c] => {
-                let (d1, d2) = (a.1 - b.1, b.1 - c.1);
-                (d1 * d2 > 0.0 && (d1 / d2).abs() >= 1.4).then(|| (d1 / d2).abs().log2())
-            }
-            _ => None,
-        };
-        out.push((&r.integrator, order));
-    }
-    out
 }
 
 /// Whether the best level of each factor of the factorial is the same at every combination
@@ -887,67 +812,6 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Only steady rows get a rank; equal keys share one.
-    #[test]
-    fn only_steady_rows_are_ranked() {
-        let base = Record::example();
-        let with = |key: &str, status: &str, e: f64| Record {
-            key: key.into(),
-            status: status.into(),
-            u_rms: Some(e),
-            v_rms: Some(e),
-            ..base.clone()
-        };
-        let rows = vec![
-            with("a", "steady", 0.03),
-            with("b", "not-steady", 0.001),
-            with("c", "steady", 0.01),
-            with("a", "steady", 0.03),
-            with("d", "degenerate", 0.0),
-        ];
-        assert_eq!(ranks(&rows), vec![Some(2), None, Some(1), Some(2), None]);
-    }
-
-    /// The order is read only from differences of one sign that shrink: second order from
-    /// errors whose differences quarter, none from a plateau, none from a sign change.
-    #[test]
-    fn temporal_orders_need_shrinking_differences() {
-        let base = Record {
-            scene: "taylor-green".into(),
-            nx: 16,
-            family: "temporal".into(),
-            dt: Some(1.0),
-            t_end: Some(0.2),
-            status: "completed".into(),
-            simulated_time: 0.2,
-            u_rms: None,
-            v_rms: None,
-            l2: Some(0.1),
-            ..Record::example()
-        };
-        let run = |integ: &str, dt: f64, l2: f64| Record {
-            integrator: integ.into(),
-            dt: Some(dt),
-            l2: Some(l2),
-            ..base.clone()
-        };
-        let rows = vec![
-            run("second", 1.0, 0.5 + 0.16),
-            run("second", 0.5, 0.5 + 0.04),
-            run("second", 0.25, 0.5 + 0.01),
-            run("plateau", 1.0, 0.30),
-            run("plateau", 0.5, 0.35),
-            run("plateau", 0.25, 0.40),
-            run("sign", 1.0, 0.30),
-            run("sign", 0.5, 0.20),
-            run("sign", 0.25, 0.25),
-        ];
-        let refs: Vec<&Record> = rows.iter().collect();
-        let got = converging(&refs);
-        assert!((got[0].1.unwrap() - 2.0).abs() < 1e-9, "{got:?}");
-        assert_eq!((got[1].1, got[2].1), (None, None));
-    }
 
     /// A family's table has a column only where that family ran: the base's extra problems
     /// (cavity-re1000 here) and the h/Δx sweep's resolutions do not add empty columns, and

@@ -28,6 +28,9 @@ pub fn table(entries: &[Entry]) -> Result<DataFrame> {
         Column::new("err_u".into(), o(&|e| e.result.errors.u_rms)),
         Column::new("err_v".into(), o(&|e| e.result.errors.v_rms)),
         Column::new("reached".into(), b(&|e| e.reached)),
+        Column::new("c_over_u".into(), o(&|e| Some(e.result.c_over_u))),
+        Column::new("density_dev".into(), o(&|e| e.result.scored_density_dev)),
+        Column::new("clean".into(), b(&|e| e.result.clean)),
         Column::new("chosen".into(), b(&|e| e.chosen)),
         Column::new("command".into(), s(&|e| e.command())),
     ];
@@ -54,7 +57,7 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
             let r = &e.result;
             // A time ratio means something only at the peer's accuracy.
             let ratio = peer
-                .filter(|_| e.reached)
+                .filter(|_| e.eligible())
                 .map(|p| format!("{:.1}×", p.wall_seconds / r.wall_seconds.max(1e-9)))
                 .unwrap_or_else(|| "–".into());
             vec![
@@ -66,11 +69,16 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
                 r.steps.to_string(),
                 pct(r.errors.u_rms),
                 pct(r.errors.v_rms),
+                format!("{:.0}", r.c_over_u),
+                pct(r.scored_density_dev),
+                if r.clean { "yes".into() } else { r.soft_failure.map_or("no".to_string(), |s| s.kind.name().to_string()) },
                 r.status.label().to_string(),
                 if e.chosen {
                     "**chosen**".into()
+                } else if e.eligible() {
+                    "eligible".into()
                 } else if e.reached {
-                    "reached".into()
+                    "reached, not eligible".into()
                 } else {
                     String::new()
                 },
@@ -138,7 +146,8 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
     let t = ctx.target;
     let _ = writeln!(out, "# Race: time to a target accuracy on cavity-re100\n");
     let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
-    let _ = writeln!(out, "Every configuration runs once per thread count. Those that reached the target within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
+    let _ = writeln!(out, "Only a configuration that reached the target, ran clean (no soft failure after the lid's ramp, no drift) and at c ≥ {:.0} U (Ma ≤ 0.1, the weak-compressibility convention the peer's own example keeps) may be chosen; the rows at a lower sound speed stay in the table with their density deviation (largest |ρ/ρ₀ − 1| over the scored span), which grows as Ma².\n", crate::study::race::MIN_C_OVER_U);
+    let _ = writeln!(out, "Every configuration runs once per thread count. Those eligible within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
     if let Some(p) = ctx.peer {
         let _ = writeln!(out, "The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, u {:.2} % and v {:.2} % by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.\n", p.label, p.nx, p.steps, p.wall_seconds, 100.0 * p.u_rms, 100.0 * p.v_rms);
     }
@@ -159,7 +168,7 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
             None => {
                 let _ = writeln!(
                     out,
-                    "- **{threads} thread{}**: no configuration tried reached the target.",
+                    "- **{threads} thread{}**: no eligible configuration reached the target.",
                     if threads > 1 { "s" } else { "" }
                 );
             }
@@ -175,6 +184,9 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
         "steps",
         "u %",
         "v %",
+        "c/U",
+        "max |ρ/ρ₀−1| %",
+        "clean",
         "status",
         "",
     ]

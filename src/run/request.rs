@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::problem::{self, Problem};
 use crate::variant::Variant;
 
-/// Settings of a run beyond the variant (issue 10's stress parameters among them).
+/// Settings of a run beyond the variant.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct RunOptions {
     /// Overrides the problem's Reynolds number.

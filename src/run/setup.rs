@@ -336,7 +336,7 @@ mod tests {
         crate::variant::load(concat!(env!("CARGO_MANIFEST_DIR"), "/variants/paper.toml")).unwrap()
     }
 
-    /// PHYSICS.md §5: at Re = 1, 40×40, h = Δx, δ = 0.01: c = 0.1 m/s, the viscous limit
+    /// docs/physics.md §5: at Re = 1, 40×40, h = Δx, δ = 0.01: c = 0.1 m/s, the viscous limit
     /// 7.81e-6 s sets Δt; at Re = 100, h = 1.3Δx: Δt = 8.1e-5 s (acoustic, at rest).
     #[test]
     fn paper_time_steps() {

@@ -1,4 +1,4 @@
-//! Density forms (PHYSICS.md §3).
+//! Density forms (docs/physics.md §3).
 
 /// How ρ is obtained each step.
 pub trait DensityForm: Copy + Send + Sync + 'static {
@@ -33,7 +33,7 @@ impl DensityForm for Continuity {
 
 /// Continuity with δ-SPH density diffusion (Molteni & Colagrossi 2009; Marrone et al. 2011):
 /// dρ_a/dt += δ h c Σ_b V_b ψ_ab·∇_a W_ab, ψ_ab = 2(ρ_a − ρ_b) r_ab/(r² + 0.01h²), so the
-/// term is 2δhc Σ_b V_b (ρ_a − ρ_b) F_ab r²/(r² + 0.01h²) (PHYSICS.md §3). δ = 0.1 by default.
+/// term is 2δhc Σ_b V_b (ρ_a − ρ_b) F_ab r²/(r² + 0.01h²) (docs/physics.md §3). δ = 0.1 by default.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ContinuityDeltaSph;
 
@@ -44,7 +44,7 @@ impl DensityForm for ContinuityDeltaSph {
 }
 
 /// Summation density with the transport-velocity formulation of Adami, Hu & Adams 2013
-/// (J. Comput. Phys. 241:292; PHYSICS.md §7). Particles are advected with
+/// (J. Comput. Phys. 241:292; docs/physics.md §7). Particles are advected with
 /// ṽ_a = v_a + Δt·(−p_b/m_a) Σ_b (V_a² + V_b²) ∇_a W_ab, a constant background pressure
 /// p_b = c²ρ₀ that pushes them towards a uniform distribution, and the momentum equation
 /// gains (1/m_a) Σ_b (V_a² + V_b²) ½(A_a + A_b)·∇_a W_ab with A = ρ v (ṽ − v)ᵀ (fluid

@@ -1,4 +1,4 @@
-//! Equations of state (PHYSICS.md §5). Evaluated once per particle, not per pair, so a data
+//! Equations of state (docs/physics.md §5). Evaluated once per particle, not per pair, so a data
 //! enum costs nothing measurable here.
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Viscous operators (PHYSICS.md §4). Both are written with the dynamic viscosity μ = ρν,
+//! Viscous operators (docs/physics.md §4). Both are written with the dynamic viscosity μ = ρν,
 //! which is where public codes slip by a factor ρ₀ (1000 for water), and both in the form the
 //! pair loop evaluates: the per-particle factors m ν/ρ of the two particles summed into one
 //! pair coefficient, (μ_a + μ_b)/(ρ_a ρ_b) · m = m ν (1/ρ_a + 1/ρ_b).
@@ -174,7 +174,7 @@ mod tests {
     #[test]
     fn monaghan_reproduces_laplacian_of_solenoidal_quadratic() {
         // For a solenoidal field the projected operator tends to ν∇²v; lattice anisotropy
-        // at small h/dx is larger than Morris' (PHYSICS.md §4), hence the looser bound.
+        // at small h/dx is larger than Morris' (docs/physics.md §4), hence the looser bound.
         // Measured: 0.935 at h/dx = 1.3 with the quintic.
         for (hdx, tol) in [(1.3, 0.08), (2.0, 0.03)] {
             for r in lattice_ratio::<QuinticSpline, MonaghanLaminar>(hdx) {

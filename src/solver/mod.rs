@@ -92,7 +92,7 @@ pub trait Physics: Send {
     fn diagnostics(&self, fluid: &Fluid, dx: f64) -> Diagnostics;
 }
 
-/// Disorder and consistency of the particle distribution (issue 10).
+/// Disorder and consistency of the particle distribution.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Diagnostics {
     /// Smallest fluid–fluid distance, and mean nearest-neighbour distance, over Δx.
@@ -691,7 +691,7 @@ mod tests {
     }
 
     /// On a periodic lattice every particle has the same neighbours and the same summation
-    /// density, to round-off (PHYSICS.md §2's lattice sums), periodic in x, y or both.
+    /// density, to round-off, periodic in x, y or both.
     #[test]
     fn periodic_lattice_is_uniform() {
         for periodic in [[true, true], [true, false], [false, true]] {

@@ -3,7 +3,7 @@
 //! takes its rows in blocks: the geometry of a block's pairs first ([`block_geometry`]),
 //! then their terms ([`block_terms`]).
 //!
-//! Per pair (PHYSICS.md §3–7), with r = r_ab, v = v_ab, F = (1/r) dW/dr, η² = 0.01h²:
+//! Per pair (docs/physics.md §3–7), with r = r_ab, v = v_ab, F = (1/r) dW/dr, η² = 0.01h²:
 //!   pressure      −m (P_a/ρ_a² + P_b/ρ_b²) F r
 //!   viscosity     `Viscosity::accel` with m ν (1/ρ_a + 1/ρ_b), F r²/(r² + η²), F/(r² + η²)
 //!   continuity    m F v·r                                        (both particles)

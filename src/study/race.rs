@@ -44,6 +44,8 @@ const fn c(spec: &'static str, nx: usize) -> Config {
 /// 2.29 % and 1.56 %), with two rate evaluations per step.
 pub const FULL: &[Config] = &[
     c("recommended", 30),
+    c("recommended", 26),
+    c("recommended", 24),
     c("recommended-summation", 40),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=1.6", 40),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 32),
@@ -51,35 +53,7 @@ pub const FULL: &[Config] = &[
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 28),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 24),
     c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7",
-        30,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=7",
-        28,
-    ),
-    c(
         "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
-        30,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
-        28,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
-        26,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
-        24,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
-        30,
-    ),
-    c(
-        "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
         28,
     ),
     c(
@@ -93,6 +67,11 @@ pub const QUICK: &[Config] = &[
     c("recommended-summation", 16),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 16),
 ];
+
+/// The weak-compressibility convention the peer's own cavity example keeps (c = 10 U,
+/// Ma = 0.1): a configuration at a lower sound speed may reach the target but is not chosen,
+/// since its density error (of order Ma²) is not what the peer pays for.
+pub const MIN_C_OVER_U: f64 = 10.0;
 
 /// Timings of a finalist, and how close to the fastest first timing a configuration that
 /// reached the target must be to become one.
@@ -114,6 +93,12 @@ pub struct Entry {
 }
 
 impl Entry {
+    /// Whether the entry may be a finalist and be chosen: it reached the target, ran clean
+    /// (no soft failure after the ramp, no drift), at c ≥ [`MIN_C_OVER_U`] U.
+    pub fn eligible(&self) -> bool {
+        self.reached && self.result.clean && self.result.c_over_u >= MIN_C_OVER_U - 1e-9
+    }
+
     /// The `sphbench run` command that reproduces this row.
     pub fn command(&self) -> String {
         format!(
@@ -149,7 +134,7 @@ pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Resu
 /// The entries that reached the target on `threads` threads within [`CLOSE`] of the fastest
 /// of them, by first timing.
 pub fn finalists(entries: &[Entry], threads: usize) -> Vec<usize> {
-    let reached = |e: &&Entry| e.threads == threads && e.reached;
+    let reached = |e: &&Entry| e.threads == threads && e.eligible();
     let Some(best) = entries
         .iter()
         .filter(reached)
@@ -200,7 +185,7 @@ fn median(x: &[f64]) -> f64 {
     }
 }
 
-/// Marks, per thread count, the fastest entry that reached the target (none if none did).
+/// Marks, per thread count, the fastest eligible entry (none if none is).
 pub fn choose(entries: &mut [Entry]) {
     let mut counts: Vec<usize> = entries.iter().map(|e| e.threads).collect();
     counts.sort();
@@ -209,7 +194,7 @@ pub fn choose(entries: &mut [Entry]) {
         let best = entries
             .iter()
             .enumerate()
-            .filter(|(_, e)| e.threads == t && e.reached)
+            .filter(|(_, e)| e.threads == t && e.eligible())
             .min_by(|a, b| a.1.result.wall_seconds.total_cmp(&b.1.result.wall_seconds))
             .map(|(i, _)| i);
         if let Some(i) = best {
@@ -225,6 +210,8 @@ mod tests {
     fn entry(threads: usize, wall: f64, reached: bool) -> Entry {
         let mut result = RunResult::default();
         result.wall_seconds = wall;
+        result.clean = true;
+        result.c_over_u = 10.0;
         Entry {
             config: c("x", 8),
             threads,
@@ -264,6 +251,18 @@ mod tests {
         choose(&mut e);
         let chosen: Vec<bool> = e.iter().map(|x| x.chosen).collect();
         assert_eq!(chosen, [false, false, true, false, true, false]);
+    }
+
+    /// A faster entry that reached the target but flagged, or ran below c = 10 U, is not
+    /// chosen.
+    #[test]
+    fn flagged_or_low_sound_speed_entries_are_not_chosen() {
+        let mut e = vec![entry(2, 1.0, true), entry(2, 2.0, true), entry(2, 3.0, true)];
+        e[0].result.clean = false;
+        e[1].result.c_over_u = 4.0;
+        choose(&mut e);
+        assert_eq!(e.iter().map(|x| x.chosen).collect::<Vec<_>>(), [false, false, true]);
+        assert_eq!(finalists(&e, 2), [2]);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! Adami, Hu & Adams 2012 generalised wall boundary condition (JCP 231:7057), PHYSICS.md §6c.
+//! Adami, Hu & Adams 2012 generalised wall boundary condition (JCP 231:7057), docs/physics.md §6c.
 //!
 //! Several layers of dummy particles fill the wall to the kernel support. Every step, before
 //! the rate pass, each dummy particle w takes from the fluid around it

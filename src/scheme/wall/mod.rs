@@ -1,4 +1,4 @@
-//! Wall treatments (PHYSICS.md §6): the Lennard-Jones force of the paper with one row of
+//! Wall treatments (docs/physics.md §6): the Lennard-Jones force of the paper with one row of
 //! wall particles, the Adami 2012 dummy-particle wall (`adami2012`) and the Morris 1997
 //! fictitious particles (`morris1997`).
 
@@ -51,7 +51,7 @@ mod tests {
     #[test]
     fn repulsive_inside_and_zero_outside() {
         let lj = LennardJones::new(1.0, 1.0, 12, 6);
-        // PHYSICS.md §6a: |f| = 1.84 D/r0 at r = 0.9 r0 for (12, 6), pointing away from b.
+        // docs/physics.md §6a: |f| = 1.84 D/r0 at r = 0.9 r0 for (12, 6), pointing away from b.
         let f = lj.accel([0.9, 0.0], 0.81);
         assert!((f[0] - 1.84).abs() < 0.01 && f[1] == 0.0, "{f:?}");
         assert_eq!(lj.accel([1.1, 0.0], 1.21), [0.0, 0.0]);

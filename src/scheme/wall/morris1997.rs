@@ -1,11 +1,11 @@
 //! Fictitious boundary particles of Morris, Fox & Zhu 1997 (J. Comput. Phys. 136:214, §3;
-//! PHYSICS.md §6b): lattice particles fill the wall to the kernel support; in the viscous
+//! docs/physics.md §6b): lattice particles fill the wall to the kernel support; in the viscous
 //! term each one takes, for fluid particle a, the velocity extrapolated linearly across the
 //! wall so that the interpolant equals the wall velocity on the wall line:
 //! v_b = v_w − (d_b/d_a)(v_a − v_w), i.e. v_ab = β (v_a − v_w) with
 //! β = min(β_max, 1 + d_b/d_a), β_max = 1.5 (the cap keeps v_ab bounded as d_a → 0).
 //! Density and pressure of the fictitious particles stay at ρ₀ and P(ρ₀) (implementations
-//! differ; PHYSICS.md leaves it open, and fixed values keep this wall a single-factor change
+//! differ; docs/physics.md leaves it open, and fixed values keep this wall a single-factor change
 //! from the paper's).
 
 /// Cap on the extrapolation factor (Morris et al. 1997).

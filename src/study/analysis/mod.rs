@@ -3,3 +3,4 @@
 
 pub mod gci;
 pub mod verdicts;
+pub mod temporal;

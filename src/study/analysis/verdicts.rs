@@ -1,6 +1,8 @@
 //! Which records a verdict may use, and the checks that can still take a record out: the
 //! long-time check, the flagged runs, the warm/cold pairs and the sequences of resolutions.
 
+use std::collections::BTreeMap;
+
 use super::gci::{analyse, Level, Sequence};
 use crate::study::store::Record;
 
@@ -127,6 +129,33 @@ pub fn mark_drifting(rows: &mut [Record]) {
             });
         }
     }
+}
+
+/// The rank of each record within its scene and nx: clean steady rows only, by error
+/// (equal keys share a rank); `None` for every other row.
+pub fn ranks(rows: &[Record]) -> Vec<Option<usize>> {
+    let mut groups: BTreeMap<(&str, usize), Vec<(f64, &str)>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.ranked() && !repeats(r)) {
+        if let Some(e) = r.error() {
+            groups
+                .entry((&r.scene, r.nx))
+                .or_default()
+                .push((e, &r.key));
+        }
+    }
+    for g in groups.values_mut() {
+        g.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(b.1)));
+        g.dedup_by(|a, b| a.1 == b.1);
+    }
+    rows.iter()
+        .map(|r| {
+            if !r.ranked() || repeats(r) {
+                return None;
+            }
+            let g = groups.get(&(r.scene.as_str(), r.nx))?;
+            g.iter().position(|(_, k)| *k == r.key).map(|i| i + 1)
+        })
+        .collect()
 }
 
 /// One variant's errors over its resolutions on one problem.
@@ -274,6 +303,34 @@ mod tests {
         let mut rows = vec![a, l];
         mark_drifting(&mut rows);
         assert_eq!(rows[0].status, "drifting");
+    }
+
+    /// Only clean steady rows get a rank (equal keys share one): not a flagged row, a
+    /// drifting one, or a long-time rerun of a ranked one, however small its error.
+    #[test]
+    fn only_clean_steady_rows_are_ranked() {
+        let base = Record::example();
+        let with = |key: &str, status: &str, e: f64| Record {
+            key: key.into(),
+            status: status.into(),
+            u_rms: Some(e),
+            v_rms: Some(e),
+            ..base.clone()
+        };
+        let rows = vec![
+            with("a", "steady", 0.03),
+            with("b", "not-steady", 0.001),
+            with("c", "steady", 0.01),
+            with("a", "steady", 0.03),
+            with("d", "degenerate", 0.0),
+            Record { clean: false, soft_failure: Some("clumping".into()), ..with("e", "steady", 0.0) },
+            with("f", "drifting", 0.0),
+            Record { family: "longtime".into(), t_end: Some(2.0), ..with("g", "steady", 0.0) },
+        ];
+        assert_eq!(
+            ranks(&rows),
+            vec![Some(2), None, Some(1), Some(2), None, None, None, None]
+        );
     }
 
     /// A flagged level stays out of the sequence and is listed with its flag.
