@@ -730,6 +730,9 @@ pub fn write(
         "## Convergence over resolutions: three-grid statistics\n"
     );
     super::verification_md::sequences(&mut out, ctx.sequences, rows);
+    for (scene, f) in super::verification_md::figures(dir, ctx.sequences)? {
+        let _ = writeln!(out, "![{scene}: error against Δx]({f})\n");
+    }
     let _ = writeln!(out, "## Warm starts against cold starts\n");
     super::verification_md::warm_starts(
         &mut out,

@@ -22,6 +22,8 @@ pub struct Series {
     pub name: String,
     pub points: Vec<(f64, f64)>,
     pub style: Style,
+    /// Half-heights of error bars, one per point (empty: none).
+    pub bars: Vec<f64>,
 }
 
 impl Series {
@@ -30,7 +32,13 @@ impl Series {
             name: name.into(),
             points,
             style,
+            bars: Vec::new(),
         }
+    }
+
+    /// The same series with an error bar of half-height `bars[i]` at point i.
+    pub fn with_bars(self, bars: Vec<f64>) -> Self {
+        Self { bars, ..self }
     }
 }
 
@@ -154,6 +162,13 @@ where
                     .map_err(|e| e.to_string())?;
             }
         }
+        // A bar below zero would leave a log axis: it stops at a tenth of its point.
+        let bars = s.points.iter().zip(&s.bars).filter(|(p, b)| p.0.is_finite() && p.1.is_finite() && **b > 0.0);
+        chart
+            .draw_series(bars.map(|(&(x, y), &b)| {
+                PathElement::new(vec![(x, (y - b).max(0.1 * y)), (x, y + b)], c.stroke_width(1))
+            }))
+            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -378,6 +378,7 @@ const fn case(
 
 pub const FULL: Plan = Plan {
     variants: &[
+        "recommended",
         "recommended-summation",
         "paper-nearest",
         "recommended-summation+viscosity=monaghan",
