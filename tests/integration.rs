@@ -754,6 +754,25 @@ fn every_soft_failure_type_is_recorded() {
     }
 }
 
+/// The printed scheme's first steps on stokes-mms: with P = c²ρ and the paper's sound speed
+/// (c is thousands of times U at Re = 1e-6), the first acoustic response to the unbalanced
+/// wall pressure moves particles far faster than U without any instability. That is a soft
+/// `fast-particle` flag, never a hard failure, and the speed stays below c.
+#[test]
+fn an_acoustic_transient_is_not_a_hard_failure() {
+    let mut req = RunRequest::new("stokes-mms", variant("paper"), 20).unwrap();
+    req.options.t_end = Some(0.02);
+    let r = run(&req, &mut |_| {}).unwrap();
+    assert_ne!(r.status.label(), "failed", "{}", r.reason);
+    assert!(r.c_over_u > 100.0, "c/U = {}", r.c_over_u);
+    let fast = r
+        .soft_failures
+        .iter()
+        .find(|s| s.kind.name() == "fast-particle")
+        .expect("the transient exceeds 10 U");
+    assert!(fast.value > 10.0 && fast.value < r.c_over_u, "{} U", fast.value);
+}
+
 /// Five problems at nx = 20, with the paper's scheme and with `recommended-summation`,
 /// pinned to every printed digit: any change of any bit fails, and a deliberate change of
 /// the numerics updates the pins in the same commit, which says what moved and why.

@@ -429,6 +429,7 @@ pub const FULL: Plan = Plan {
 
 pub const QUICK: Plan = Plan {
     variants: &[
+        "recommended",
         "recommended-summation",
         "paper-nearest",
         "recommended-summation+viscosity=monaghan",
