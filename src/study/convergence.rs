@@ -198,8 +198,8 @@ pub fn execute(
         .filter(|&i| seen.insert(runs[i].key.as_str()))
         .filter(|&i| how.fresh || runs[i].record(store).is_none())
         .collect();
-    // The recommendation's runs first, then the first base's matrix, then the rest, so that
-    // a study stopped early (and resumed later) holds the rows the report leads with; within
+    // In tiers (see `tier`), so that a study stopped early (and resumed later) holds the rows
+    // the report leads with; within
     // a tier, largest nx first (a run's cost grows as nx³), so that the longest runs do not
     // start last and leave one worker idle. The records still come back in plan order.
     missing.sort_by_key(|&i| {
@@ -224,15 +224,18 @@ pub fn execute(
     Ok(records)
 }
 
-/// The order in which the missing runs start: 0 for `recommended`, 1 for the runs around
-/// the first base and the paper, 2 for the other bases, the ladders and the deep levels of
-/// the bases.
+/// The order in which the missing runs start: the recommendation's matrix rows, the first
+/// base's families on cavity-re100 (the ranking the report leads with), its other rows and the
+/// paper's departures, the recommendation's deep levels, then the rest.
 fn tier(p: &Planned) -> u8 {
+    let first = crate::study::matrix::FULL.bases[0];
     match (p.spec.as_str(), p.base.as_str()) {
-        ("recommended", _) => 0,
-        (_, "paper") => 1,
-        _ if p.base == crate::study::matrix::FULL.bases[0] && p.nx <= 50 => 1,
-        _ => 2,
+        ("recommended", _) if p.nx <= 50 => 0,
+        _ if p.base == first && p.scene == "cavity-re100" && p.nx <= 40 => 1,
+        (_, "paper") => 2,
+        _ if p.base == first && p.nx <= 50 => 2,
+        ("recommended", _) => 3,
+        _ => 4,
     }
 }
 

@@ -7,9 +7,6 @@
 use super::matrix::{Planned, Size, Start};
 use super::store::Record;
 
-/// The level the finer follow-ups run at.
-pub const FINER_NX: usize = 80;
-
 /// How many ranked variants of each problem are followed up.
 pub const BEST: usize = 3;
 
@@ -51,12 +48,15 @@ pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
             });
         }
     }
+    let Some(finer) = size.finer_nx else {
+        return out;
+    };
     for &scene in size.scenes.iter().chain(size.transient) {
         let nx = records
             .iter()
             .filter(|r| r.scene == scene && r.family != "longtime")
             .map(|r| r.nx)
-            .filter(|&n| n < FINER_NX)
+            .filter(|&n| n < finer)
             .max();
         let Some(nx) = nx else { continue };
         let here: Vec<&Record> = records
@@ -67,7 +67,7 @@ pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
             out.push(Planned {
                 scene,
                 spec: r.spec.clone(),
-                nx: FINER_NX,
+                nx: finer,
                 base: r.base.clone(),
                 family: "finer".into(),
                 member: r.spec.clone(),

@@ -81,6 +81,9 @@ pub struct Size {
     /// Warm and cold starts side by side: (variant, problem, resolutions); each runs cold
     /// and warm from nx/2.
     pub warm_check: &'static [(&'static str, &'static str, &'static [usize])],
+    /// The resolution at which the best clean variants of each problem run again
+    /// (`study::followups`); none in the quick plan, which must stay within minutes.
+    pub finer_nx: Option<usize>,
 }
 
 pub const FULL: Size = Size {
@@ -116,6 +119,7 @@ pub const FULL: Size = Size {
         ("cavity-re100", &[40, 80]),
     ],
     warm_check: &[("recommended", "cavity-re100", &[40, 80])],
+    finer_nx: Some(80),
 };
 
 pub const QUICK: Size = Size {
@@ -135,6 +139,7 @@ pub const QUICK: Size = Size {
     deep: &[("recommended", "stokes-mms", &[48])],
     ladders: &[],
     warm_check: &[],
+    finer_nx: None,
 };
 
 /// The single departures from the paper's printed scheme the search combines: the choices
