@@ -200,6 +200,10 @@ fn rankings(out: &mut String, rows: &[Record], rank: &[Option<usize>]) {
             .collect();
         ranked.sort_by_key(|(k, r)| (*k, r.key.clone()));
         ranked.dedup_by(|a, b| a.1.key == b.1.key);
+        if ranked.len() < 2 {
+            // One clean variant is a score, not a ranking (the tables below hold it).
+            continue;
+        }
         let _ = writeln!(
             out,
             "### {scene}, nx = {nx} ({} clean steady variants)\n",

@@ -42,7 +42,7 @@ pub fn flagged_runs(out: &mut String, rows: &[Record]) {
             ]
         })
         .collect();
-    let _ = writeln!(out, "{} distinct runs finished but are not clean. None of them is ranked, and none enters a \"best\" line, a verdict or an order. A flag counts from the end of the wall ramp (the lid's start; no grace where nothing ramps): a flag that fires during the ramp and does not fire again after it is not counted, because the ramp's transient is part of the start, not of the scheme's state, and the runs that recover from it score as their unflagged neighbours do (the flag's first time is printed, in L/U). `drift`: a monitored quantity whose trend over the scored span exceeds its noise, or the long-time check below.\n", body.len());
+    let _ = writeln!(out, "{} distinct runs finished but are not clean. None of them is ranked, and none enters a \"best\" line, a verdict or an order. A flag counts from the end of the wall ramp (the lid's start; no grace where nothing ramps): a flag that fires during the ramp and does not fire again after it is not counted, because the ramp's transient is part of the start, not of the scheme's state. `first at t` is the first counted sample, in the problem's time unit: a flag just after the ramp's end (t = 1 L/U at Re ≥ 100) is the start's transient outlasting the ramp, and it counts. `drift`: a monitored quantity whose trend over the scored span exceeds its noise, or the long-time check below.\n", body.len());
     if body.is_empty() {
         return;
     }
@@ -73,8 +73,8 @@ pub fn long_time(out: &mut String, checks: &[LongTime]) {
         "variant",
         "t",
         "u, v",
-        "2t",
-        "u, v (2t)",
+        "t (rerun)",
+        "u, v (rerun)",
         "change",
         "threshold",
         "verdict",
@@ -87,9 +87,9 @@ pub fn long_time(out: &mut String, checks: &[LongTime]) {
                 c.scene.clone(),
                 c.nx.to_string(),
                 format!("`{}`", c.variant),
-                format!("{:.1}", c.t_first),
+                format!("{:.3}", c.t_first),
                 format!("{}, {}", pct(c.first.0), pct(c.first.1)),
-                format!("{:.1}", c.t_long),
+                format!("{:.3}", c.t_long),
                 c.long.map_or(c.long_status.clone(), |(u, v)| {
                     format!("{}, {}", pct(u), pct(v))
                 }),

@@ -120,7 +120,7 @@ pub fn mark_drifting(rows: &mut [Record]) {
             r.clean = false;
             r.drift = Some(match c.change {
                 Some(d) => format!(
-                    "long-time check: error moved {:.3} % of U from t = {:.1} to {:.1}",
+                    "long-time check: error moved {:.3} % of U from t = {:.3} to {:.3}",
                     100.0 * d,
                     c.t_first,
                     c.t_long
