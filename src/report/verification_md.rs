@@ -112,7 +112,14 @@ fn verdict(s: &Sequence) -> String {
         parts.push(format!("saturated from nx = {nx}"));
     }
     match s.three.map(|t| t.behaviour) {
-        Some(Behaviour::Monotone) if s.saturated_from.is_none() => parts.push("converging".into()),
+        Some(Behaviour::Monotone) if s.saturated_from.is_none() => {
+            let fine = s.levels.last().map_or(0.0, |l| l.error);
+            if s.three.is_some_and(|t| t.floored(fine)) {
+                parts.push("approaching a floor (E∞ above half the finest error)".into())
+            } else {
+                parts.push("converging".into())
+            }
+        }
         Some(Behaviour::Monotone) => {}
         Some(Behaviour::Oscillating) => parts.push("not monotone: no order fitted".into()),
         Some(Behaviour::NotConverging) => {

@@ -56,6 +56,14 @@ pub struct ThreeGrid {
     pub asymptotic: Option<f64>,
 }
 
+impl ThreeGrid {
+    /// Whether the sequence approaches a floor rather than the solution: its Richardson
+    /// limit is more than half its finest error.
+    pub fn floored(&self, fine_error: f64) -> bool {
+        self.extrapolated.is_some_and(|e| e > 0.5 * fine_error)
+    }
+}
+
 /// Everything a report prints about one sequence of resolutions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sequence {
@@ -171,6 +179,7 @@ mod tests {
         assert_eq!(t.behaviour, Behaviour::Monotone);
         assert!((t.order.unwrap() - 2.0).abs() < 1e-9);
         assert!(t.extrapolated.unwrap().abs() < 1e-12);
+        assert!(!t.floored(4.0 / 160f64.powi(2)));
         assert!((t.asymptotic.unwrap() - 1.0).abs() < 1e-9);
         let (e1, e2) = (4.0 / 160f64.powi(2), 4.0 / 80f64.powi(2));
         assert!((t.gci_fine.unwrap() - 1.25 * (e2 - e1) / 3.0).abs() < 1e-15);
@@ -190,6 +199,7 @@ mod tests {
         let t = s.three.unwrap();
         assert!((t.order.unwrap() - 1.0).abs() < 1e-9);
         assert!((t.extrapolated.unwrap() - 0.002).abs() < 1e-12);
+        assert!(t.floored(0.002 + 0.1 / 80.0));
         assert!(s.pair_orders.iter().all(|p| p.unwrap() < 0.9));
     }
 
