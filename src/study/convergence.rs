@@ -199,9 +199,9 @@ pub fn execute(
         .filter(|&i| how.fresh || runs[i].record(store).is_none())
         .collect();
     // In tiers (see `tier`), so that a study stopped early (and resumed later) holds the rows
-    // the report leads with; within
-    // a tier, largest nx first (a run's cost grows as nx³), so that the longest runs do not
-    // start last and leave one worker idle. The records still come back in plan order.
+    // the report leads with; within a tier, largest nx first (a run's cost grows as nx³), so
+    // that the longest runs do not start last and leave one worker idle. The records still
+    // come back in plan order.
     missing.sort_by_key(|&i| {
         (
             tier(&runs[i].planned),
