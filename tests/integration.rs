@@ -770,7 +770,11 @@ fn an_acoustic_transient_is_not_a_hard_failure() {
         .iter()
         .find(|s| s.kind.name() == "fast-particle")
         .expect("the transient exceeds 10 U");
-    assert!(fast.value > 10.0 && fast.value < r.c_over_u, "{} U", fast.value);
+    assert!(
+        fast.value > 10.0 && fast.value < r.c_over_u,
+        "{} U",
+        fast.value
+    );
 }
 
 /// Five problems at nx = 20, with the paper's scheme and with `recommended-summation`,

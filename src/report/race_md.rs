@@ -71,7 +71,12 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
                 pct(r.errors.v_rms),
                 format!("{:.0}", r.c_over_u),
                 pct(r.scored_density_dev),
-                if r.clean { "yes".into() } else { r.soft_failure.map_or("no".to_string(), |s| s.kind.name().to_string()) },
+                if r.clean {
+                    "yes".into()
+                } else {
+                    r.soft_failure
+                        .map_or("no".to_string(), |s| s.kind.name().to_string())
+                },
                 r.status.label().to_string(),
                 if e.chosen {
                     "**chosen**".into()

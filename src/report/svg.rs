@@ -163,10 +163,17 @@ where
             }
         }
         // A bar below zero would leave a log axis: it stops at a tenth of its point.
-        let bars = s.points.iter().zip(&s.bars).filter(|(p, b)| p.0.is_finite() && p.1.is_finite() && **b > 0.0);
+        let bars = s
+            .points
+            .iter()
+            .zip(&s.bars)
+            .filter(|(p, b)| p.0.is_finite() && p.1.is_finite() && **b > 0.0);
         chart
             .draw_series(bars.map(|(&(x, y), &b)| {
-                PathElement::new(vec![(x, (y - b).max(0.1 * y)), (x, y + b)], c.stroke_width(1))
+                PathElement::new(
+                    vec![(x, (y - b).max(0.1 * y)), (x, y + b)],
+                    c.stroke_width(1),
+                )
             }))
             .map_err(|e| e.to_string())?;
     }

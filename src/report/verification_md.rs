@@ -245,34 +245,63 @@ pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
 /// One figure per problem: each sequence's error against Δx/L on log-log axes, its
 /// standard errors as bars, and slope-1 and slope-2 guides through the coarsest point of
 /// the first sequence. Returns the file names written, with their problem.
-pub fn figures(dir: &std::path::Path, rows: &[SequenceRow]) -> crate::Result<Vec<(String, String)>> {
+pub fn figures(
+    dir: &std::path::Path,
+    rows: &[SequenceRow],
+) -> crate::Result<Vec<(String, String)>> {
     use super::svg::{self, Axes, Series, Style};
     let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.sort();
     scenes.dedup();
     let mut out = Vec::new();
     for scene in scenes {
-        let here: Vec<&SequenceRow> = rows.iter().filter(|r| r.scene == scene && r.seq.levels.len() >= 2).collect();
+        let here: Vec<&SequenceRow> = rows
+            .iter()
+            .filter(|r| r.scene == scene && r.seq.levels.len() >= 2)
+            .collect();
         let Some(first) = here.first() else { continue };
         let mut series: Vec<Series> = here
             .iter()
             .map(|r| {
-                let name = if r.family == "base" { r.variant.clone() } else { format!("{} ({})", r.variant, r.family) };
-                let pts = r.seq.levels.iter().map(|l| (1.0 / l.nx as f64, 100.0 * l.error)).collect();
+                let name = if r.family == "base" {
+                    r.variant.clone()
+                } else {
+                    format!("{} ({})", r.variant, r.family)
+                };
+                let pts = r
+                    .seq
+                    .levels
+                    .iter()
+                    .map(|l| (1.0 / l.nx as f64, 100.0 * l.error))
+                    .collect();
                 let bars = r.seq.levels.iter().map(|l| 100.0 * l.se).collect();
                 Series::new(name, pts, Style::LinePoints).with_bars(bars)
             })
             .collect();
-        let dx: Vec<f64> = here.iter().flat_map(|r| r.seq.levels.iter().map(|l| 1.0 / l.nx as f64)).collect();
-        let (lo, hi) = dx.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let dx: Vec<f64> = here
+            .iter()
+            .flat_map(|r| r.seq.levels.iter().map(|l| 1.0 / l.nx as f64))
+            .collect();
+        let (lo, hi) = dx
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
         let anchor = &first.seq.levels[0];
         let (x0, y0) = (1.0 / anchor.nx as f64, 100.0 * anchor.error);
         for (k, label) in [(1, "slope 1"), (2, "slope 2")] {
             let y = |x: f64| y0 * (x / x0).powi(k);
-            series.push(Series::new(label, vec![(lo, y(lo)), (hi, y(hi))], Style::Dashed));
+            series.push(Series::new(
+                label,
+                vec![(lo, y(lo)), (hi, y(hi))],
+                Style::Dashed,
+            ));
         }
         let name = format!("convergence_{scene}.svg");
-        let axes = Axes::linear(format!("{scene}: error against resolution (clean runs)"), "Δx / L", "error (% of U)").logs(true, true);
+        let axes = Axes::linear(
+            format!("{scene}: error against resolution (clean runs)"),
+            "Δx / L",
+            "error (% of U)",
+        )
+        .logs(true, true);
         svg::line_chart(&dir.join(&name), &axes, &series)?;
         out.push((scene.to_string(), name));
     }

@@ -257,11 +257,18 @@ mod tests {
     /// chosen.
     #[test]
     fn flagged_or_low_sound_speed_entries_are_not_chosen() {
-        let mut e = vec![entry(2, 1.0, true), entry(2, 2.0, true), entry(2, 3.0, true)];
+        let mut e = vec![
+            entry(2, 1.0, true),
+            entry(2, 2.0, true),
+            entry(2, 3.0, true),
+        ];
         e[0].result.clean = false;
         e[1].result.c_over_u = 4.0;
         choose(&mut e);
-        assert_eq!(e.iter().map(|x| x.chosen).collect::<Vec<_>>(), [false, false, true]);
+        assert_eq!(
+            e.iter().map(|x| x.chosen).collect::<Vec<_>>(),
+            [false, false, true]
+        );
         assert_eq!(finalists(&e, 2), [2]);
     }
 

@@ -2,5 +2,5 @@
 //! rendered by `report`, which only formats them.
 
 pub mod gci;
-pub mod verdicts;
 pub mod temporal;
+pub mod verdicts;

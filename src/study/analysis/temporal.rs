@@ -62,7 +62,10 @@ pub fn orders(a: f64, b: f64, c: f64) -> (Option<f64>, Option<f64>) {
         return (None, None);
     }
     let raw = (d1 / d2).abs().log2();
-    (Some(raw), (d1 * d2 > 0.0 && (d1 / d2).abs() >= SHRINK).then_some(raw))
+    (
+        Some(raw),
+        (d1 * d2 > 0.0 && (d1 / d2).abs() >= SHRINK).then_some(raw),
+    )
 }
 
 #[cfg(test)]

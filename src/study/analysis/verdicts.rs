@@ -323,9 +323,17 @@ mod tests {
             with("c", "steady", 0.01),
             with("a", "steady", 0.03),
             with("d", "degenerate", 0.0),
-            Record { clean: false, soft_failure: Some("clumping".into()), ..with("e", "steady", 0.0) },
+            Record {
+                clean: false,
+                soft_failure: Some("clumping".into()),
+                ..with("e", "steady", 0.0)
+            },
             with("f", "drifting", 0.0),
-            Record { family: "longtime".into(), t_end: Some(2.0), ..with("g", "steady", 0.0) },
+            Record {
+                family: "longtime".into(),
+                t_end: Some(2.0),
+                ..with("g", "steady", 0.0)
+            },
         ];
         assert_eq!(
             ranks(&rows),
