@@ -3,6 +3,7 @@
 //! Errors are explained here (anyhow with context) and printed as one line.
 
 mod list;
+mod paper;
 mod race;
 mod reference;
 mod run;
@@ -46,6 +47,9 @@ enum Command {
     Merge(study::MergeArgs),
     /// The cheapest configuration reaching the peer's cavity accuracy, on 1 and 2 threads.
     Race(race::RaceArgs),
+    /// The paper's three cases: its scheme under every combination of its open choices,
+    /// then the departures; writes paper.md with the paper's figures.
+    Paper(paper::PaperArgs),
 }
 
 /// Where a command writes, with the rule of `output`: created, or replaced when sphbench
@@ -229,6 +233,7 @@ where
         Command::Merge(a) => study::merge(a),
         Command::Stability(a) => stability::run(a),
         Command::Race(a) => race::run(a),
+        Command::Paper(a) => paper::run(a),
     };
     match r {
         Ok(()) => 0,

@@ -2,6 +2,7 @@
 
 pub mod convergence_md;
 pub mod markdown;
+pub mod paper_md;
 pub mod race_md;
 pub mod reference_md;
 pub mod run_output;

@@ -61,46 +61,7 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
             p.join("centerline_v.csv"),
             profile_csv(&pr.v_line, "x", "v"),
         )?;
-        let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
-        let ax = Axes::linear;
-        let lines = |rows: &[ProfileRow],
-                     reference: &[(f64, f64)],
-                     marks: &[(f64, f64)],
-                     sph: &[(f64, f64)]| {
-            let mut s = if reference.is_empty() {
-                profile_series(rows, "SPH at the scored points", &res.reference_label)
-            } else {
-                vec![Series::new(
-                    &res.reference_label,
-                    reference.to_vec(),
-                    Style::Line,
-                )]
-            };
-            if !marks.is_empty() {
-                s.push(Series::new(
-                    "Ghia et al. (1982)",
-                    marks.to_vec(),
-                    Style::Points,
-                ));
-            }
-            s.push(Series::new(
-                "SPH, window mean (129 points)",
-                sph.to_vec(),
-                Style::Line,
-            ));
-            s
-        };
-        svg::line_chart_pair(
-            &p.join("centerlines.svg"),
-            (
-                &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
-                &lines(&pr.u_line, &pr.u_ref_dense, &pr.u_marks, &pr.u_dense),
-            ),
-            (
-                &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
-                &lines(&pr.v_line, &pr.v_ref_dense, &pr.v_marks, &pr.v_dense),
-            ),
-        )?;
+        centerlines_svg(&p.join("centerlines.svg"), res)?;
     }
     if let Some((t, rows)) = res.fields.last() {
         let arrows: Vec<[f64; 4]> = rows.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
@@ -122,6 +83,52 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
             1.0 / res.nx as f64,
         )?;
     }
+    Ok(())
+}
+
+/// The two centrelines of a run against its reference (and Ghia's points where it has them).
+pub fn centerlines_svg(path: &Path, res: &RunResult) -> Result<()> {
+    let pr = &res.profiles;
+    let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
+    let ax = Axes::linear;
+    let lines = |rows: &[ProfileRow],
+                 reference: &[(f64, f64)],
+                 marks: &[(f64, f64)],
+                 sph: &[(f64, f64)]| {
+        let mut s = if reference.is_empty() {
+            profile_series(rows, "SPH at the scored points", &res.reference_label)
+        } else {
+            vec![Series::new(
+                &res.reference_label,
+                reference.to_vec(),
+                Style::Line,
+            )]
+        };
+        if !marks.is_empty() {
+            s.push(Series::new(
+                "Ghia et al. (1982)",
+                marks.to_vec(),
+                Style::Points,
+            ));
+        }
+        s.push(Series::new(
+            "SPH, window mean (129 points)",
+            sph.to_vec(),
+            Style::Line,
+        ));
+        s
+    };
+    svg::line_chart_pair(
+        path,
+        (
+            &ax(&format!("u on x = 0.5, {title}"), "y/L", "u/U"),
+            &lines(&pr.u_line, &pr.u_ref_dense, &pr.u_marks, &pr.u_dense),
+        ),
+        (
+            &ax(&format!("v on y = 0.5, {title}"), "x/L", "v/U"),
+            &lines(&pr.v_line, &pr.v_ref_dense, &pr.v_marks, &pr.v_dense),
+        ),
+    )?;
     Ok(())
 }
 

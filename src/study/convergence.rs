@@ -164,6 +164,11 @@ pub fn reusable(runs: &[&Resolved], store: &Store) -> Holding {
 /// Runs one resolved plan entry to a record. A run the harness refuses (its step cap, a
 /// resolution it cannot build) is a `failed` record with the refusal as reason.
 fn run_one(r: &Resolved, revision: &str) -> Record {
+    run_resolved(r, revision).0
+}
+
+/// [`run_one`], with the run's whole result (its profiles, for a figure) when it ran.
+pub fn run_resolved(r: &Resolved, revision: &str) -> (Record, Option<crate::run::RunResult>) {
     let p = &r.planned;
     let options = RunOptions {
         dt: p.dt,
@@ -179,8 +184,11 @@ fn run_one(r: &Resolved, revision: &str) -> Record {
         }
     });
     match outcome {
-        Ok(res) => Record::of(p, &r.key, revision, &r.variant, &res),
-        Err(e) => Record::refused(p, &r.key, revision, &r.variant, &e.to_string()),
+        Ok(res) => (Record::of(p, &r.key, revision, &r.variant, &res), Some(res)),
+        Err(e) => (
+            Record::refused(p, &r.key, revision, &r.variant, &e.to_string()),
+            None,
+        ),
     }
 }
 

@@ -267,7 +267,13 @@ pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
         return out;
     }
     loop {
-        out.push(idx.iter().map(|&i| pool[i]).collect());
+        let set: Vec<&str> = idx.iter().map(|&i| pool[i]).collect();
+        // Two values of one key are one departure (the later wins): not a set of k.
+        let keys: std::collections::BTreeSet<&str> =
+            set.iter().filter_map(|d| d.split('=').next()).collect();
+        if keys.len() == set.len() {
+            out.push(set);
+        }
         let mut i = k;
         while i > 0 && idx[i - 1] == pool.len() - k + i - 1 {
             i -= 1;
@@ -362,17 +368,9 @@ fn base_rows(size: &Size, spec: &str) -> Vec<Planned> {
     out
 }
 
-/// The whole plan of a study size, in the order it runs: the first base's matrix (the
-/// figures the report leads with), the scored variants, the departure search, the
-/// temporal order, the high-Re cavities, the other bases, the factorial.
-pub fn plan(size: &Size) -> Vec<Planned> {
+/// The departure search: each set of departures from `paper` on its three cases at nx = 20.
+pub fn departures(size: &Size) -> Vec<Planned> {
     let mut out = Vec::new();
-    if let Some(first) = size.bases.first() {
-        out.extend(base_matrix(size, first, true));
-    }
-    for spec in size.scored {
-        out.extend(base_rows(size, spec));
-    }
     for k in 1..=size.departures {
         for set in departure_sets(k) {
             let spec = format!("paper+{}", set.join("+"));
@@ -388,6 +386,21 @@ pub fn plan(size: &Size) -> Vec<Planned> {
             }
         }
     }
+    out
+}
+
+/// The whole plan of a study size, in the order it runs: the first base's matrix (the
+/// figures the report leads with), the scored variants, the departure search, the
+/// temporal order, the high-Re cavities, the other bases, the factorial.
+pub fn plan(size: &Size) -> Vec<Planned> {
+    let mut out = Vec::new();
+    if let Some(first) = size.bases.first() {
+        out.extend(base_matrix(size, first, true));
+    }
+    for spec in size.scored {
+        out.extend(base_rows(size, spec));
+    }
+    out.extend(departures(size));
     out.extend(temporal(if size.factorial { 32 } else { 16 }));
     for spec in size.bases.iter().take(1).chain(size.scored) {
         for &(scene, nx) in size.high_re {
@@ -479,9 +492,10 @@ mod tests {
     #[test]
     fn departure_sets_are_the_subsets() {
         assert_eq!(departure_sets(1).len(), DEPARTURES.len());
-        assert_eq!(departure_sets(2).len(), 10);
-        assert_eq!(departure_sets(3).len(), 10);
-        assert_eq!(departure_sets(4).len(), 5);
+        // Subsets of the five component changes, without the two density values together.
+        assert_eq!(departure_sets(2).len(), 9);
+        assert_eq!(departure_sets(3).len(), 7);
+        assert_eq!(departure_sets(4).len(), 2);
         assert!(departure_sets(3).iter().all(|s| s.len() == 3));
     }
 }

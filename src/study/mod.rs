@@ -4,6 +4,7 @@ pub mod analysis;
 pub mod convergence;
 pub mod followups;
 pub mod matrix;
+pub mod paper;
 pub mod peers;
 pub mod pool;
 pub mod race;

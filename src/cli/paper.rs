@@ -1,0 +1,143 @@
+//! `paper`: the paper's cases as its authors ran them, over the convergence study's store.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::{progress_bar, Stdout};
+use crate::output::claim_dir;
+use crate::report::paper_md::{self, Figure};
+use crate::study::convergence::{
+    execute, resolve_with, reusable, run_resolved, shard, stored_or_missing, Execution,
+};
+use crate::study::paper;
+use crate::study::store::{self, Record};
+
+#[derive(Args, Debug, Clone)]
+pub struct PaperArgs {
+    /// The small search (minutes): three open choices at nx = 20.
+    #[arg(long)]
+    pub quick: bool,
+    /// Report folder (default: reports, or out/paper-quick with --quick); its store/ holds a
+    /// record per run, shared with `convergence`, and the same command resumes.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write into an existing folder that sphbench did not create.
+    #[arg(long)]
+    pub force: bool,
+    /// Concurrent runs (default: the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run everything again, ignoring stored records.
+    #[arg(long)]
+    pub fresh: bool,
+}
+
+impl PaperArgs {
+    fn dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(if self.quick {
+                "out/paper-quick"
+            } else {
+                "reports"
+            })
+        })
+    }
+
+    fn command(&self) -> String {
+        let mut c = String::from("cargo run --release -- paper");
+        if self.quick {
+            c.push_str(" --quick");
+        }
+        if let Some(o) = &self.out {
+            c.push_str(&format!(" --out {}", super::shell_word(&o.to_string_lossy())));
+        }
+        c
+    }
+}
+
+/// Runs what the store lacks of the search, reruns the figures' runs, writes paper.md.
+pub fn run(a: PaperArgs) -> Result<()> {
+    let dir = a.dir();
+    let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
+    claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    let st = store::in_folder(&dir);
+    st.check_folder()
+        .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
+    let revision = store::revision();
+    let all = resolve_with(&paper::plan(a.quick), &revision, &st.equivalent(&revision))
+        .context("resolving the paper's plan")?;
+    let runs = shard(&all, None);
+    st.sweep();
+    let holding = reusable(&runs, &st);
+    let reused = if a.fresh { 0 } else { holding.held };
+    Stdout.line(&format!(
+        "{} distinct runs planned; {reused} reused from {}, {} to run",
+        holding.distinct,
+        st.dir.display(),
+        holding.distinct - reused
+    ))?;
+    super::on_interrupt(st.dir.clone(), a.command());
+    let how = Execution {
+        jobs,
+        threads: cores,
+        fresh: a.fresh,
+        shard: None,
+    };
+    let pb = progress_bar("paper".into());
+    let done = |k: usize, n: usize, r: &Record| {
+        pb.set_length(n as u64);
+        pb.set_position(k as u64);
+        super::say(
+            &pb,
+            format!(
+                "[{k}/{n}] {} {} nx={}: {} ({:.1} s)",
+                r.scene, r.variant, r.nx, r.status, r.wall_seconds
+            ),
+        );
+    };
+    execute(&runs, &st, how, &revision, &done).context("running the search")?;
+    pb.finish_and_clear();
+    let (records, missing) = stored_or_missing(&runs, &st);
+    let open = paper::rows(&records, "open-choice");
+    let departures = paper::rows(&records, "departure");
+    let findings = paper::findings(&open, &departures);
+    let mut figures = Vec::new();
+    for choice in paper::figure_choices(&open, &departures) {
+        let r = runs
+            .iter()
+            .find(|r| {
+                r.planned.scene == choice.case
+                    && r.planned.spec == choice.spec
+                    && r.planned.nx == choice.nx
+            })
+            .context("a figure's run is not in the plan")?;
+        Stdout.line(&format!(
+            "figure: {} {} nx={}",
+            choice.case, choice.spec, choice.nx
+        ))?;
+        let (record, result) = run_resolved(r, &revision);
+        figures.push(Figure {
+            choice,
+            record,
+            result,
+        });
+    }
+    let ctx = paper_md::Context {
+        command: &a.command(),
+        revision: &revision,
+        environment: crate::output::environment(),
+        quick: a.quick,
+        missing: &missing,
+    };
+    crate::output::publish(&dir, |stage| {
+        paper_md::write(stage, &open, &departures, &findings, &figures, &ctx)
+    })
+    .with_context(|| format!("writing the report in {}", dir.display()))?;
+    Stdout.line(&format!(
+        "{} runs ({reused} reused); report written to {}",
+        records.len(),
+        dir.join("paper.md").display()
+    ))
+}

@@ -1,0 +1,316 @@
+//! reports/paper.md: the paper's three cases with figures and numbers, the closing table,
+//! the open-choice search and the departure search, from `study::paper`'s tables.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::markdown::table;
+use crate::error::Result;
+use crate::run::RunResult;
+use crate::study::analysis::verdicts::status_of;
+use crate::study::paper::{FigureChoice, Findings, SetRow, CASES, OPEN_CHOICES};
+use crate::study::store::Record;
+
+/// A case's figure: the choice, the run's record and its whole result (the profiles).
+pub struct Figure {
+    pub choice: FigureChoice,
+    pub record: Record,
+    pub result: Option<RunResult>,
+}
+
+impl Figure {
+    pub fn file(&self) -> String {
+        format!("paper_{}.svg", self.choice.case)
+    }
+}
+
+pub struct Context<'a> {
+    pub command: &'a str,
+    pub revision: &'a str,
+    pub environment: String,
+    pub quick: bool,
+    pub missing: &'a [String],
+}
+
+/// What the paper says of each case: (case, figures, compared with, its words).
+const CLAIMS: [(&str, &str, &str, &str); 3] = [
+    (
+        "stokes-mms",
+        "Fig. 1",
+        "the analytic solution (eq. 14, corrected)",
+        "the horizontal centreline against the analytic profile, Re = 10⁻⁶, h = 1.3Δx",
+    ),
+    (
+        "cavity-re1",
+        "Figs. 4–5",
+        "Liu & Liu (2003)",
+        "\"satisfactory\" against Liu & Liu's results, Re = 1, h = Δx",
+    ),
+    (
+        "cavity-re100",
+        "Figs. 6–7",
+        "Ghia et al. (1982)",
+        "\"satisfactory\" against Ghia, Re = 100, h = 1.3Δx, 64 000 fluid particles",
+    ),
+];
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:.2} %", 100.0 * v))
+        .unwrap_or_else(|| "–".into())
+}
+
+/// A table cell: the status and the error when the run finished, else the short reason.
+fn cell(r: Option<&Record>) -> String {
+    let Some(r) = r else {
+        return "not run".into();
+    };
+    let text = status_of(r);
+    let short: String = text.split(" at step").next().unwrap_or("").chars().take(70).collect();
+    match r.status.as_str() {
+        "steady" | "completed" | "drifting" | "not-steady" => {
+            format!("{} ({})", pct(r.error()), short)
+        }
+        _ => short,
+    }
+}
+
+fn run_command(c: &FigureChoice) -> String {
+    format!(
+        "sphbench run --scene {} --variant '{}' --nx {}",
+        c.case, c.spec, c.nx
+    )
+}
+
+/// The errors of a record in words: u and v against the primary reference, Ghia's where
+/// there are Ghia's points, the field error where there is an exact field.
+fn errors(r: &Record) -> String {
+    let mut parts = vec![format!("u {}, v {}", pct(r.u_rms), pct(r.v_rms))];
+    if r.u_rms_ghia.is_some() {
+        parts.push(format!(
+            "against Ghia u {}, v {}",
+            pct(r.u_rms_ghia),
+            pct(r.v_rms_ghia)
+        ));
+    }
+    if r.field_rms.is_some() {
+        parts.push(format!("field {}", pct(r.field_rms)));
+    }
+    parts.join("; ")
+}
+
+fn figures(out: &mut String, figs: &[Figure], dir: &Path) -> Result<()> {
+    for (case, fig_no, against, words) in CLAIMS {
+        let _ = writeln!(out, "## {fig_no}: {case}\n");
+        let _ = writeln!(out, "The paper: {words}.\n");
+        let Some(f) = figs.iter().find(|f| f.choice.case == case) else {
+            let _ = writeln!(
+                out,
+                "No set tried ran this case, so there is no figure (the search tables below give each failure).\n"
+            );
+            continue;
+        };
+        let c = &f.choice;
+        let what = match (c.family.as_str(), c.member.as_str()) {
+            ("open-choice", "as printed") => "the printed scheme".to_string(),
+            ("open-choice", m) => format!("the printed scheme with the open choices `{m}`"),
+            (_, m) => format!("the printed scheme with the departures `{m}`"),
+        };
+        if let Some(res) = &f.result {
+            super::run_output::centerlines_svg(&dir.join(f.file()), res)?;
+            let _ = writeln!(out, "![{case}]({})\n", f.file());
+        }
+        let _ = writeln!(
+            out,
+            "Drawn: {what}, nx = {}, against {} (the reference line; our FD solution on the cavities). Liu & Liu's Re = 1 profiles are not available to us as data, so Figs. 4–5 are compared with the FD solution only.\n",
+            c.nx,
+            if case == "cavity-re100" {
+                format!("the FD solution and {against}")
+            } else if case == "stokes-mms" {
+                against.to_string()
+            } else {
+                "the FD solution".to_string()
+            }
+        );
+        let _ = writeln!(
+            out,
+            "- status: {}\n- errors (RMS over the centrelines, % of U): {}\n- command: `{}`\n",
+            status_of(&f.record),
+            errors(&f.record),
+            run_command(c)
+        );
+    }
+    Ok(())
+}
+
+/// The closing table: per case, the claim, the printed scheme, the run drawn and what it needed.
+fn closing(out: &mut String, open: &[SetRow], figs: &[Figure]) {
+    let _ = writeln!(out, "## What the paper claims and what we measure\n");
+    let printed = open.iter().find(|s| s.size == 0);
+    let head = [
+        "case".to_string(),
+        "the paper".into(),
+        "printed scheme".into(),
+        "the run drawn".into(),
+        "choices it needed".into(),
+    ];
+    let body: Vec<Vec<String>> = CLAIMS
+        .iter()
+        .enumerate()
+        .map(|(i, (case, fig, against, _))| {
+            let drawn = figs.iter().find(|f| f.choice.case == *case);
+            vec![
+                case.to_string(),
+                format!("{fig}: satisfactory against {against}"),
+                cell(printed.and_then(|s| s.cases[i].as_ref())),
+                drawn.map_or("none".into(), |f| {
+                    format!("{} ({}, nx = {})", pct(f.record.error()), f.record.status, f.choice.nx)
+                }),
+                drawn.map_or("–".into(), |f| match f.choice.member.as_str() {
+                    "as printed" => "none".into(),
+                    m if f.choice.family == "open-choice" => format!("open choices only: `{m}`"),
+                    m => format!("departures: `{m}`"),
+                }),
+            ]
+        })
+        .collect();
+    table(out, &head, &body);
+}
+
+fn set_line(what: &str, s: Option<&SetRow>) -> String {
+    match s {
+        None => format!("- No set {what}.\n"),
+        Some(s) => {
+            let cases: Vec<String> = CASES
+                .iter()
+                .zip(&s.cases)
+                .map(|(c, r)| format!("{c} {}", cell(r.as_ref())))
+                .collect();
+            format!("- Smallest set that {what}: **`{}`** ({} changed): {}.\n", s.member, s.size, cases.join("; "))
+        }
+    }
+}
+
+fn search_table(out: &mut String, rows: &[SetRow], first: &str) {
+    let head: Vec<String> = std::iter::once(first.to_string())
+        .chain(CASES.iter().map(|c| c.to_string()))
+        .collect();
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|s| {
+            std::iter::once(format!("`{}`", s.member))
+                .chain(s.cases.iter().map(|r| cell(r.as_ref())))
+                .collect()
+        })
+        .collect();
+    table(out, &head, &body);
+}
+
+fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
+    let _ = writeln!(out, "## The open-choice search\n");
+    let _ = writeln!(
+        out,
+        "The printed scheme (`variants/paper.toml`) under every combination of the choices the paper leaves open, {} sets on the three cases at {}. Without a moving wall the lid choices do nothing, so on stokes-mms they are left out and those sets share one run. A set *runs* a case when it neither fails nor freezes (degenerate), *finishes* it when the run ends steady or completed, and is *clean* without a soft failure after the lid ramp or a drift.\n",
+        rows.len(),
+        if quick {
+            "nx = 20 (the quick plan)"
+        } else {
+            "the paper's nx = 40 (1600 fluid particles), except Re = 100 at nx = 80: the paper used 64 000 fluid particles (nx ≈ 253), some 250 times the cost of nx = 40, and nx = 80 stands in"
+        }
+    );
+    let head = ["choice", "paper.toml", "alternatives", "why"].map(String::from);
+    let body: Vec<Vec<String>> = OPEN_CHOICES
+        .iter()
+        .map(|c| {
+            vec![
+                c.name.to_string(),
+                c.printed.to_string(),
+                c.levels.iter().map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "),
+                c.why.to_string(),
+            ]
+        })
+        .collect();
+    table(out, &head, &body);
+    out.push_str(&set_line("runs all three", f.open_ran));
+    out.push_str(&set_line("finishes all three", f.open_finished));
+    out.push_str(&set_line("is clean on all three", f.open_clean));
+    if let Some(b) = f.open_best {
+        let _ = writeln!(
+            out,
+            "- Best set (most cases finished, then clean, then the lowest mean error): `{}`.",
+            b.member
+        );
+    }
+    out.push('\n');
+    let head = ["case", "clean", "flagged", "ran, not finished", "failed or degenerate", "failure modes"].map(String::from);
+    let modes = crate::study::paper::failure_modes(rows);
+    let body: Vec<Vec<String>> = crate::study::paper::tally(rows)
+        .iter()
+        .zip(&modes)
+        .map(|((c, n), (_, m))| {
+            let m: Vec<String> = m.iter().map(|(k, x)| format!("{k} {x}")).collect();
+            vec![
+                c.to_string(),
+                n[0].to_string(),
+                n[1].to_string(),
+                n[2].to_string(),
+                n[3].to_string(),
+                m.join(", "),
+            ]
+        })
+        .collect();
+    table(out, &head, &body);
+    let _ = writeln!(out, "Every set tried (error: mean of the u and v centreline RMS, % of U; the field RMS on stokes-mms is in the figure's section):\n");
+    search_table(out, rows, "open choices");
+}
+
+fn departure_search(out: &mut String, rows: &[SetRow], f: &Findings) {
+    let _ = writeln!(out, "## Departures from what the paper prints\n");
+    if rows.is_empty() {
+        let _ = writeln!(out, "Not in this plan.\n");
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "After the open choices: single component changes (wall model, EOS, density form, sound-speed length) alone and combined, with the open choices one at a time, {} sets at nx = 20 (the convergence study's departure search; `variants/paper-nearest.toml` is its pick).\n",
+        rows.len()
+    );
+    out.push_str(&set_line("runs all three", f.departure_ran));
+    out.push_str(&set_line("finishes all three", f.departure_finished));
+    out.push('\n');
+    search_table(out, rows, "departures");
+}
+
+/// Writes paper.md and its figures into `dir` (a staging folder).
+pub fn write(
+    dir: &Path,
+    open: &[SetRow],
+    departures: &[SetRow],
+    f: &Findings,
+    figs: &[Figure],
+    ctx: &Context,
+) -> Result<()> {
+    let mut out = String::from("# The paper, reproduced\n\n");
+    let _ = writeln!(
+        out,
+        "Coelho & Bertoldi, *Confined Flow Study using Smoothed Particle Hydrodynamics*, solve three cases with one SPH scheme and call the results satisfactory from plots. This report runs their scheme as printed (with the misprints corrected, docs/physics.md), searches the choices they leave open, and puts numbers on each comparison. Code revision `{}`.\n",
+        ctx.revision
+    );
+    figures(&mut out, figs, dir)?;
+    closing(&mut out, open, figs);
+    open_search(&mut out, open, f, ctx.quick);
+    departure_search(&mut out, departures, f);
+    if !ctx.missing.is_empty() {
+        let _ = writeln!(out, "## Planned runs not in the store\n");
+        for m in ctx.missing {
+            let _ = writeln!(out, "- {m}");
+        }
+        out.push('\n');
+    }
+    let _ = writeln!(
+        out,
+        "## How to rerun\n\n```\n{}\n```\n\nThe runs are kept in the study's store (`store/`), so the same command resumes and reruns only the figures' runs. Machine: {}.",
+        ctx.command, ctx.environment
+    );
+    crate::output::write_atomic(&dir.join("paper.md"), out.as_bytes())?;
+    Ok(())
+}
