@@ -1,6 +1,8 @@
 //! Untrusted input: stores, merges, caches, `--force`, scripts and the environment. Each
 //! test is one mishandled case of the last audit, run as a user would (the binary, in a
 //! temporary folder); the class each belongs to is fuzzed in `fuzz.rs`.
+//!
+//! Length: one test per mishandled case, each short, sharing the helpers at the top.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -77,6 +79,7 @@ fn real_record() -> serde_json::Value {
             let tmp = tempfile::tempdir().unwrap();
             let st = Store::new(tmp.path().join("store"));
             let how = Execution {
+                plan_order: false,
                 jobs: 1,
                 threads: 1,
                 fresh: true,

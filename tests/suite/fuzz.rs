@@ -3,6 +3,9 @@
 //! in-process through `sphbench::cli::main` with a step cap. Every case must end in an exit
 //! code (a one-line error or a run); none may panic, and nothing may be written outside the
 //! case's own temporary folder.
+//!
+//! Length: four fuzz tests (arguments, stored records, FD caches, output paths) sharing the
+//! seeded generator, the panic guard and the folder snapshots at the top.
 
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -351,6 +354,7 @@ fn real_records(
         .collect();
     let st = Store::new(dir.join("store"));
     let how = Execution {
+        plan_order: false,
         jobs: 1,
         threads: 2,
         fresh: true,

@@ -1,0 +1,12 @@
+//! The test suite, one binary (one link step): end-to-end runs, the command line, untrusted
+//! input and the fuzz test, one module per concern.
+
+mod accuracy;
+mod cli;
+mod common;
+mod conservation;
+mod failures;
+mod fuzz;
+mod pins;
+mod untrusted;
+mod vtk;
