@@ -1,4 +1,4 @@
-//! `stability`: the stress maps.
+//! `stability`: the stress maps, over the stability store (resumable and shardable).
 
 use std::path::PathBuf;
 
@@ -6,39 +6,88 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::{progress_bar, Stdout};
-use crate::study::stability::{run_task, tasks, Limit, Row, FULL, QUICK};
+use crate::study::convergence::Execution;
+use crate::study::stability::{tasks, FULL, QUICK};
+use crate::study::stability_store::{self, TaskRecord};
+use crate::study::store::Store;
 
 #[derive(Args, Debug, Clone)]
 pub struct StabilityArgs {
     /// The small plan (minutes).
     #[arg(long)]
     pub quick: bool,
-    /// Report folder (default: reports).
-    #[arg(long, default_value = "reports")]
-    pub out: PathBuf,
+    /// Report folder (default: reports, or out/stability-quick with --quick). Its
+    /// stability-store/ subfolder holds one record per finished task; the same command resumes.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Write into an existing folder that sphbench did not create.
     #[arg(long)]
     pub force: bool,
     /// Concurrent tasks (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Run everything again, ignoring stored records.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Run only shard I of N (1 ≤ I ≤ N): the tasks whose index is I − 1 modulo N.
+    #[arg(long, value_parser = super::study::parse_shard)]
+    pub shard: Option<(usize, usize)>,
+}
+
+/// The file in an output folder that names the stability plan it holds.
+pub const PLAN_FILE: &str = "stability-plan.txt";
+
+impl StabilityArgs {
+    fn dir(&self) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            PathBuf::from(if self.quick {
+                "out/stability-quick"
+            } else {
+                "reports"
+            })
+        })
+    }
+
+    fn command(&self) -> String {
+        let mut c = format!(
+            "cargo run --release -- stability{}",
+            if self.quick { " --quick" } else { "" }
+        );
+        if let Some(o) = &self.out {
+            c.push_str(&format!(
+                " --out {}",
+                super::shell_word(&o.to_string_lossy())
+            ));
+        }
+        if let Some((i, n)) = self.shard {
+            c.push_str(&format!(" --shard {i}/{n}"));
+        }
+        c
+    }
 }
 
 pub fn run(a: StabilityArgs) -> Result<()> {
     // Checked before the output folder is claimed: bad input leaves nothing behind.
     let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
-    crate::output::claim_dir(&a.out, a.force)
-        .with_context(|| format!("output folder {}", a.out.display()))?;
-    let plan = if a.quick { &QUICK } else { &FULL };
-    let all = tasks(plan);
+    let dir = a.dir();
+    crate::output::claim_dir(&dir, a.force)
+        .with_context(|| format!("output folder {}", dir.display()))?;
+    let st = stability_store::in_folder(&dir);
+    st.check_folder()
+        .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
+    st.sweep();
+    super::study::write_plan(&dir, PLAN_FILE, a.quick)?;
+    let revision = crate::study::store::revision();
+    let all = tasks(if a.quick { &QUICK } else { &FULL });
+    let which = stability_store::shard(&all, a.shard);
+    super::on_interrupt(st.dir.clone(), a.command());
     let pb = progress_bar("stability".into());
-    pb.set_length(all.len() as u64);
-    let work = |k: usize| run_task(&all[k]);
     // A line per finished task (a bisection or a list of points), with its last outcome.
-    let done = |k: usize, n: usize, r: &(Vec<Row>, Option<Limit>)| {
+    let done = |k: usize, n: usize, r: &TaskRecord| {
+        pb.set_length(n as u64);
         pb.set_position(k as u64);
-        if let Some(last) = r.0.last() {
-            let secs: f64 = r.0.iter().map(|x| x.wall_seconds).sum();
+        if let Some(last) = r.rows.last() {
+            let secs: f64 = r.rows.iter().map(|x| x.wall_seconds).sum();
             super::say(
                 &pb,
                 format!(
@@ -46,33 +95,71 @@ pub fn run(a: StabilityArgs) -> Result<()> {
                     last.case,
                     last.variant,
                     last.axis,
-                    r.0.len(),
+                    r.rows.len(),
                     last.outcome
                 ),
             );
         }
     };
-    let results = crate::study::pool::run_all(all.len(), jobs, cores, &work, &done)
+    let how = Execution {
+        plan_order: true,
+        jobs,
+        threads: cores,
+        fresh: a.fresh,
+        shard: a.shard,
+    };
+    let (records, reused) = stability_store::execute(&all, &which, &st, how, &revision, &done)
         .context("running the stability study")?;
     pb.finish_and_clear();
+    if a.shard.is_some() {
+        return Stdout.line(&format!(
+            "{} tasks of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`",
+            records.len(),
+            st.dir.display()
+        ));
+    }
+    render(&dir, a.quick, &records)?;
+    Stdout.line(&format!(
+        "{} tasks ({reused} reused); report written to {}",
+        records.len(),
+        dir.join("stability.md").display()
+    ))
+}
+
+/// Renders stability.md from the records of every task of the plan, in plan order.
+pub fn render(dir: &std::path::Path, quick: bool, records: &[TaskRecord]) -> Result<()> {
     let (mut rows, mut lims) = (Vec::new(), Vec::new());
-    for (r, l) in results {
-        rows.extend(r);
-        lims.extend(l);
+    for r in records {
+        rows.extend(r.rows.iter().cloned());
+        lims.extend(r.limit.clone());
     }
     let command = format!(
         "cargo run --release -- stability{}",
-        if a.quick { " --quick" } else { "" }
+        if quick { " --quick" } else { "" }
     );
-    let name = if a.quick { "quick" } else { "full" };
+    let name = if quick { "quick" } else { "full" };
     let env = crate::output::environment();
-    crate::output::publish(&a.out, |stage| {
+    crate::output::publish(dir, |stage| {
         crate::report::stability_md::write(stage, &rows, &lims, name, &command, &env)
     })
-    .with_context(|| format!("writing the report in {}", a.out.display()))?;
-    Stdout.line(&format!(
-        "{} runs; report written to {}",
-        rows.len(),
-        a.out.join("stability.md").display()
-    ))
+    .with_context(|| format!("writing the report in {}", dir.display()))?;
+    Ok(())
+}
+
+/// The stored records of a whole plan, or the number of tasks the store lacks.
+pub fn stored_plan(
+    st: &Store<TaskRecord>,
+    quick: bool,
+) -> std::result::Result<Vec<TaskRecord>, usize> {
+    let revision = crate::study::store::revision();
+    let all = tasks(if quick { &QUICK } else { &FULL });
+    let found: Vec<TaskRecord> = all
+        .iter()
+        .filter_map(|t| stability_store::stored(st, t, &revision))
+        .collect();
+    if found.len() == all.len() {
+        Ok(found)
+    } else {
+        Err(all.len() - found.len())
+    }
 }

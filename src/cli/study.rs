@@ -11,7 +11,9 @@ use crate::study::convergence::{
     execute, resolve_with, reusable, shard, stored_or_missing, Execution,
 };
 use crate::study::matrix::{plan, Size, FULL, QUICK};
-use crate::study::store::{self, Record};
+use crate::study::stability_store;
+use crate::study::store::{self, Record, Store, Stored};
+use std::collections::BTreeMap;
 
 /// Where a study writes, and which plan it runs.
 #[derive(Args, Debug, Clone)]
@@ -48,7 +50,7 @@ pub struct StudyArgs {
     pub emit_slurm: Option<usize>,
 }
 
-fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+pub(super) fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let bad = || format!("invalid shard '{s}': expected I/N with 1 <= I <= N, for example 1/4");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (
@@ -139,12 +141,12 @@ fn render(
     Ok(())
 }
 
-/// The plan a study folder was run with (`plan.txt`: quick or full), if it says.
-fn recorded_plan(dir: &Path) -> Option<bool> {
-    match crate::output::read_text(&dir.join("plan.txt"), 64)
-        .ok()?
-        .trim()
-    {
+/// The file in a study folder that names the convergence plan it holds.
+const PLAN_FILE: &str = "plan.txt";
+
+/// The plan a study folder was run with (`file`: quick or full), if it says.
+fn recorded_plan(dir: &Path, file: &str) -> Option<bool> {
+    match crate::output::read_text(&dir.join(file), 64).ok()?.trim() {
         "quick" => Some(true),
         "full" => Some(false),
         _ => None,
@@ -161,9 +163,9 @@ fn plan_name(quick: bool) -> &'static str {
 
 /// Whether `dirs` hold the quick plan: what they recorded, which `--quick` must not
 /// contradict; `--quick` alone where none recorded a plan.
-fn plan_of(dirs: &[PathBuf], quick_flag: bool) -> Result<bool> {
+fn plan_of(dirs: &[PathBuf], file: &str, quick_flag: bool) -> Result<bool> {
     let seen: std::collections::BTreeSet<bool> =
-        dirs.iter().filter_map(|d| recorded_plan(d)).collect();
+        dirs.iter().filter_map(|d| recorded_plan(d, file)).collect();
     match seen.into_iter().collect::<Vec<_>>().as_slice() {
         [] => Ok(quick_flag),
         [q] if *q == quick_flag || *q => Ok(*q),
@@ -177,7 +179,7 @@ fn plan_of(dirs: &[PathBuf], quick_flag: bool) -> Result<bool> {
 
 /// Refuses to put a study of one plan into a folder that holds the other, unless `force`.
 fn check_plan(dir: &Path, quick: bool, force: bool) -> Result<()> {
-    match recorded_plan(dir) {
+    match recorded_plan(dir, PLAN_FILE) {
         Some(q) if q != quick && !force => anyhow::bail!(
             "{} holds a study of the {} plan (see its plan.txt), and this is the {} plan: nothing was changed; use another --out, or --force to replace its report",
             dir.display(),
@@ -188,10 +190,10 @@ fn check_plan(dir: &Path, quick: bool, force: bool) -> Result<()> {
     }
 }
 
-fn write_plan(dir: &Path, quick: bool) -> Result<()> {
+pub(super) fn write_plan(dir: &Path, file: &str, quick: bool) -> Result<()> {
     let name = format!("{}\n", plan_name(quick));
-    crate::output::write_atomic(&dir.join("plan.txt"), name.as_bytes())
-        .with_context(|| format!("writing {}", dir.join("plan.txt").display()))
+    crate::output::write_atomic(&dir.join(file), name.as_bytes())
+        .with_context(|| format!("writing {}", dir.join(file).display()))
 }
 
 /// Runs what the store lacks, then renders the report (unless sharded).
@@ -213,7 +215,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     let st = store::in_folder(&dir);
     st.check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
-    write_plan(&dir, a.plan.quick)?;
+    write_plan(&dir, PLAN_FILE, a.plan.quick)?;
     let revision = store::revision();
     let earlier = st.equivalent(&revision);
     let all = resolve_with(&plan(a.plan.size()), &revision, &earlier)
@@ -241,6 +243,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     ))?;
     super::on_interrupt(st.dir.clone(), a.command());
     let how = Execution {
+        plan_order: false,
         jobs,
         threads: cores,
         fresh: a.fresh,
@@ -290,7 +293,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
 
 /// Re-renders the report from the store alone (with the plan the folder recorded).
 pub fn report(mut a: PlanArgs) -> Result<()> {
-    a.quick = plan_of(&[a.dir()], a.quick)?;
+    a.quick = plan_of(&[a.dir()], PLAN_FILE, a.quick)?;
     let dir = a.dir();
     claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
     let revision = store::revision();
@@ -315,72 +318,139 @@ pub fn report(mut a: PlanArgs) -> Result<()> {
 
 #[derive(Args, Debug, Clone)]
 pub struct MergeArgs {
-    /// Output folders of shards.
+    /// Output folders of shards (of the convergence study, the stability study or both).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     #[command(flatten)]
     pub plan: PlanArgs,
 }
 
-/// Copies the valid records of several stores into one and renders the report there.
-/// Every input is read and checked before anything is written; a record that fails its
-/// checks is left out (and named), and two different records under one key stop the merge.
-pub fn merge(mut a: MergeArgs) -> Result<()> {
-    // The shards say which plan they ran, so `merge` without --quick renders that plan.
-    a.plan.quick = plan_of(&a.dirs, a.plan.quick)?;
-    let mut incoming: std::collections::BTreeMap<String, (Record, PathBuf)> = Default::default();
-    for d in &a.dirs {
-        let from = store::in_folder(d);
-        anyhow::ensure!(
-            from.dir.is_dir(),
-            "{} holds no result store (no {} folder): not a study output",
-            d.display(),
-            from.dir.display()
-        );
+/// The valid records of the stores `of` finds in `dirs`, by key. Every input is read and
+/// checked before anything is written; a record that fails its checks is left out (and
+/// named), and two different records under one key stop the merge.
+fn incoming<R: Stored>(
+    dirs: &[PathBuf],
+    of: fn(&Path) -> Store<R>,
+) -> Result<BTreeMap<String, (R, PathBuf)>> {
+    let mut out: BTreeMap<String, (R, PathBuf)> = BTreeMap::new();
+    for d in dirs {
+        let from = of(d);
         let (records, rejected) = from.all();
         for (path, why) in &rejected {
             super::warn(&format!("left out {}: {why}", path.display()));
         }
         for r in records {
-            if let Some((other, at)) = incoming.get(&r.key) {
+            if let Some((other, at)) = out.get(r.key()) {
                 anyhow::ensure!(
                     other.same_result(&r),
                     "two different records under key {}: in {} and in {}; nothing was changed",
-                    r.key,
+                    r.key(),
                     at.display(),
                     d.display()
                 );
                 continue;
             }
-            incoming.insert(r.key.clone(), (r, d.clone()));
+            out.insert(r.key().to_string(), (r, d.clone()));
         }
     }
-    let dir = a.plan.dir();
-    check_plan(&dir, a.plan.quick, a.plan.force)?;
-    let target = store::in_folder(&dir);
+    Ok(out)
+}
+
+/// The records of `incoming` that `target` lacks; a different record under a key held
+/// there is an error (found before anything is written).
+fn new_records<'a, R: Stored>(
+    target: &Store<R>,
+    incoming: &'a BTreeMap<String, (R, PathBuf)>,
+) -> Result<Vec<(&'a R, &'a PathBuf)>> {
     target
         .check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", target.dir.display()))?;
-    claim_dir(&dir, a.plan.force).with_context(|| format!("output folder {}", dir.display()))?;
-    let mut n = 0;
+    let mut new = Vec::new();
     for (r, from) in incoming.values() {
-        match target.read(&r.key) {
-            Ok(held) if held.same_result(r) => continue,
+        match target.read(r.key()) {
+            Ok(held) if held.same_result(r) => {}
             Ok(_) => anyhow::bail!(
                 "{} already holds a different record under key {} (from {}): merge into a fresh folder",
                 target.dir.display(),
-                r.key,
+                r.key(),
                 from.display()
             ),
-            Err(_) => {}
+            Err(_) => new.push((r, from)),
         }
+    }
+    Ok(new)
+}
+
+fn put_all<R: Stored>(target: &Store<R>, new: &[(&R, &PathBuf)]) -> Result<()> {
+    for (r, from) in new {
         target
             .put(r)
             .with_context(|| format!("merging {}", from.display()))?;
-        n += 1;
     }
-    Stdout.line(&format!("{n} records merged into {}", target.dir.display()))?;
-    write_plan(&dir, a.plan.quick)?;
+    Ok(())
+}
+
+/// Copies the valid records of several shard folders into one and renders the reports
+/// there: convergence.md when they hold convergence records, stability.md when they hold
+/// a whole stability plan.
+pub fn merge(mut a: MergeArgs) -> Result<()> {
+    for d in &a.dirs {
+        anyhow::ensure!(
+            store::in_folder(d).dir.is_dir() || stability_store::in_folder(d).dir.is_dir(),
+            "{} holds no result store (no store or stability-store folder): not a study output",
+            d.display()
+        );
+    }
+    let has = |of: fn(&Path) -> PathBuf| a.dirs.iter().any(|d| of(d).is_dir());
+    let convergence = has(|d| store::in_folder(d).dir);
+    let stability = has(|d| stability_store::in_folder(d).dir);
+    // The shards say which plan they ran, so `merge` without --quick renders that plan.
+    let file = if convergence {
+        PLAN_FILE
+    } else {
+        super::stability::PLAN_FILE
+    };
+    a.plan.quick = plan_of(&a.dirs, file, a.plan.quick)?;
+    let conv_in = incoming(&a.dirs, store::in_folder)?;
+    let stab_in = incoming(&a.dirs, stability_store::in_folder)?;
+    let dir = match (&a.plan.out, convergence) {
+        (None, false) if a.plan.quick => PathBuf::from("out/stability-quick"),
+        _ => a.plan.dir(),
+    };
+    if convergence {
+        check_plan(&dir, a.plan.quick, a.plan.force)?;
+    }
+    let (conv_to, stab_to) = (store::in_folder(&dir), stability_store::in_folder(&dir));
+    let (conv_new, stab_new) = (
+        new_records(&conv_to, &conv_in)?,
+        new_records(&stab_to, &stab_in)?,
+    );
+    claim_dir(&dir, a.plan.force).with_context(|| format!("output folder {}", dir.display()))?;
+    if stability {
+        put_all(&stab_to, &stab_new)?;
+        Stdout.line(&format!(
+            "{} stability records merged into {}",
+            stab_new.len(),
+            stab_to.dir.display()
+        ))?;
+        write_plan(&dir, super::stability::PLAN_FILE, a.plan.quick)?;
+        match super::stability::stored_plan(&stab_to, a.plan.quick) {
+            Ok(records) => super::stability::render(&dir, a.plan.quick, &records)?,
+            Err(lacking) => super::warn(&format!(
+                "stability.md not written: {lacking} tasks of the plan are in no shard yet"
+            )),
+        }
+    }
+    if !convergence {
+        return Ok(());
+    }
+    put_all(&conv_to, &conv_new)?;
+    Stdout.line(&format!(
+        "{} records merged into {}",
+        conv_new.len(),
+        conv_to.dir.display()
+    ))?;
+    write_plan(&dir, PLAN_FILE, a.plan.quick)?;
     report(a.plan)
 }
 
@@ -407,20 +477,23 @@ mod tests {
             dir("n", None),
         );
         assert!(
-            plan_of(&[q1.clone(), q2.clone()], false).unwrap(),
+            plan_of(&[q1.clone(), q2.clone()], PLAN_FILE, false).unwrap(),
             "quick shards merge as quick without --quick"
         );
-        assert!(plan_of(&[q1.clone(), none.clone()], true).unwrap());
-        assert!(!plan_of(&[f.clone()], false).unwrap());
+        assert!(plan_of(&[q1.clone(), none.clone()], PLAN_FILE, true).unwrap());
+        assert!(!plan_of(&[f.clone()], PLAN_FILE, false).unwrap());
         assert!(
-            plan_of(&[f.clone()], true).is_err(),
+            plan_of(&[f.clone()], PLAN_FILE, true).is_err(),
             "--quick on full shards"
         );
         assert!(
-            plan_of(&[q1.clone(), f.clone()], false).is_err(),
+            plan_of(&[q1.clone(), f.clone()], PLAN_FILE, false).is_err(),
             "mixed plans"
         );
-        assert!(!plan_of(&[none.clone()], false).unwrap() && plan_of(&[none], true).unwrap());
+        assert!(
+            !plan_of(&[none.clone()], PLAN_FILE, false).unwrap()
+                && plan_of(&[none], PLAN_FILE, true).unwrap()
+        );
         assert!(
             check_plan(&f, true, false).is_err(),
             "quick into a full study"

@@ -18,6 +18,9 @@ pub struct Execution {
     pub fresh: bool,
     /// Run only the planned runs with index % n == i.
     pub shard: Option<(usize, usize)>,
+    /// Start the runs in plan order (the plan orders them itself) rather than by tier and
+    /// cost.
+    pub plan_order: bool,
 }
 
 /// A planned run resolved to its variant and key.
@@ -210,12 +213,14 @@ pub fn execute(
     // the report leads with; within a tier, largest nx first (a run's cost grows as nx³), so
     // that the longest runs do not start last and leave one worker idle. The records still
     // come back in plan order.
-    missing.sort_by_key(|&i| {
-        (
-            tier(&runs[i].planned),
-            std::cmp::Reverse(runs[i].planned.nx),
-        )
-    });
+    if !how.plan_order {
+        missing.sort_by_key(|&i| {
+            (
+                tier(&runs[i].planned),
+                std::cmp::Reverse(runs[i].planned.nx),
+            )
+        });
+    }
     let work = |k: usize| -> Result<Record> {
         let rec = run_one(runs[missing[k]], revision);
         store.put(&rec)?;
@@ -368,6 +373,7 @@ mod concurrency {
     fn csv_with(runs: &[&Resolved], jobs: usize, dir: &std::path::Path) -> String {
         let store = Store::new(dir.join(format!("store-{jobs}")));
         let how = Execution {
+            plan_order: false,
             jobs,
             threads: 2,
             fresh: true,
@@ -414,7 +420,7 @@ mod concurrency {
             concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
         );
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path());
+        let st = Store::<Record>::new(tmp.path());
         let all = resolve(&plan(&QUICK), "rev").unwrap();
         let r = all
             .iter()
@@ -460,7 +466,7 @@ mod concurrency {
             concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
         );
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path());
+        let st = Store::<Record>::new(tmp.path());
         let old = resolve(&plan(&QUICK), "rev-old").unwrap();
         let r = &old[0];
         st.put(&Record::refused(

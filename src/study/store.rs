@@ -4,12 +4,16 @@
 //! needs no dependency, two machines' stores merge by copying files, and a record can be
 //! read with any tool. The file name is the key: a hash of everything that decides the
 //! result (resolved variant, problem, nx, options, code revision).
+//!
+//! Length: about 400 lines of code; the rest are the tests of every way a stored file can
+//! be wrong (each one a record that must not count as a result).
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
 use super::matrix::Planned;
+pub use super::revision::{fnv1a, revision};
 use crate::error::Result;
 use crate::run::RunResult;
 
@@ -217,8 +221,30 @@ impl Record {
     }
 }
 
-/// The largest record file read (a real one is about 2 KB).
-const RECORD_LIMIT: u64 = 64 * 1024;
+/// What a store holds: a record that carries its own key and checks itself when read.
+pub trait Stored: Serialize + serde::de::DeserializeOwned {
+    /// The largest file read as one record.
+    const LIMIT: u64;
+    fn key(&self) -> &str;
+    /// Checks a record read from disk; one that fails is not a result.
+    fn validate(&self) -> std::result::Result<(), String>;
+    /// Whether two records hold the same result (wall times aside).
+    fn same_result(&self, other: &Self) -> bool;
+}
+
+impl Stored for Record {
+    /// A real record is about 2 KB.
+    const LIMIT: u64 = 64 * 1024;
+    fn key(&self) -> &str {
+        &self.key
+    }
+    fn validate(&self) -> std::result::Result<(), String> {
+        Record::validate(self)
+    }
+    fn same_result(&self, other: &Self) -> bool {
+        Record::same_result(self, other)
+    }
+}
 
 /// Whether `key` is a store key: 16 lowercase hexadecimal digits (an FNV-1a hash). Only such
 /// a key becomes a file name, so no record can name a path.
@@ -437,16 +463,6 @@ impl Record {
     }
 }
 
-/// FNV-1a, 64 bit: a stable hash (std's `DefaultHasher` may change between releases).
-pub fn fnv1a(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
-
 /// The key of a planned run: everything that decides its numbers.
 pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
     let settings: Vec<String> = v.settings.iter().map(|(k, x)| format!("{k}={x}")).collect();
@@ -461,234 +477,6 @@ pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
     ))
 }
 
-/// The code revision of the numbers: a hash of the source files that can change a result
-/// (everything under `src/` but the renderers, the command line and the study drivers) and
-/// of Cargo.lock, read from the build tree. A commit that touches only reports, tables or
-/// flags keeps the store valid; any change to the numerics invalidates it. Without the
-/// build tree (an installed binary), the package version. Compiler flags are not part of it:
-/// the target CPU (`.cargo/config.toml`) picks the vector width, and every width computes the
-/// same bits (`simd` tests; `scripts/store_equivalence.py` checks it on the stored runs).
-pub fn revision() -> String {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut files = Vec::new();
-    collect(&root.join("src"), &mut files);
-    if files.is_empty() {
-        return format!("v{}", env!("CARGO_PKG_VERSION"));
-    }
-    files.push(root.join("Cargo.lock"));
-    files.sort();
-    let mut text = String::new();
-    for f in &files {
-        let rel = f.strip_prefix(root).unwrap_or(f);
-        text.push_str(&format!(
-            "{}\n{}\n",
-            rel.display(),
-            canonical(&std::fs::read_to_string(f).unwrap_or_default())
-        ));
-    }
-    format!("src-{}", fnv1a(&text))
-}
-
-/// Source text without what cannot change a number: comments, whitespace, commas (trailing
-/// ones come and go), `use` and `mod x;` declarations (reordered), the braces of match-arm
-/// and closure bodies, and the unit tests. A comment, a `cargo fmt` or a test edit keeps the
-/// store valid; any change to a token that matters does not.
-fn canonical(src: &str) -> String {
-    let src = without_tests(&without_comments(src));
-    let mut out = String::with_capacity(src.len());
-    let mut rest = src.as_str();
-    while let Some(i) = find_use(rest) {
-        out.push_str(&rest[..i]);
-        rest = rest[i..].find(';').map_or("", |j| &rest[i + j + 1..]);
-    }
-    out.push_str(rest);
-    let flat: Vec<char> = out
-        .chars()
-        .filter(|c| !c.is_whitespace() && *c != ',')
-        .collect();
-    drop_arm_braces(&flat)
-}
-
-/// The text without its comments (`//` to the end of the line, `/* … */` nested, doc
-/// comments included); string, raw-string and character literals are kept whole, so a `//`
-/// inside one stays.
-fn without_comments(src: &str) -> String {
-    let b = src.as_bytes();
-    let mut out = String::with_capacity(src.len());
-    let (mut i, mut kept) = (0, 0);
-    let cut = |out: &mut String, from: usize, to: usize, kept: &mut usize| {
-        out.push_str(&src[*kept..from]);
-        *kept = to;
-    };
-    while i < b.len() {
-        match b[i] {
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                let end = src[i..].find('\n').map_or(b.len(), |n| i + n);
-                cut(&mut out, i, end, &mut kept);
-                i = end;
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                let (mut depth, mut j) = (0usize, i);
-                while j < b.len() {
-                    if b[j] == b'/' && b.get(j + 1) == Some(&b'*') {
-                        (depth, j) = (depth + 1, j + 2);
-                    } else if b[j] == b'*' && b.get(j + 1) == Some(&b'/') {
-                        (depth, j) = (depth - 1, j + 2);
-                        if depth == 0 {
-                            break;
-                        }
-                    } else {
-                        j += 1;
-                    }
-                }
-                cut(&mut out, i, j.min(b.len()), &mut kept);
-                i = j;
-            }
-            b'r' if matches!(b.get(i + 1), Some(b'"') | Some(b'#'))
-                && (i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_')) =>
-            {
-                let hashes = b[i + 1..].iter().take_while(|&&c| c == b'#').count();
-                if b.get(i + 1 + hashes) != Some(&b'"') {
-                    i += 1;
-                    continue;
-                }
-                let close = format!("\"{}", "#".repeat(hashes));
-                let body = i + 2 + hashes;
-                i = src[body..]
-                    .find(&close)
-                    .map_or(b.len(), |n| body + n + close.len());
-            }
-            b'"' => {
-                i += 1;
-                while i < b.len() && b[i] != b'"' {
-                    i += if b[i] == b'\\' { 2 } else { 1 };
-                }
-                i += 1;
-            }
-            // A character literal ('x', '\n', '\u{..}'); a lifetime ('a) has no closing quote.
-            b'\'' => {
-                let close = if b.get(i + 1) == Some(&b'\\') {
-                    src[i + 2..].find('\'').map(|n| i + 2 + n)
-                } else {
-                    let ch = src[i + 1..].chars().next().map_or(1, char::len_utf8);
-                    (b.get(i + 1 + ch) == Some(&b'\'')).then_some(i + 1 + ch)
-                };
-                i = close.map_or(i + 1, |c| c + 1);
-            }
-            _ => i += 1,
-        }
-    }
-    out.push_str(&src[kept.min(src.len())..]);
-    out
-}
-
-/// The text without its `#[cfg(test)] mod tests { … }` blocks (braces counted outside
-/// string and character literals).
-fn without_tests(src: &str) -> String {
-    const OPEN: &str = "#[cfg(test)]\nmod tests {";
-    let mut out = String::with_capacity(src.len());
-    let mut rest = src;
-    while let Some(i) = rest.find(OPEN) {
-        out.push_str(&rest[..i]);
-        let body = &rest[i + OPEN.len() - 1..];
-        rest = &body[block_len(body)..];
-    }
-    out.push_str(rest);
-    out
-}
-
-/// The length in bytes of the `{ … }` block `s` starts with (all of `s` if it never closes).
-fn block_len(s: &str) -> usize {
-    let b = s.as_bytes();
-    let (mut depth, mut i) = (0usize, 0);
-    while i < b.len() {
-        match b[i] {
-            b'"' => {
-                i += 1;
-                while i < b.len() && b[i] != b'"' {
-                    i += if b[i] == b'\\' { 2 } else { 1 };
-                }
-            }
-            // '{' and '}' as character literals.
-            b'\'' if i + 2 < b.len() && b[i + 2] == b'\'' => i += 2,
-            b'{' => depth += 1,
-            b'}' => {
-                depth -= 1;
-                if depth == 0 {
-                    return i + 1;
-                }
-            }
-            _ => {}
-        }
-        i += 1;
-    }
-    b.len()
-}
-
-/// `=>{…}` becomes `=>…` and `|x|{…}` becomes `|x|…`: a formatter adds and removes the
-/// block around a match arm's or a closure's single expression.
-fn drop_arm_braces(s: &[char]) -> String {
-    let mut drop = vec![false; s.len()];
-    for i in 2..s.len() {
-        let after_arm = s[i - 1] == '>' && s[i - 2] == '=';
-        if s[i] == '{' && (after_arm || s[i - 1] == '|') {
-            let mut depth = 0usize;
-            for (j, &c) in s.iter().enumerate().skip(i) {
-                match c {
-                    '{' => depth += 1,
-                    '}' => {
-                        depth -= 1;
-                        if depth == 0 {
-                            drop[i] = true;
-                            drop[j] = true;
-                            break;
-                        }
-                    }
-                    _ => {}
-                }
-            }
-        }
-    }
-    s.iter()
-        .zip(&drop)
-        .filter(|(_, d)| !**d)
-        .map(|(c, _)| c)
-        .collect()
-}
-
-/// The start of the next `use` declaration (at a line start, optionally `pub`).
-fn find_use(s: &str) -> Option<usize> {
-    let mut at = 0;
-    for line in s.split_inclusive('\n') {
-        let t = line.trim_start();
-        let module = t.starts_with("mod ") || t.starts_with("pub mod ");
-        // `mod x;` lines too (a formatter sorts them), but not inline `mod x { … }`.
-        let decl =
-            t.starts_with("use ") || t.starts_with("pub use ") || t.starts_with("pub(crate) use ");
-        if decl || (module && t.trim_end().ends_with(';')) {
-            return Some(at + (line.len() - t.len()));
-        }
-        at += line.len();
-    }
-    None
-}
-
-/// The numerics sources under `dir` (skipping the folders that cannot change a number).
-fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        let p = e.path();
-        let name = e.file_name();
-        if p.is_dir() {
-            if !["report", "cli", "study"].contains(&name.to_string_lossy().as_ref()) {
-                collect(&p, out);
-            }
-        } else if p.extension().is_some_and(|x| x == "rs") && name != "tests.rs" {
-            // `tests.rs` holds a `#[cfg(test)] mod tests;` (the test guards it).
-            out.push(p);
-        }
-    }
-}
-
 /// Why a key has no usable record.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Unusable {
@@ -697,14 +485,18 @@ pub enum Unusable {
     Rejected(String),
 }
 
-/// A store folder.
-pub struct Store {
+/// A store folder of `R`s.
+pub struct Store<R = Record> {
     pub dir: PathBuf,
+    held: std::marker::PhantomData<fn() -> R>,
 }
 
-impl Store {
+impl<R: Stored> Store<R> {
     pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: dir.into() }
+        Self {
+            dir: dir.into(),
+            held: std::marker::PhantomData,
+        }
     }
 
     fn path(&self, key: &str) -> PathBuf {
@@ -712,36 +504,36 @@ impl Store {
     }
 
     /// The record stored under `key`, or why there is none that counts.
-    pub fn read(&self, key: &str) -> std::result::Result<Record, Unusable> {
+    pub fn read(&self, key: &str) -> std::result::Result<R, Unusable> {
         if !valid_key(key) {
             return Err(Unusable::Rejected(format!("{key:?} is not a store key")));
         }
         let path = self.path(key);
-        let text = match crate::output::read_text(&path, RECORD_LIMIT) {
+        let text = match crate::output::read_text(&path, R::LIMIT) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Unusable::Missing),
             Err(e) => return Err(Unusable::Rejected(e.to_string())),
         };
-        let r: Record = serde_json::from_str(&text)
+        let r: R = serde_json::from_str(&text)
             .map_err(|e| Unusable::Rejected(format!("not a record of this version: {e}")))?;
         r.validate().map_err(Unusable::Rejected)?;
-        if r.key != key {
+        if r.key() != key {
             return Err(Unusable::Rejected(format!(
                 "it holds the record of key {}",
-                r.key
+                r.key()
             )));
         }
         Ok(r)
     }
 
     /// The record of a key, if stored and valid. A file that does not parse or fails
-    /// [`Record::validate`] is not a result and reads as missing (its run is done again).
-    pub fn get(&self, key: &str) -> Option<Record> {
+    /// [`Stored::validate`] is not a result and reads as missing (its run is done again).
+    pub fn get(&self, key: &str) -> Option<R> {
         self.read(key).ok()
     }
 
     /// Writes a record atomically, under its (validated) key.
-    pub fn put(&self, r: &Record) -> Result<()> {
+    pub fn put(&self, r: &R) -> Result<()> {
         let fail = |message: String| crate::error::Error::Store {
             path: self.dir.clone(),
             message,
@@ -750,7 +542,7 @@ impl Store {
             .map_err(|m| fail(format!("refusing to store an invalid record: {m}")))?;
         self.check_folder().map_err(fail)?;
         let text = serde_json::to_string_pretty(r).map_err(|e| fail(e.to_string()))?;
-        crate::output::write_atomic(&self.path(&r.key), text.as_bytes())
+        crate::output::write_atomic(&self.path(r.key()), text.as_bytes())
             .map_err(|e| fail(e.to_string()))
     }
 
@@ -809,7 +601,7 @@ impl Store {
 
     /// Every valid record in the folder (for `merge`), sorted by key, and the files that
     /// are not, each with the reason.
-    pub fn all(&self) -> (Vec<Record>, Vec<(PathBuf, String)>) {
+    pub fn all(&self) -> (Vec<R>, Vec<(PathBuf, String)>) {
         let (mut out, mut bad) = (Vec::new(), Vec::new());
         if self.check_folder().is_err() {
             bad.push((self.dir.clone(), "is not a folder".into()));
@@ -830,7 +622,7 @@ impl Store {
                 Err(Unusable::Rejected(why)) => bad.push((path, why)),
             }
         }
-        out.sort_by(|a: &Record, b| a.key.cmp(&b.key));
+        out.sort_by(|a: &R, b| a.key().cmp(b.key()));
         bad.sort();
         (out, bad)
     }
@@ -873,7 +665,7 @@ mod tests {
     #[test]
     fn sweep_removes_only_dead_writers_temporaries() {
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path());
+        let st = Store::<Record>::new(tmp.path());
         st.put(&record(K1, "steady")).unwrap();
         let dead = tmp.path().join(".k2.json.partial-4294967295");
         let live = tmp
@@ -892,7 +684,7 @@ mod tests {
     #[test]
     fn store_records_are_validated() {
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path());
+        let st = Store::<Record>::new(tmp.path());
         let good = record(K1, "steady");
         st.put(&good).unwrap();
         let write = |name: &str, r: &Record| {
@@ -980,7 +772,7 @@ mod tests {
     #[test]
     fn equivalent_revisions_chain_newest_first() {
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path());
+        let st = Store::<Record>::new(tmp.path());
         assert!(st.equivalent("c").is_empty(), "no file: no equivalents");
         let csv = "revision,same_numbers_as,evidence\nc,b,12 runs\nb,a,3 runs\na,c,loop\n";
         std::fs::write(tmp.path().join("equivalent.csv"), csv).unwrap();
@@ -992,7 +784,7 @@ mod tests {
     #[test]
     fn records_round_trip_and_junk_is_not_a_result() {
         let tmp = tempfile::tempdir().unwrap();
-        let st = Store::new(tmp.path().join("store"));
+        let st = Store::<Record>::new(tmp.path().join("store"));
         let r = record(K1, "steady");
         st.put(&r).unwrap();
         assert_eq!(st.get(K1), Some(r));
@@ -1033,98 +825,5 @@ mod tests {
         assert_ne!(k, key(&p, &w, "r1"));
         p.family = "other".into();
         assert_eq!(k, key(&p, &v, "r1"));
-    }
-    /// A test edit keeps the revision, code after a test module still counts, and every
-    /// `tests.rs` the revision skips is a test module.
-    #[test]
-    fn revision_ignores_unit_tests() {
-        let code = "fn f() -> u8 { 1 }\n";
-        let tests = "#[cfg(test)]\nmod tests {\n    #[test]\n    fn t() { let s = \"}\"; let c = '{'; assert!(s.len() == 1 && c != '}'); }\n}\n";
-        let a = format!("{code}{tests}fn g() {{}}\n");
-        let b = format!("{code}{}fn g() {{}}\n", tests.replace("== 1", "== 2"));
-        assert_eq!(canonical(&a), canonical(&b));
-        assert_ne!(
-            canonical(&a),
-            canonical(&a.replace("fn g() {}", "fn g() { h() }"))
-        );
-        let mut files = Vec::new();
-        collect(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
-            &mut files,
-        );
-        let mut all = Vec::new();
-        collect_all(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut all);
-        for t in all.iter().filter(|p| p.ends_with("tests.rs")) {
-            let parent = std::fs::read_to_string(t.with_file_name("mod.rs")).unwrap();
-            assert!(
-                parent.contains("#[cfg(test)]\nmod tests;"),
-                "{}",
-                t.display()
-            );
-            assert!(!files.contains(t));
-        }
-    }
-
-    fn collect_all(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            if e.path().is_dir() {
-                collect_all(&e.path(), out);
-            } else {
-                out.push(e.path());
-            }
-        }
-    }
-
-    /// A comment-only change keeps the revision (and so every store key), whatever the
-    /// comment holds; a `//` inside a string or a character stays code.
-    #[test]
-    fn comments_do_not_change_the_revision() {
-        let code = "/// Doc with a { brace.\nfn f(x: f64) -> f64 { x * 2.0 } // note\n/* block /* nested */ } */\nconst U: &str = \"http://x\";\nconst C: char = '/';\nfn g<'a>(s: &'a str) -> &'a str { s }\nconst R: &str = r#\"a // b\"#;\n";
-        let edited = code
-            .replace(
-                "Doc with a { brace.",
-                "Other words entirely, and a } brace.",
-            )
-            .replace("// note", "// a different note")
-            .replace("nested", "changed");
-        assert_eq!(canonical(code), canonical(&edited));
-        assert_ne!(
-            canonical(code),
-            canonical(&code.replace("x * 2.0", "x * 3.0"))
-        );
-        assert_ne!(
-            canonical(code),
-            canonical(&code.replace("http://x", "http://y"))
-        );
-        assert_ne!(
-            canonical(code),
-            canonical(&code.replace("a // b", "a // c"))
-        );
-        assert!(canonical(code).contains("http://x") && canonical(code).contains("'/'"));
-        // Every numerics file of this crate: removing all its comments keeps the revision.
-        let mut files = Vec::new();
-        collect(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
-            &mut files,
-        );
-        for f in files {
-            let text = std::fs::read_to_string(&f).unwrap();
-            let stripped: String = text
-                .lines()
-                .filter(|l| !l.trim_start().starts_with("//"))
-                .collect::<Vec<_>>()
-                .join("\n");
-            assert_eq!(canonical(&text), canonical(&stripped), "{}", f.display());
-        }
-    }
-
-    /// A reformat keeps the revision; a changed token does not.
-    #[test]
-    fn revision_ignores_formatting_only() {
-        let a = "use a::b;\nuse c::d;\nmod m;\nfn f(x: u8) -> u8 { match x { 1 => { 2 } _ => 3, } }\nlet g = move |r| { r + 1 };";
-        let b = "use c::d;\nuse a::b;\nmod m;\n\nfn f(x: u8) -> u8 {\n    match x {\n        1 => 2,\n        _ => 3,\n    }\n}\nlet g = move |r| r + 1;";
-        assert_eq!(canonical(a), canonical(b));
-        assert_ne!(canonical(a), canonical(&b.replace("=> 3", "=> 4")));
-        assert_ne!(canonical(a), canonical(&b.replace("r + 1", "r - 1")));
     }
 }
