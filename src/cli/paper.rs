@@ -11,6 +11,7 @@ use crate::report::paper_md::{self, Figure};
 use crate::study::convergence::{
     execute, resolve_with, reusable, run_resolved, shard, stored_or_missing, Execution,
 };
+use crate::study::matrix as paper_plan;
 use crate::study::paper;
 use crate::study::store::{self, Record};
 
@@ -30,8 +31,12 @@ pub struct PaperArgs {
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Run everything again, ignoring stored records.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "stored")]
     pub fresh: bool,
+    /// Run nothing of the search: render from the records stored so far, listing the runs
+    /// the store lacks (the figures' runs are still made).
+    #[arg(long)]
+    pub stored: bool,
 }
 
 impl PaperArgs {
@@ -51,7 +56,10 @@ impl PaperArgs {
             c.push_str(" --quick");
         }
         if let Some(o) = &self.out {
-            c.push_str(&format!(" --out {}", super::shell_word(&o.to_string_lossy())));
+            c.push_str(&format!(
+                " --out {}",
+                super::shell_word(&o.to_string_lossy())
+            ));
         }
         c
     }
@@ -66,20 +74,11 @@ pub fn run(a: PaperArgs) -> Result<()> {
     st.check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
     let revision = store::revision();
-    let all = resolve_with(&paper::plan(a.quick), &revision, &st.equivalent(&revision))
-        .context("resolving the paper's plan")?;
-    let runs = shard(&all, None);
+    let earlier = st.equivalent(&revision);
     st.sweep();
-    let holding = reusable(&runs, &st);
-    let reused = if a.fresh { 0 } else { holding.held };
-    Stdout.line(&format!(
-        "{} distinct runs planned; {reused} reused from {}, {} to run",
-        holding.distinct,
-        st.dir.display(),
-        holding.distinct - reused
-    ))?;
     super::on_interrupt(st.dir.clone(), a.command());
     let how = Execution {
+        plan_order: true,
         jobs,
         threads: cores,
         fresh: a.fresh,
@@ -97,22 +96,57 @@ pub fn run(a: PaperArgs) -> Result<()> {
             ),
         );
     };
-    execute(&runs, &st, how, &revision, &done).context("running the search")?;
+    // Runs what the store lacks of a plan (nothing with --stored); its records and the
+    // planned runs without one.
+    let phase =
+        |plan: Vec<paper_plan::Planned>, what: &str| -> Result<(Vec<Record>, Vec<String>, usize)> {
+            let all = resolve_with(&plan, &revision, &earlier)
+                .with_context(|| format!("resolving {what}"))?;
+            let runs = shard(&all, None);
+            let holding = reusable(&runs, &st);
+            let reused = if a.fresh { 0 } else { holding.held };
+            let left = if a.stored {
+                0
+            } else {
+                holding.distinct - reused
+            };
+            super::say(
+                &pb,
+                format!(
+                    "{what}: {} distinct runs; {reused} reused from {}, {left} to run",
+                    holding.distinct,
+                    st.dir.display()
+                ),
+            );
+            if !a.stored {
+                execute(&runs, &st, how, &revision, &done)
+                    .with_context(|| format!("running {what}"))?;
+            }
+            let (records, missing) = stored_or_missing(&runs, &st);
+            Ok((records, missing, reused))
+        };
+    let (first, lacking, reused1) = phase(
+        paper::plan(a.quick),
+        "the open choices on stokes-mms and cavity-re1, and the departures",
+    )?;
+    let (second, lacking2, reused2) =
+        phase(paper::plan_re100(a.quick, &first), "the Re = 100 runs")?;
     pb.finish_and_clear();
-    let (records, missing) = stored_or_missing(&runs, &st);
+    let (records, missing) = ([first, second].concat(), [lacking, lacking2].concat());
+    let reused = reused1 + reused2;
     let open = paper::rows(&records, "open-choice");
     let departures = paper::rows(&records, "departure");
     let findings = paper::findings(&open, &departures);
+    let planned = [paper::plan(a.quick), paper::plan_re100(a.quick, &records)].concat();
     let mut figures = Vec::new();
     for choice in paper::figure_choices(&open, &departures) {
-        let r = runs
+        let p = planned
             .iter()
-            .find(|r| {
-                r.planned.scene == choice.case
-                    && r.planned.spec == choice.spec
-                    && r.planned.nx == choice.nx
-            })
+            .find(|p| p.scene == choice.case && p.spec == choice.spec && p.nx == choice.nx)
             .context("a figure's run is not in the plan")?;
+        let resolved = resolve_with(std::slice::from_ref(p), &revision, &earlier)
+            .context("resolving a figure's run")?;
+        let r = resolved.first().context("a figure's run did not resolve")?;
         Stdout.line(&format!(
             "figure: {} {} nx={}",
             choice.case, choice.spec, choice.nx

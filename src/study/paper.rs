@@ -131,7 +131,10 @@ pub fn label(set: &[Pick]) -> String {
     if set.is_empty() {
         "as printed".into()
     } else {
-        set.iter().map(|&p| override_of(p)).collect::<Vec<_>>().join(" ")
+        set.iter()
+            .map(|&p| override_of(p))
+            .collect::<Vec<_>>()
+            .join(" ")
     }
 }
 
@@ -147,31 +150,52 @@ pub fn spec(set: &[Pick], moving_wall: bool) -> String {
         .join("+")
 }
 
-/// The search's runs: every open-choice set on the three cases, then the departures.
-pub fn plan(quick: bool) -> Vec<Planned> {
-    let mut out = Vec::new();
-    for set in open_sets(quick) {
-        for scene in CASES {
-            out.push(Planned {
-                scene,
-                spec: spec(&set, scene != "stokes-mms"),
-                nx: nx(scene, quick),
-                base: "paper".into(),
-                family: "open-choice".into(),
-                member: label(&set),
-                dt: None,
-                t_end: None,
-                start: Start::Default,
-            });
-        }
+fn open_run(set: &[Pick], scene: &'static str, quick: bool) -> Planned {
+    Planned {
+        scene,
+        spec: spec(set, scene != "stokes-mms"),
+        nx: nx(scene, quick),
+        base: "paper".into(),
+        family: "open-choice".into(),
+        member: label(set),
+        dt: None,
+        t_end: None,
+        start: Start::Default,
     }
+}
+
+/// The search's first runs: every open-choice set on stokes-mms and cavity-re1, then the
+/// departures (nx = 20).
+pub fn plan(quick: bool) -> Vec<Planned> {
+    let sets = open_sets(quick);
     let size = if quick {
         &super::matrix::QUICK
     } else {
         &super::matrix::FULL
     };
-    out.extend(super::matrix::departures(size));
-    out
+    CASES[..2]
+        .iter()
+        .flat_map(|&scene| sets.iter().map(move |set| open_run(set, scene, quick)))
+        .chain(super::matrix::departures(size))
+        .collect()
+}
+
+/// The Re = 100 runs, planned from the first runs' records: the printed scheme, every single
+/// open choice, and every set that ran cavity-re1 (neither failed nor degenerate). A set that
+/// fails at Re = 1 cannot run all three cases, and at nx = 80 a run that does not fail takes
+/// minutes, so those are not made; their cells read `not run`.
+pub fn plan_re100(quick: bool, first: &[Record]) -> Vec<Planned> {
+    let re1 = |set: &[Pick]| {
+        let label = label(set);
+        first
+            .iter()
+            .find(|r| r.family == "open-choice" && r.scene == CASES[1] && r.member == label)
+    };
+    open_sets(quick)
+        .iter()
+        .filter(|set| set.len() <= 1 || Fate::of(re1(set)) >= Fate::Ran)
+        .map(|set| open_run(set, CASES[2], quick))
+        .collect()
 }
 
 /// How a set fared on one case, from worst to best.
@@ -268,13 +292,11 @@ pub fn rows(records: &[Record], family: &str) -> Vec<SetRow> {
 
 /// The smallest set whose every case reaches at least `fate` (ties: the lower mean error).
 pub fn smallest(rows: &[SetRow], fate: Fate) -> Option<&SetRow> {
-    rows.iter()
-        .filter(|s| s.floor() >= fate)
-        .min_by(|a, b| {
-            (a.size, a.mean_error())
-                .partial_cmp(&(b.size, b.mean_error()))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })
+    rows.iter().filter(|s| s.floor() >= fate).min_by(|a, b| {
+        (a.size, a.mean_error())
+            .partial_cmp(&(b.size, b.mean_error()))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    })
 }
 
 /// The best set: the most cases finished, then clean, then the lower mean error, then the
@@ -458,6 +480,27 @@ mod tests {
             .map(|p| p.spec)
             .collect();
         assert_eq!(stokes.len(), n / (2 * 3));
+    }
+
+    /// Re = 100 is planned for the printed scheme, every single choice and the sets that ran
+    /// Re = 1, at nx = 80.
+    #[test]
+    fn re100_follows_the_re1_runs() {
+        let sets = open_sets(false);
+        let two = sets.iter().find(|s| s.len() == 2).unwrap();
+        let three = sets.iter().find(|s| s.len() == 3).unwrap();
+        let first = [
+            rec("cavity-re1", &label(two), "not-steady", false, 0.1),
+            rec("cavity-re1", &label(three), "failed", false, 0.1),
+        ];
+        let planned = plan_re100(false, &first);
+        let singles = sets.iter().filter(|s| s.len() <= 1).count();
+        assert_eq!(planned.len(), singles + 1);
+        assert!(planned
+            .iter()
+            .all(|p| p.scene == "cavity-re100" && p.nx == 80));
+        assert!(planned.iter().any(|p| p.member == label(two)));
+        assert!(!planned.iter().any(|p| p.member == label(three)));
     }
 
     fn rec(scene: &str, member: &str, status: &str, clean: bool, err: f64) -> Record {
