@@ -1,6 +1,9 @@
 //! The executor: non-generic. It owns the fluid state and drives a boxed [`Physics`]: the
 //! step size, the time integration and the hard checks after every step. What a run does
 //! with it (steady windows, a fixed end, scored checkpoints) is in `driver`.
+//!
+//! Length: one type and its step, whose parts (step size, integration, the hard checks)
+//! share the executor's state; apart they would pass that state back and forth.
 
 use std::ops::Range;
 

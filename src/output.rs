@@ -20,6 +20,9 @@
 //!   between the two renames of a swap) beside a target. The next start removes the staging
 //!   folders of dead processes and puts an orphaned previous output back if the target is
 //!   missing. Only marked folders are ever removed.
+//!
+//! Length: about 480 lines of code and the tests of every refusal, kept beside the rules
+//! they check.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};

@@ -1,5 +1,8 @@
 //! reports/convergence.md, convergence.csv and the work-precision figures, rendered from the
 //! study's records alone (the store), never from a run.
+//!
+//! Length: one function per section of one report, in the report's order, sharing the
+//! cell formats at the top; the analysis they print comes from `study::analysis`.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -426,99 +429,28 @@ fn against_ghia(out: &mut String, rows: &[Record], base: &str) {
 
 /// The departure search: every set tried, its statuses, and the smallest that runs all
 /// three cases.
+/// The departure search in brief, from `study::paper`'s tables; paper.md holds its
+/// whole table after the open-choice search.
 fn departures(out: &mut String, rows: &[Record]) {
-    let dep: Vec<&Record> = rows.iter().filter(|r| r.family == "departure").collect();
-    if dep.is_empty() {
+    use crate::study::paper::{rows as set_rows, smallest, Fate};
+    let sets = set_rows(rows, "departure");
+    if sets.is_empty() {
         return;
     }
-    let sets = first_seen(dep.iter().map(|r| r.member.as_str()));
-    let scenes = ["cavity-re1", "cavity-re100", "stokes-mms"];
-    let cell = |set: &str, scene: &str| {
-        dep.iter()
-            .find(|r| r.member == set && r.scene == scene)
-            .copied()
-    };
-    let ok = |r: Option<&Record>, strict: bool| {
-        r.is_some_and(|r| {
-            if strict {
-                counts(r)
-            } else {
-                r.status != "failed" && r.status != "degenerate"
-            }
-        })
-    };
-    let found = |strict: bool| {
-        sets.iter()
-            .copied()
-            .filter(|s| scenes.iter().all(|sc| ok(cell(s, sc), strict)))
-            .min_by_key(|s| (s.split(' ').count(), *s))
-    };
     let _ = writeln!(
         out,
-        "{} sets of departures from `paper` were tried at nx = 20 on {} ({} runs).\n",
-        sets.len(),
-        scenes.join(", "),
-        dep.len()
+        "{} sets of departures from `paper` (wall model, EOS, density form, sound-speed length, alone and combined, with the open choices one at a time) were tried at nx = 20 on the paper's three cases. The table of every set, after the search of the paper's open choices, is in [paper.md](paper.md) (`cargo run --release -- paper`).\n",
+        sets.len()
     );
-    for (strict, what) in [
-        (
-            true,
-            "finishes all three (steady or completed, not degenerate)",
-        ),
-        (
-            false,
-            "runs all three without a failure or a degenerate flow (a not-steady run counts)",
-        ),
-    ] {
-        match found(strict) {
-            Some(s) => {
-                let errs: Vec<String> = scenes
-                    .iter()
-                    .filter_map(|sc| {
-                        cell(s, sc).map(|r| format!("{sc} {} ({})", pct(r.error()), r.status))
-                    })
-                    .collect();
-                let _ = writeln!(
-                    out,
-                    "- Smallest set that {what}: **`paper+{}`** ({} departures): {}.",
-                    s.replace(' ', "+"),
-                    s.split(' ').count(),
-                    errs.join(", ")
-                );
-            }
-            None => {
-                let _ = writeln!(out, "- No set tried {what}.");
-            }
-        }
-    }
+    out.push_str(&super::paper_md::set_line(
+        "finishes all three",
+        smallest(&sets, Fate::Flagged),
+    ));
+    out.push_str(&super::paper_md::set_line(
+        "runs all three",
+        smallest(&sets, Fate::Ran),
+    ));
     out.push('\n');
-    let head: Vec<String> = std::iter::once("departures".to_string())
-        .chain(scenes.iter().map(|s| s.to_string()))
-        .collect();
-    let body: Vec<Vec<String>> = sets
-        .iter()
-        .filter(|s| scenes.iter().any(|sc| ok(cell(s, sc), false)))
-        .map(|s| {
-            std::iter::once(format!("`{s}`"))
-                .chain(scenes.iter().map(|sc| {
-                    cell(s, sc)
-                        .map(|r| {
-                            if counts(r) {
-                                format!("{} {}", r.status, pct(r.error()))
-                            } else {
-                                short_reason(r)
-                            }
-                        })
-                        .unwrap_or_default()
-                }))
-                .collect()
-        })
-        .collect();
-    let _ = writeln!(
-        out,
-        "Sets with at least one scene that ran (the others failed on all three):\n"
-    );
-    md(out, &head, &body);
 }
 
 /// Temporal order per integrator from the Δt-halving runs of one family:

@@ -65,7 +65,13 @@ fn cell(r: Option<&Record>) -> String {
         return "not run".into();
     };
     let text = status_of(r);
-    let short: String = text.split(" at step").next().unwrap_or("").chars().take(70).collect();
+    let short: String = text
+        .split(" at step")
+        .next()
+        .unwrap_or("")
+        .chars()
+        .take(70)
+        .collect();
     match r.status.as_str() {
         "steady" | "completed" | "drifting" | "not-steady" => {
             format!("{} ({})", pct(r.error()), short)
@@ -163,7 +169,12 @@ fn closing(out: &mut String, open: &[SetRow], figs: &[Figure]) {
                 format!("{fig}: satisfactory against {against}"),
                 cell(printed.and_then(|s| s.cases[i].as_ref())),
                 drawn.map_or("none".into(), |f| {
-                    format!("{} ({}, nx = {})", pct(f.record.error()), f.record.status, f.choice.nx)
+                    format!(
+                        "{} ({}, nx = {})",
+                        pct(f.record.error()),
+                        f.record.status,
+                        f.choice.nx
+                    )
                 }),
                 drawn.map_or("–".into(), |f| match f.choice.member.as_str() {
                     "as printed" => "none".into(),
@@ -176,7 +187,7 @@ fn closing(out: &mut String, open: &[SetRow], figs: &[Figure]) {
     table(out, &head, &body);
 }
 
-fn set_line(what: &str, s: Option<&SetRow>) -> String {
+pub(super) fn set_line(what: &str, s: Option<&SetRow>) -> String {
     match s {
         None => format!("- No set {what}.\n"),
         Some(s) => {
@@ -185,7 +196,12 @@ fn set_line(what: &str, s: Option<&SetRow>) -> String {
                 .zip(&s.cases)
                 .map(|(c, r)| format!("{c} {}", cell(r.as_ref())))
                 .collect();
-            format!("- Smallest set that {what}: **`{}`** ({} changed): {}.\n", s.member, s.size, cases.join("; "))
+            format!(
+                "- Smallest set that {what}: **`{}`** ({} changed): {}.\n",
+                s.member,
+                s.size,
+                cases.join("; ")
+            )
         }
     }
 }
@@ -224,7 +240,11 @@ fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
             vec![
                 c.name.to_string(),
                 c.printed.to_string(),
-                c.levels.iter().map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "),
+                c.levels
+                    .iter()
+                    .map(|l| format!("`{l}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 c.why.to_string(),
             ]
         })
@@ -241,7 +261,15 @@ fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
         );
     }
     out.push('\n');
-    let head = ["case", "clean", "flagged", "ran, not finished", "failed or degenerate", "failure modes"].map(String::from);
+    let head = [
+        "case",
+        "clean",
+        "flagged",
+        "ran, not finished",
+        "failed or degenerate",
+        "failure modes",
+    ]
+    .map(String::from);
     let modes = crate::study::paper::failure_modes(rows);
     let body: Vec<Vec<String>> = crate::study::paper::tally(rows)
         .iter()

@@ -9,6 +9,9 @@
 //! Each unordered fluid pair is evaluated once, four pairs at a time in one AVX vector
 //! ([`crate::simd`]). Sums run in an order fixed by the lists and the particle count, so
 //! the result has the same bits on any number of threads.
+//!
+//! Length: some 600 lines of code and the unit tests of the pair loop, which check the
+//! passes against one another and so sit beside them.
 
 pub mod lists;
 mod passes;

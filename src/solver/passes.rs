@@ -16,6 +16,9 @@
 //! Safety of the unchecked loads: every index in a row is below the length of the array
 //! it indexes (the lists are built from those arrays, and the sentinel is their last entry),
 //! which `debug_check` asserts in debug builds.
+//!
+//! Length: the three passes share the vector helpers and the block layout above them, and
+//! are read against one another (the same pair terms in scalar and vector form).
 
 use std::ops::Range;
 

@@ -5,6 +5,8 @@
 //! A variant is named `recommended`, a file's own name, or a derived name such as
 //! `recommended+viscosity=monaghan`: the base's name and the overrides in key-table order,
 //! so the same variant always has the same name in every table.
+//!
+//! Length: about 550 lines of code (loading, overrides, naming, checks) and their unit tests.
 
 pub mod keys;
 pub mod parse;
