@@ -8,7 +8,7 @@ use super::markdown::table;
 use crate::error::Result;
 use crate::run::RunResult;
 use crate::study::analysis::verdicts::status_of;
-use crate::study::paper::{FigureChoice, Findings, SetRow, CASES, OPEN_CHOICES};
+use crate::study::paper::{failure_mode, FigureChoice, Findings, SetRow, CASES, OPEN_CHOICES};
 use crate::study::store::Record;
 
 /// A case's figure: the choice, the run's record and its whole result (the profiles).
@@ -32,26 +32,43 @@ pub struct Context<'a> {
     pub missing: &'a [String],
 }
 
-/// What the paper says of each case: (case, figures, compared with, its words).
-const CLAIMS: [(&str, &str, &str, &str); 3] = [
-    (
-        "stokes-mms",
-        "Fig. 1",
-        "the analytic solution (eq. 14, corrected)",
-        "the horizontal centreline against the analytic profile, Re = 10⁻⁶, h = 1.3Δx",
-    ),
-    (
-        "cavity-re1",
-        "Figs. 4–5",
-        "Liu & Liu (2003)",
-        "\"satisfactory\" against Liu & Liu's results, Re = 1, h = Δx",
-    ),
-    (
-        "cavity-re100",
-        "Figs. 6–7",
-        "Ghia et al. (1982)",
-        "\"satisfactory\" against Ghia, Re = 100, h = 1.3Δx, 64 000 fluid particles",
-    ),
+/// What the paper says of each case, and what our figure draws against.
+struct Claim {
+    case: &'static str,
+    figures: &'static str,
+    /// What the paper compared with.
+    against: &'static str,
+    words: &'static str,
+    /// The reference lines in our figure, and what to read beside them.
+    drawn_against: &'static str,
+    note: &'static str,
+}
+
+const CLAIMS: [Claim; 3] = [
+    Claim {
+        case: "stokes-mms",
+        figures: "Fig. 1",
+        against: "the analytic solution (eq. 14, corrected)",
+        words: "the horizontal centreline against the analytic profile, Re = 10⁻⁶, h = 1.3Δx",
+        drawn_against: "the exact solution (eq. 14, corrected)",
+        note: "The field error is the RMS of |v − v_exact| over every particle. With P = c²ρ and the paper's sound-speed rule, c is some 8·10⁴ U here, and the particles keep an acoustic motion of tens of U (the `fast-particle` flag) that the centreline interpolation averages out.",
+    },
+    Claim {
+        case: "cavity-re1",
+        figures: "Figs. 4–5",
+        against: "Liu & Liu (2003)",
+        words: "\"satisfactory\" against Liu & Liu's results, Re = 1, h = Δx",
+        drawn_against: "our FD solution",
+        note: "Liu & Liu's Re = 1 profiles are not available to us as data, so the figure has the FD solution only.",
+    },
+    Claim {
+        case: "cavity-re100",
+        figures: "Figs. 6–7",
+        against: "Ghia et al. (1982)",
+        words: "\"satisfactory\" against Ghia, Re = 100, h = 1.3Δx, 64 000 fluid particles",
+        drawn_against: "our FD solution and Ghia et al. (1982)",
+        note: "",
+    },
 ];
 
 fn pct(x: Option<f64>) -> String {
@@ -60,23 +77,25 @@ fn pct(x: Option<f64>) -> String {
 }
 
 /// A table cell: the status and the error when the run finished, else the short reason.
+/// A run in one cell: a failure's mode and step, or the error, status and first flag.
 fn cell(r: Option<&Record>) -> String {
     let Some(r) = r else {
         return "not run".into();
     };
-    let text = status_of(r);
-    let short: String = text
-        .split(" at step")
-        .next()
-        .unwrap_or("")
-        .chars()
-        .take(70)
-        .collect();
     match r.status.as_str() {
-        "steady" | "completed" | "drifting" | "not-steady" => {
-            format!("{} ({})", pct(r.error()), short)
+        "failed" => match failure_mode(r) {
+            "other" => format!("failed: {}", r.reason.chars().take(50).collect::<String>()),
+            mode => format!("failed: {mode} (step {})", r.steps),
+        },
+        "degenerate" => "degenerate (no flow)".into(),
+        status => {
+            let flag = match (&r.drift, &r.soft_failure) {
+                (Some(d), _) => d.split(" (").next().unwrap_or(d).to_string(),
+                (None, Some(f)) => f.clone(),
+                (None, None) => "clean".into(),
+            };
+            format!("{} ({status}; {flag})", pct(r.error()))
         }
-        _ => short,
     }
 }
 
@@ -105,9 +124,10 @@ fn errors(r: &Record) -> String {
 }
 
 fn figures(out: &mut String, figs: &[Figure], dir: &Path) -> Result<()> {
-    for (case, fig_no, against, words) in CLAIMS {
-        let _ = writeln!(out, "## {fig_no}: {case}\n");
-        let _ = writeln!(out, "The paper: {words}.\n");
+    for claim in &CLAIMS {
+        let case = claim.case;
+        let _ = writeln!(out, "## {}: {case}\n", claim.figures);
+        let _ = writeln!(out, "The paper: {}.\n", claim.words);
         let Some(f) = figs.iter().find(|f| f.choice.case == case) else {
             let _ = writeln!(
                 out,
@@ -127,15 +147,8 @@ fn figures(out: &mut String, figs: &[Figure], dir: &Path) -> Result<()> {
         }
         let _ = writeln!(
             out,
-            "Drawn: {what}, nx = {}, against {} (the reference line; our FD solution on the cavities). Liu & Liu's Re = 1 profiles are not available to us as data, so Figs. 4–5 are compared with the FD solution only.\n",
-            c.nx,
-            if case == "cavity-re100" {
-                format!("the FD solution and {against}")
-            } else if case == "stokes-mms" {
-                against.to_string()
-            } else {
-                "the FD solution".to_string()
-            }
+            "Drawn: {what}, nx = {}, against {}. {}\n",
+            c.nx, claim.drawn_against, claim.note
         );
         let _ = writeln!(
             out,
@@ -156,17 +169,17 @@ fn closing(out: &mut String, open: &[SetRow], figs: &[Figure]) {
         "case".to_string(),
         "the paper".into(),
         "printed scheme".into(),
-        "the run drawn".into(),
+        "the run drawn (mean of the u and v errors)".into(),
         "choices it needed".into(),
     ];
     let body: Vec<Vec<String>> = CLAIMS
         .iter()
         .enumerate()
-        .map(|(i, (case, fig, against, _))| {
-            let drawn = figs.iter().find(|f| f.choice.case == *case);
+        .map(|(i, c)| {
+            let drawn = figs.iter().find(|f| f.choice.case == c.case);
             vec![
-                case.to_string(),
-                format!("{fig}: satisfactory against {against}"),
+                c.case.to_string(),
+                format!("{}: satisfactory against {}", c.figures, c.against),
                 cell(printed.and_then(|s| s.cases[i].as_ref())),
                 drawn.map_or("none".into(), |f| {
                     format!(
@@ -225,7 +238,7 @@ fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
     let _ = writeln!(out, "## The open-choice search\n");
     let _ = writeln!(
         out,
-        "The printed scheme (`variants/paper.toml`) under every combination of the choices the paper leaves open, {} sets on the three cases at {}. Without a moving wall the lid choices do nothing, so on stokes-mms they are left out and those sets share one run. A set *runs* a case when it neither fails nor freezes (degenerate), *finishes* it when the run ends steady or completed, and is *clean* without a soft failure after the lid ramp or a drift.\n",
+        "The printed scheme (`variants/paper.toml`) under every combination of the choices the paper leaves open, {} sets on the three cases at {}. Without a moving wall the lid choices do nothing, so on stokes-mms they are left out and those sets share one run. Re = 100 is run for the printed scheme, every single choice and every set that ran cavity-re1 (neither failed nor degenerate): a set that fails at Re = 1 cannot run all three, and at nx = 80 a run that does not fail takes minutes, so those cells read `not run`. A set *runs* a case when it neither fails nor freezes (degenerate), *finishes* it when the run ends steady or completed, and is *clean* without a soft failure after the lid ramp or a drift.\n",
         rows.len(),
         if quick {
             "nx = 20 (the quick plan)"
@@ -254,10 +267,16 @@ fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
     out.push_str(&set_line("finishes all three", f.open_finished));
     out.push_str(&set_line("is clean on all three", f.open_clean));
     if let Some(b) = f.open_best {
+        let cases: Vec<String> = CASES
+            .iter()
+            .zip(&b.cases)
+            .map(|(c, r)| format!("{c} {}", cell(r.as_ref())))
+            .collect();
         let _ = writeln!(
             out,
-            "- Best set (most cases finished, then clean, then the lowest mean error): `{}`.",
-            b.member
+            "- Best set (most cases finished, then clean, then the lowest mean error): **`{}`**: {}.",
+            b.member,
+            cases.join("; ")
         );
     }
     out.push('\n');
