@@ -39,9 +39,11 @@ pub fn in_folder(out: &std::path::Path) -> Store<TaskRecord> {
     Store::new(out.join("stability-store"))
 }
 
+/// A field rendered into markdown and CSV: one short line, without the characters that
+/// would break out of a table cell or a code span.
 fn text_ok(what: &str, s: &str) -> std::result::Result<(), String> {
-    if s.len() > 2000 || s.chars().any(char::is_control) {
-        return Err(format!("its {what} is not a short line of text"));
+    if s.len() > 2000 || s.chars().any(|c| c.is_control() || "`|<>".contains(c)) {
+        return Err(format!("its {what} is not a short line of plain text"));
     }
     Ok(())
 }
@@ -49,6 +51,7 @@ fn text_ok(what: &str, s: &str) -> std::result::Result<(), String> {
 impl Stored for TaskRecord {
     /// A bisection's rows with their sampled series: some hundred KB.
     const LIMIT: u64 = 16 << 20;
+    const PRETTY: bool = false;
 
     fn key(&self) -> &str {
         &self.key
@@ -69,9 +72,12 @@ impl Stored for TaskRecord {
                 ("axis", &r.axis),
                 ("outcome", &r.outcome),
                 ("command", &r.command),
-                ("binding", &r.binding),
             ] {
                 text_ok(what, s)?;
+            }
+            // Only in stability.csv, which quotes it: a refusal's message may hold any text.
+            if r.binding.len() > 2000 || r.binding.chars().any(char::is_control) {
+                return Err("its binding is not a short line of text".into());
             }
         }
         if let Some(l) = &self.limit {
@@ -103,10 +109,29 @@ pub fn shard(tasks: &[Task], shard: Option<(usize, usize)>) -> Vec<usize> {
         .collect()
 }
 
-/// The stored record of a task, if there is a valid one for exactly this task.
+/// The stored record of a task, if there is a valid one for exactly this task: the task
+/// it names and every row's variant, case and axis are the task's.
 pub fn stored(st: &Store<TaskRecord>, t: &Task, revision: &str) -> Option<TaskRecord> {
-    st.get(&key(t, revision))
-        .filter(|r| r.task == format!("{t:?}"))
+    let (variant, case, axis) = match t {
+        Task::Points {
+            variant,
+            case,
+            axis,
+            ..
+        }
+        | Task::Bisect {
+            variant,
+            case,
+            axis,
+            ..
+        } => (*variant, case.name, *axis),
+    };
+    st.get(&key(t, revision)).filter(|r| {
+        r.task == format!("{t:?}")
+            && r.rows
+                .iter()
+                .all(|x| x.variant == variant && x.case == case && x.axis == axis)
+    })
 }
 
 /// Runs the tasks of `which` that the store lacks (all with `fresh`), storing each as it
@@ -246,6 +271,14 @@ mod tests {
             );
         }
         assert!(again[2].limit.is_some() && again[0].limit.is_none());
+        // Rows that are not the task's make its record unusable.
+        let mut forged = stored(&merged, &all[1], "r1").unwrap();
+        forged.rows[0].variant = "paper".into();
+        merged.put(&forged).unwrap();
+        assert!(stored(&merged, &all[1], "r1").is_none());
+        forged.rows[0].variant = "recommended-summation".into();
+        forged.rows[0].command.push('`');
+        assert!(merged.put(&forged).is_err(), "a backtick is refused");
         // Another revision reads nothing; a record under another task's key is not used.
         assert!(stored(&merged, &all[0], "r2").is_none());
         let mut wrong = stored(&merged, &all[0], "r1").unwrap();

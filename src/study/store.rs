@@ -225,6 +225,8 @@ impl Record {
 pub trait Stored: Serialize + serde::de::DeserializeOwned {
     /// The largest file read as one record.
     const LIMIT: u64;
+    /// Written indented (a record a person reads) or compact (bulk samples).
+    const PRETTY: bool = true;
     fn key(&self) -> &str;
     /// Checks a record read from disk; one that fails is not a result.
     fn validate(&self) -> std::result::Result<(), String>;
@@ -541,7 +543,12 @@ impl<R: Stored> Store<R> {
         r.validate()
             .map_err(|m| fail(format!("refusing to store an invalid record: {m}")))?;
         self.check_folder().map_err(fail)?;
-        let text = serde_json::to_string_pretty(r).map_err(|e| fail(e.to_string()))?;
+        let text = if R::PRETTY {
+            serde_json::to_string_pretty(r)
+        } else {
+            serde_json::to_string(r)
+        }
+        .map_err(|e| fail(e.to_string()))?;
         crate::output::write_atomic(&self.path(r.key()), text.as_bytes())
             .map_err(|e| fail(e.to_string()))
     }
