@@ -404,13 +404,15 @@ pub fn merge(mut a: MergeArgs) -> Result<()> {
     let has = |of: fn(&Path) -> PathBuf| a.dirs.iter().any(|d| of(d).is_dir());
     let convergence = has(|d| store::in_folder(d).dir);
     let stability = has(|d| stability_store::in_folder(d).dir);
-    // The shards say which plan they ran, so `merge` without --quick renders that plan.
-    let file = if convergence {
-        PLAN_FILE
+    // The shards say which plan they ran, so `merge` without --quick renders that plan;
+    // each study's plan is its own (a folder may hold the full convergence study and the
+    // quick stability plan).
+    let stab_quick = plan_of(&a.dirs, super::stability::PLAN_FILE, a.plan.quick)?;
+    a.plan.quick = if convergence {
+        plan_of(&a.dirs, PLAN_FILE, a.plan.quick)?
     } else {
-        super::stability::PLAN_FILE
+        stab_quick
     };
-    a.plan.quick = plan_of(&a.dirs, file, a.plan.quick)?;
     let conv_in = incoming(&a.dirs, store::in_folder)?;
     let stab_in = incoming(&a.dirs, stability_store::in_folder)?;
     let dir = match (&a.plan.out, convergence) {
@@ -433,9 +435,9 @@ pub fn merge(mut a: MergeArgs) -> Result<()> {
             stab_new.len(),
             stab_to.dir.display()
         ))?;
-        write_plan(&dir, super::stability::PLAN_FILE, a.plan.quick)?;
-        match super::stability::stored_plan(&stab_to, a.plan.quick) {
-            Ok(records) => super::stability::render(&dir, a.plan.quick, &records)?,
+        write_plan(&dir, super::stability::PLAN_FILE, stab_quick)?;
+        match super::stability::stored_plan(&stab_to, stab_quick) {
+            Ok(records) => super::stability::render(&dir, stab_quick, &records)?,
             Err(lacking) => super::warn(&format!(
                 "stability.md not written: {lacking} tasks of the plan are in no shard yet"
             )),
