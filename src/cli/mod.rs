@@ -10,6 +10,7 @@ mod run;
 mod slurm;
 mod stability;
 mod study;
+mod study_args;
 
 use std::ffi::OsString;
 use std::io::Write;

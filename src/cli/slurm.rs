@@ -12,7 +12,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::study::StudyArgs;
+use super::study_args::StudyArgs;
 use super::{shell_word, Stdout};
 
 /// `n` (1..=10000, checked by the caller before it claims `dir`) shards.

@@ -30,7 +30,7 @@ pub struct StabilityArgs {
     #[arg(long)]
     pub fresh: bool,
     /// Run only shard I of N (1 ≤ I ≤ N): the tasks whose index is I − 1 modulo N.
-    #[arg(long, value_parser = super::study::parse_shard)]
+    #[arg(long, value_parser = super::study_args::parse_shard)]
     pub shard: Option<(usize, usize)>,
 }
 
@@ -76,7 +76,7 @@ pub fn run(a: StabilityArgs) -> Result<()> {
     st.check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
     st.sweep();
-    super::study::write_plan(&dir, PLAN_FILE, a.quick)?;
+    super::study_args::write_plan(&dir, PLAN_FILE, a.quick)?;
     let revision = crate::study::store::revision();
     let all = tasks(if a.quick { &QUICK } else { &FULL });
     let which = stability_store::shard(&all, a.shard);
