@@ -46,7 +46,8 @@ enum Command {
     Stability(stability::StabilityArgs),
     /// Combine the stores of shard output folders and render the report.
     Merge(study::MergeArgs),
-    /// The cheapest configuration reaching the peer's cavity accuracy, on 1 and 2 threads.
+    /// The cheapest configuration reaching the peer's cavity accuracy, on 1 and 2 threads
+    /// (--quick: two coarse configurations, which do not reach it).
     Race(race::RaceArgs),
     /// The paper's three cases: its scheme under every combination of its open choices,
     /// then the departures; writes paper.md with the paper's figures.

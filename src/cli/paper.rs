@@ -1,10 +1,9 @@
 //! `paper`: the paper's cases as its authors ran them, over the convergence study's store.
 
-use std::path::PathBuf;
-
 use anyhow::{Context, Result};
 use clap::Args;
 
+use super::study_args::PlanArgs;
 use super::{progress_bar, Stdout};
 use crate::output::claim_dir;
 use crate::report::paper_md::{self, Figure};
@@ -17,16 +16,8 @@ use crate::study::store::{self, Record};
 
 #[derive(Args, Debug, Clone)]
 pub struct PaperArgs {
-    /// The small search (minutes): three open choices at nx = 20.
-    #[arg(long)]
-    pub quick: bool,
-    /// Report folder (default: reports, or out/paper-quick with --quick); its store/ holds a
-    /// record per run, shared with `convergence`, and the same command resumes.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing folder that sphbench did not create.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub plan: PlanArgs,
     /// Concurrent runs (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -39,44 +30,21 @@ pub struct PaperArgs {
     pub stored: bool,
 }
 
-impl PaperArgs {
-    fn dir(&self) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| {
-            PathBuf::from(if self.quick {
-                "out/paper-quick"
-            } else {
-                "reports"
-            })
-        })
-    }
-
-    fn command(&self) -> String {
-        let mut c = String::from("cargo run --release -- paper");
-        if self.quick {
-            c.push_str(" --quick");
-        }
-        if let Some(o) = &self.out {
-            c.push_str(&format!(
-                " --out {}",
-                super::shell_word(&o.to_string_lossy())
-            ));
-        }
-        c
-    }
-}
-
 /// Runs what the store lacks of the search, reruns the figures' runs, writes paper.md.
 pub fn run(a: PaperArgs) -> Result<()> {
-    let dir = a.dir();
+    let dir = a.plan.dir_for("paper");
     let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
-    claim_dir(&dir, a.force).with_context(|| format!("output folder {}", dir.display()))?;
+    claim_dir(&dir, a.plan.force).with_context(|| format!("output folder {}", dir.display()))?;
     let st = store::in_folder(&dir);
     st.check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
     let revision = store::revision();
     let earlier = st.equivalent(&revision);
     st.sweep();
-    super::on_interrupt(st.dir.clone(), a.command());
+    super::on_interrupt(
+        st.dir.clone(),
+        format!("cargo run --release -- paper{}", a.plan.flags()),
+    );
     let how = Execution {
         plan_order: true,
         jobs,
@@ -126,18 +94,22 @@ pub fn run(a: PaperArgs) -> Result<()> {
             Ok((records, missing, reused))
         };
     let (first, lacking, reused1) = phase(
-        paper::plan(a.quick),
+        paper::plan(a.plan.quick),
         "the open choices on stokes-mms and cavity-re1, and the departures",
     )?;
     let (second, lacking2, reused2) =
-        phase(paper::plan_re100(a.quick, &first), "the Re = 100 runs")?;
+        phase(paper::plan_re100(a.plan.quick, &first), "the Re = 100 runs")?;
     pb.finish_and_clear();
     let (records, missing) = ([first, second].concat(), [lacking, lacking2].concat());
     let reused = reused1 + reused2;
     let open = paper::rows(&records, "open-choice");
     let departures = paper::rows(&records, "departure");
     let findings = paper::findings(&open, &departures);
-    let planned = [paper::plan(a.quick), paper::plan_re100(a.quick, &records)].concat();
+    let planned = [
+        paper::plan(a.plan.quick),
+        paper::plan_re100(a.plan.quick, &records),
+    ]
+    .concat();
     let mut figures = Vec::new();
     for choice in paper::figure_choices(&open, &departures) {
         let p = planned
@@ -159,10 +131,10 @@ pub fn run(a: PaperArgs) -> Result<()> {
         });
     }
     let ctx = paper_md::Context {
-        command: &a.command(),
+        command: &format!("cargo run --release -- paper{}", a.plan.flags()),
         revision: &revision,
         environment: crate::output::environment(),
-        quick: a.quick,
+        quick: a.plan.quick,
         missing: &missing,
     };
     crate::output::publish(&dir, |stage| {

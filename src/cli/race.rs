@@ -1,7 +1,5 @@
 //! `race`: the cheapest configuration reaching the peer's accuracy, on 1 and 2 threads.
 
-use std::path::PathBuf;
-
 use anyhow::{Context, Result};
 use clap::Args;
 
@@ -12,15 +10,8 @@ use crate::study::race::{
 
 #[derive(Args, Debug, Clone)]
 pub struct RaceArgs {
-    /// Two coarse configurations (minutes; they do not reach the target).
-    #[arg(long)]
-    pub quick: bool,
-    /// Report folder (default: reports, or out/race-quick with --quick).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing folder that sphbench did not create.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub plan: super::study_args::PlanArgs,
     /// Target u error, RMS in units of U (default: the peer's 0.0081).
     #[arg(long, allow_hyphen_values = true)]
     pub target_u: Option<f64>,
@@ -69,10 +60,7 @@ fn retime_finalists(
 }
 
 pub fn run(a: RaceArgs) -> Result<()> {
-    let dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(if a.quick { "out/race-quick" } else { "reports" }));
+    let dir = a.plan.dir_for("race");
     let bound = |key: &str, x: Option<f64>, default: f64| -> Result<f64> {
         let x = x.unwrap_or(default);
         anyhow::ensure!(
@@ -86,9 +74,9 @@ pub fn run(a: RaceArgs) -> Result<()> {
         u: bound("target-u", a.target_u, PEER_TARGET.u)?,
         v: bound("target-v", a.target_v, PEER_TARGET.v)?,
     };
-    crate::output::claim_dir(&dir, a.force)
+    crate::output::claim_dir(&dir, a.plan.force)
         .with_context(|| format!("output folder {}", dir.display()))?;
-    let configs = if a.quick { QUICK } else { FULL };
+    let configs = if a.plan.quick { QUICK } else { FULL };
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the peers' measured points")?;
     let pb = progress_bar("race".into());
@@ -113,14 +101,7 @@ pub fn run(a: RaceArgs) -> Result<()> {
     }
     pb.finish_and_clear();
     choose(&mut entries);
-    let command = format!(
-        "cargo run --release -- race{}{}",
-        if a.quick { " --quick" } else { "" },
-        a.out
-            .as_ref()
-            .map(|o| format!(" --out {}", o.display()))
-            .unwrap_or_default()
-    );
+    let command = format!("cargo run --release -- race{}", a.plan.flags());
     let ctx = crate::report::race_md::Context {
         target,
         peer: peers.iter().find(|p| p.scene == "cavity-re100"),

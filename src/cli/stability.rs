@@ -1,10 +1,9 @@
 //! `stability`: the stress maps, over the stability store (resumable and shardable).
 
-use std::path::PathBuf;
-
 use anyhow::{Context, Result};
 use clap::Args;
 
+use super::study_args::PlanArgs;
 use super::{progress_bar, Stdout};
 use crate::study::convergence::Execution;
 use crate::study::stability::{tasks, FULL, QUICK};
@@ -13,16 +12,8 @@ use crate::study::store::Store;
 
 #[derive(Args, Debug, Clone)]
 pub struct StabilityArgs {
-    /// The small plan (minutes).
-    #[arg(long)]
-    pub quick: bool,
-    /// Report folder (default: reports, or out/stability-quick with --quick). Its
-    /// stability-store/ subfolder holds one record per finished task; the same command resumes.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Write into an existing folder that sphbench did not create.
-    #[arg(long)]
-    pub force: bool,
+    #[command(flatten)]
+    pub plan: PlanArgs,
     /// Concurrent tasks (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -38,27 +29,8 @@ pub struct StabilityArgs {
 pub const PLAN_FILE: &str = "stability-plan.txt";
 
 impl StabilityArgs {
-    fn dir(&self) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| {
-            PathBuf::from(if self.quick {
-                "out/stability-quick"
-            } else {
-                "reports"
-            })
-        })
-    }
-
     fn command(&self) -> String {
-        let mut c = format!(
-            "cargo run --release -- stability{}",
-            if self.quick { " --quick" } else { "" }
-        );
-        if let Some(o) = &self.out {
-            c.push_str(&format!(
-                " --out {}",
-                super::shell_word(&o.to_string_lossy())
-            ));
-        }
+        let mut c = format!("cargo run --release -- stability{}", self.plan.flags());
         if let Some((i, n)) = self.shard {
             c.push_str(&format!(" --shard {i}/{n}"));
         }
@@ -69,16 +41,16 @@ impl StabilityArgs {
 pub fn run(a: StabilityArgs) -> Result<()> {
     // Checked before the output folder is claimed: bad input leaves nothing behind.
     let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
-    let dir = a.dir();
-    crate::output::claim_dir(&dir, a.force)
+    let dir = a.plan.dir_for("stability");
+    crate::output::claim_dir(&dir, a.plan.force)
         .with_context(|| format!("output folder {}", dir.display()))?;
     let st = stability_store::in_folder(&dir);
     st.check_folder()
         .map_err(|m| anyhow::anyhow!("{}: {m}", st.dir.display()))?;
     st.sweep();
-    super::study_args::write_plan(&dir, PLAN_FILE, a.quick)?;
+    super::study_args::write_plan(&dir, PLAN_FILE, a.plan.quick)?;
     let revision = crate::study::store::revision();
-    let all = tasks(if a.quick { &QUICK } else { &FULL });
+    let all = tasks(if a.plan.quick { &QUICK } else { &FULL });
     let which = stability_store::shard(&all, a.shard);
     super::on_interrupt(st.dir.clone(), a.command());
     let pb = progress_bar("stability".into());
@@ -118,7 +90,7 @@ pub fn run(a: StabilityArgs) -> Result<()> {
             st.dir.display()
         ));
     }
-    render(&dir, a.quick, &records)?;
+    render(&dir, a.plan.quick, &records)?;
     Stdout.line(&format!(
         "{} tasks ({reused} reused); report written to {}",
         records.len(),

@@ -267,10 +267,11 @@ pub fn merge(mut a: MergeArgs) -> Result<()> {
     };
     let conv_in = incoming(&a.dirs, store::in_folder)?;
     let stab_in = incoming(&a.dirs, stability_store::in_folder)?;
-    let dir = match (&a.plan.out, convergence) {
-        (None, false) if a.plan.quick => PathBuf::from("out/stability-quick"),
-        _ => a.plan.dir(),
-    };
+    let dir = a.plan.dir_for(if convergence {
+        "convergence"
+    } else {
+        "stability"
+    });
     if convergence {
         check_plan(&dir, a.plan.quick, a.plan.force)?;
     }

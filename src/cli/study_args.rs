@@ -8,14 +8,15 @@ use clap::Args;
 
 use crate::study::matrix::{Size, FULL, QUICK};
 
-/// Where a study writes, and which plan it runs.
+/// Where a study writes, and which plan it runs (`convergence`, `report`, `merge`, `paper`,
+/// `stability`).
 #[derive(Args, Debug, Clone)]
 pub struct PlanArgs {
-    /// The small plan (minutes): one base, two resolutions, two steady and two transient problems.
+    /// The small plan (minutes; its report says what it holds).
     #[arg(long)]
     pub quick: bool,
-    /// Report folder (default: reports, or out/convergence-quick with --quick). Its store/
-    /// subfolder holds one record per run; the same command resumes.
+    /// Report folder (default: reports, or out/COMMAND-quick with --quick). Where the command
+    /// keeps a store there (one record per finished run or task), the same command resumes.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Write into an existing folder that sphbench did not create (this once: the folder is
@@ -65,14 +66,18 @@ impl PlanArgs {
         }
     }
 
+    /// The convergence study's folder.
     pub(crate) fn dir(&self) -> PathBuf {
-        self.out.clone().unwrap_or_else(|| {
-            PathBuf::from(if self.quick {
-                "out/convergence-quick"
-            } else {
-                "reports"
-            })
-        })
+        self.dir_for("convergence")
+    }
+
+    /// `--out`, or by default reports (the full plan) or out/STUDY-quick.
+    pub(crate) fn dir_for(&self, study: &str) -> PathBuf {
+        match (&self.out, self.quick) {
+            (Some(o), _) => o.clone(),
+            (None, true) => PathBuf::from(format!("out/{study}-quick")),
+            (None, false) => PathBuf::from("reports"),
+        }
     }
 
     /// `--quick`, `--out` and `--force` as given, for printed and emitted commands.
