@@ -42,7 +42,13 @@ fn render(
         sequences: &sequences,
     };
     crate::output::publish(dir, |stage| {
-        crate::report::convergence_md::write(stage, &records, p.size().bases, p.size().scored, &ctx)
+        crate::report::convergence_md::write(
+            stage,
+            &records,
+            &p.size().family_bases(),
+            p.size().scored,
+            &ctx,
+        )
     })
     .with_context(|| format!("writing the report in {}", dir.display()))?;
     Ok(())

@@ -265,6 +265,10 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         "eos",
         "integrator",
         "h_over_dx",
+        "tvf_background",
+        "delta_sph",
+        "c_over_u",
+        "cfl",
     ];
     for family in families {
         let members = first_seen(

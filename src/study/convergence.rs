@@ -237,14 +237,14 @@ pub fn execute(
     Ok(records)
 }
 
-/// The order in which the missing runs start: the recommendation's matrix rows, the first
-/// base's families on cavity-re100 (the ranking the report leads with), its other rows and the
+/// The order in which the missing runs start: the recommendation's matrix rows, the families
+/// on cavity-re100 (the ranking the report leads with), the first base's other rows and the
 /// paper's departures, the recommendation's deep levels, then the rest.
 fn tier(p: &Planned) -> u8 {
     let first = crate::study::matrix::FULL.bases[0];
     match (p.spec.as_str(), p.base.as_str()) {
         ("recommended", _) if p.nx <= 50 => 0,
-        _ if p.base == first && p.scene == "cavity-re100" && p.nx <= 40 => 1,
+        _ if p.scene == "cavity-re100" && p.nx <= 40 && p.family != "longtime" => 1,
         (_, "paper") => 2,
         _ if p.base == first && p.nx <= 50 => 2,
         ("recommended", _) => 3,

@@ -84,7 +84,24 @@ pub struct Size {
     /// The resolution at which the best clean variants of each problem run again
     /// (`study::followups`); none in the quick plan, which must stay within minutes.
     pub finer_nx: Option<usize>,
+    /// One-factor families around a scored variant on one problem and resolution, with its
+    /// own h/Δx sweep: (variant, problem, nx, h/Δx values). The first base is flagged after
+    /// the lid's ramp on cavity-re100, so its families there rank nothing; the ranking needs
+    /// members of a clean base.
+    pub focus: &'static [(&'static str, &'static str, usize, &'static [f64])],
+    /// One variant key swept around a focus variant: (variant, problem, nx, key, values).
+    /// The family is the key.
+    pub sweeps: &'static [Sweep],
 }
+
+/// A variant key swept around a variant on one problem and resolution.
+pub type Sweep = (
+    &'static str,
+    &'static str,
+    usize,
+    &'static str,
+    &'static [&'static str],
+);
 
 pub const FULL: Size = Size {
     scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
@@ -120,6 +137,27 @@ pub const FULL: Size = Size {
     ],
     warm_check: &[("recommended", "cavity-re100", &[40, 80])],
     finer_nx: Some(80),
+    focus: &[("recommended", "cavity-re100", 40, &[1.3, 2.0])],
+    // The transport velocity's background pressure (Adami, Hu & Adams 2013 use p_b = p₀;
+    // `recommended` has 16 c²ρ₀), the δ-SPH diffusion, the sound speed and the step.
+    sweeps: &[
+        (
+            "recommended",
+            "cavity-re100",
+            40,
+            "tvf_background",
+            &["1", "4", "32"],
+        ),
+        (
+            "recommended",
+            "cavity-re100",
+            40,
+            "delta_sph",
+            &["0.05", "0.2"],
+        ),
+        ("recommended", "cavity-re100", 40, "c_over_u", &["15", "20"]),
+        ("recommended", "cavity-re100", 40, "cfl", &["0.15"]),
+    ],
 };
 
 pub const QUICK: Size = Size {
@@ -140,7 +178,23 @@ pub const QUICK: Size = Size {
     ladders: &[],
     warm_check: &[],
     finer_nx: None,
+    focus: &[],
+    sweeps: &[],
 };
+
+impl Size {
+    /// The variants whose one-factor families the plan holds: the bases, then the focus
+    /// variants.
+    pub fn family_bases(&self) -> Vec<&'static str> {
+        let mut out: Vec<&'static str> = self.bases.to_vec();
+        for &(v, ..) in self.focus {
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+        out
+    }
+}
 
 /// The single departures from the paper's printed scheme the search combines: the choices
 /// the paper leaves open (wall mass and spacing, r₀ and D, lid start, wall velocity in the
@@ -434,6 +488,17 @@ pub fn plan(size: &Size) -> Vec<Planned> {
             for (family, spec) in ladder_specs(nx) {
                 out.push(planned(scene, spec, nx, "recommended", family, "base"));
             }
+        }
+    }
+    for &(spec, scene, nx, hdx) in size.focus {
+        for (family, member, s) in one_factor(spec, hdx) {
+            out.push(planned(scene, s, nx, spec, &family, &member));
+        }
+    }
+    for &(spec, scene, nx, key, values) in size.sweeps {
+        for v in values {
+            let s = format!("{spec}+{key}={v}");
+            out.push(planned(scene, s, nx, spec, key, v));
         }
     }
     for &(spec, scene, nxs) in size.warm_check {
