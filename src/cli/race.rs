@@ -1,4 +1,5 @@
-//! `race`: the cheapest configuration reaching the peer's accuracy, on 1 and 2 threads.
+//! `race`: the cheapest configuration reaching the peer's accuracy, on 1 and 2 threads, on
+//! each problem the race has a peer for.
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -18,6 +19,9 @@ pub struct RaceArgs {
     /// Target v error, RMS in units of U (default: the peer's 0.0143).
     #[arg(long, allow_hyphen_values = true)]
     pub target_v: Option<f64>,
+    /// Target taylor-green L2 at t = 2, in units of max|v_exact| (default: the peer's 0.0144).
+    #[arg(long, allow_hyphen_values = true)]
+    pub target_l2: Option<f64>,
 }
 
 /// A row's wall time and command for the progress lines.
@@ -29,11 +33,12 @@ fn timed(e: &Entry) -> String {
 /// each in turn, so that a slow spell of the machine falls on all of them alike.
 fn retime_finalists(
     entries: &mut [Entry],
+    scene: &str,
     threads: usize,
     target: Target,
     pb: &indicatif::ProgressBar,
 ) -> Result<()> {
-    let fin = finalists(entries, threads);
+    let fin = finalists(entries, scene, threads);
     pb.inc_length(((TIMINGS - 1) * fin.len()) as u64);
     for _ in 1..TIMINGS {
         for &i in &fin {
@@ -65,7 +70,7 @@ pub fn run(a: RaceArgs) -> Result<()> {
         let x = x.unwrap_or(default);
         anyhow::ensure!(
             x.is_finite() && x > 0.0 && x < 1.0,
-            "invalid value for {key}: {} (allowed: (0, 1), in units of U)",
+            "invalid value for {key}: {} (allowed: (0, 1), in units of the velocity scale)",
             crate::error::short(x)
         );
         Ok(x)
@@ -73,6 +78,7 @@ pub fn run(a: RaceArgs) -> Result<()> {
     let target = Target {
         u: bound("target-u", a.target_u, PEER_TARGET.u)?,
         v: bound("target-v", a.target_v, PEER_TARGET.v)?,
+        l2: bound("target-l2", a.target_l2, PEER_TARGET.l2)?,
     };
     crate::output::claim_dir(&dir, a.plan.force)
         .with_context(|| format!("output folder {}", dir.display()))?;
@@ -82,12 +88,14 @@ pub fn run(a: RaceArgs) -> Result<()> {
     let pb = progress_bar("race".into());
     pb.set_length(2 * configs.len() as u64);
     let mut entries = Vec::new();
+    let mut scenes: Vec<&str> = configs.iter().map(|c| c.scene).collect();
+    scenes.dedup();
     // One at a time: the wall time is the result.
-    for threads in [1, 2] {
-        for &c in configs {
-            pb.set_message(format!("{} nx={} threads={threads}", c.spec, c.nx));
+    for (scene, threads) in scenes.iter().flat_map(|&s| [(s, 1), (s, 2)]) {
+        for &c in configs.iter().filter(|c| c.scene == scene) {
+            pb.set_message(format!("{scene} {} nx={} threads={threads}", c.spec, c.nx));
             let e = run_config(c, threads, target)
-                .with_context(|| format!("running {} at nx = {}", c.spec, c.nx))?;
+                .with_context(|| format!("running {} on {scene} at nx = {}", c.spec, c.nx))?;
             pb.inc(1);
             let verdict = if e.reached {
                 "reached"
@@ -97,14 +105,14 @@ pub fn run(a: RaceArgs) -> Result<()> {
             super::say(&pb, format!("{}  ({verdict})", timed(&e)));
             entries.push(e);
         }
-        retime_finalists(&mut entries, threads, target, &pb)?;
+        retime_finalists(&mut entries, scene, threads, target, &pb)?;
     }
     pb.finish_and_clear();
     choose(&mut entries);
     let command = format!("cargo run --release -- race{}", a.plan.flags());
     let ctx = crate::report::race_md::Context {
         target,
-        peer: peers.iter().find(|p| p.scene == "cavity-re100"),
+        peers: &peers,
         command: &command,
         environment: crate::output::environment(),
     };

@@ -1,4 +1,5 @@
-//! reports/race.md, race.csv and race.svg, from the race's entries and the peer's point.
+//! reports/race.md, race.csv and one figure per problem (race.svg for the cavity,
+//! race_<scene>.svg otherwise), from the race's entries and the peers' points.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -9,10 +10,11 @@ use super::markdown::table as md;
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::study::peers::Peer;
-use crate::study::race::{Entry, Target, CLOSE, TIMINGS};
+use crate::study::race::{l2, Entry, Target, CLOSE, TIMINGS};
 
-/// race.csv: one row per configuration and thread count, exactly the columns in its
-/// order (the status is in race.md; `reached` implies `steady`).
+/// race.csv: one row per problem, configuration and thread count (the status is in
+/// race.md; `reached` implies `steady` on the cavity, `completed` on taylor-green). `err_u`
+/// and `err_v` are the centreline errors; `l2` is taylor-green's particle L2 at t = 2.
 pub fn table(entries: &[Entry]) -> Result<DataFrame> {
     let s = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     let o = |f: &dyn Fn(&Entry) -> Option<f64>| entries.iter().map(f).collect::<Vec<_>>();
@@ -27,6 +29,7 @@ pub fn table(entries: &[Entry]) -> Result<DataFrame> {
         Column::new("steps".into(), u(&|e| e.result.steps)),
         Column::new("err_u".into(), o(&|e| e.result.errors.u_rms)),
         Column::new("err_v".into(), o(&|e| e.result.errors.v_rms)),
+        Column::new("l2".into(), o(&|e| l2(&e.result))),
         Column::new("reached".into(), b(&|e| e.reached)),
         Column::new("c_over_u".into(), o(&|e| Some(e.result.c_over_u))),
         Column::new("density_dev".into(), o(&|e| e.result.scored_density_dev)),
@@ -40,7 +43,7 @@ pub fn table(entries: &[Entry]) -> Result<DataFrame> {
 /// What the report needs besides the entries.
 pub struct Context<'a> {
     pub target: Target,
-    pub peer: Option<&'a Peer>,
+    pub peers: &'a [Peer],
     pub command: &'a str,
     pub environment: String,
 }
@@ -50,7 +53,7 @@ fn pct(x: Option<f64>) -> String {
         .unwrap_or_else(|| "–".into())
 }
 
-fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
+fn rows(entries: &[&Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
     entries
         .iter()
         .map(|e| {
@@ -69,6 +72,7 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
                 r.steps.to_string(),
                 pct(r.errors.u_rms),
                 pct(r.errors.v_rms),
+                pct(l2(r)),
                 format!("{:.0}", r.c_over_u),
                 pct(r.scored_density_dev),
                 if r.clean {
@@ -92,22 +96,43 @@ fn rows(entries: &[Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
         .collect()
 }
 
-/// Writes race.csv, race.svg and race.md into `dir`.
-pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
-    crate::table::write_csv(&table(entries)?, &dir.join("race.csv"))?;
+/// The error over its target, the worse of u and v on the cavity (1: just reached).
+fn over_target(e: &Entry, t: &Target) -> Option<f64> {
+    let r = &e.result;
+    match l2(r) {
+        Some(x) => Some(x / t.l2),
+        None => Some((r.errors.u_rms? / t.u).max(r.errors.v_rms? / t.v)),
+    }
+}
+
+/// The figure's file name of a problem.
+fn figure(scene: &str) -> String {
+    match scene {
+        "cavity-re100" => "race.svg".into(),
+        _ => format!("race_{scene}.svg"),
+    }
+}
+
+/// The problems in the order the race ran them.
+fn scenes(entries: &[Entry]) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for e in entries {
+        if !out.contains(&e.config.scene) {
+            out.push(e.config.scene);
+        }
+    }
+    out
+}
+
+/// Wall time against the error over the target, per thread count, with the peer's point.
+fn chart(path: &Path, scene: &str, entries: &[&Entry], ctx: &Context) -> Result<()> {
     let mut series: Vec<Series> = [1usize, 2]
         .iter()
         .map(|&t| {
             let pts = entries
                 .iter()
                 .filter(|e| e.threads == t)
-                .filter_map(|e| {
-                    let (u, v) = (e.result.errors.u_rms?, e.result.errors.v_rms?);
-                    Some((
-                        e.result.wall_seconds,
-                        (u / ctx.target.u).max(v / ctx.target.v),
-                    ))
-                })
+                .filter_map(|e| Some((e.result.wall_seconds, over_target(e, &ctx.target)?)))
                 .collect();
             Series::new(
                 format!("sphbench, {t} thread{}", if t > 1 { "s" } else { "" }),
@@ -116,51 +141,84 @@ pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
             )
         })
         .collect();
-    if let Some(p) = ctx.peer {
+    if let Some(p) = ctx.peers.iter().find(|p| p.scene == scene) {
         series.push(Series::new(
             format!("{} (measured here)", p.label),
             vec![(p.wall_seconds, 1.0)],
             Style::Points,
         ));
     }
-    let xs: Vec<f64> = series
+    let (lo, hi) = series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.0))
-        .collect();
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(x), b.max(x)));
     series.push(Series::new(
         "target (error / target = 1)",
         vec![(lo, 1.0), (hi, 1.0)],
         Style::Dashed,
     ));
-    let axes = Axes::linear(
-        "cavity-re100: wall time against the worse of u and v error over the target",
-        "wall time (s)",
-        "max(err_u / target_u, err_v / target_v)",
-    )
-    .logs(true, true);
-    svg::line_chart(&dir.join("race.svg"), &axes, &series)?;
-    std::fs::write(dir.join("race.md"), markdown(entries, ctx))?;
+    let y = match scene {
+        "taylor-green" => "L2 at t = 2 / target",
+        _ => "max(err_u / target_u, err_v / target_v)",
+    };
+    let title = format!("{scene}: wall time against the error over the target");
+    let axes = Axes::linear(&title, "wall time (s)", y).logs(true, true);
+    svg::line_chart(path, &axes, &series)
+}
+
+/// Writes race.csv, the figures and race.md into `dir`.
+pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
+    crate::table::write_csv(&table(entries)?, &dir.join("race.csv"))?;
+    let mut out = String::new();
+    let _ = writeln!(out, "# Race: time to a peer's accuracy\n");
+    let _ = writeln!(out, "Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache).\n");
+    let _ = writeln!(out, "Only a configuration that reached the target, ran clean (no soft failure after the lid's ramp, or from t = 0 on taylor-green, which has none; no drift) and at c ≥ {:.0} U (Ma ≤ 0.1, the weak-compressibility convention the peer's own example keeps) may be chosen; the rows at a lower sound speed stay in the table with their density deviation (largest |ρ/ρ₀ − 1| over the scored span), which grows as Ma².\n", crate::study::race::MIN_C_OVER_U);
+    let _ = writeln!(out, "Every configuration runs once per thread count. Those eligible within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
+    for scene in scenes(entries) {
+        let here: Vec<&Entry> = entries.iter().filter(|e| e.config.scene == scene).collect();
+        chart(&dir.join(figure(scene)), scene, &here, ctx)?;
+        section(&mut out, scene, &here, ctx);
+    }
+    let _ = writeln!(out, "Environment: {}\n", ctx.environment);
+    let _ = writeln!(
+        out,
+        "Regenerate with `{}`; every row's own command is in race.csv.",
+        ctx.command
+    );
+    std::fs::write(dir.join("race.md"), out)?;
     Ok(())
 }
 
-fn markdown(entries: &[Entry], ctx: &Context) -> String {
-    let mut out = String::new();
-    let t = ctx.target;
-    let _ = writeln!(out, "# Race: time to a target accuracy on cavity-re100\n");
-    let _ = writeln!(out, "Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache). Errors are the window means of the steady rule.\n", 100.0 * t.u, 100.0 * t.v);
-    let _ = writeln!(out, "Only a configuration that reached the target, ran clean (no soft failure after the lid's ramp, no drift) and at c ≥ {:.0} U (Ma ≤ 0.1, the weak-compressibility convention the peer's own example keeps) may be chosen; the rows at a lower sound speed stay in the table with their density deviation (largest |ρ/ρ₀ − 1| over the scored span), which grows as Ma².\n", crate::study::race::MIN_C_OVER_U);
-    let _ = writeln!(out, "Every configuration runs once per thread count. Those eligible within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
-    if let Some(p) = ctx.peer {
-        let _ = writeln!(out, "The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, u {:.2} % and v {:.2} % by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.\n", p.label, p.nx, p.steps, p.wall_seconds, 100.0 * p.u_rms, 100.0 * p.v_rms);
+/// The target and what it measures, on one problem.
+fn target_line(scene: &str, t: &Target) -> String {
+    match scene {
+        "taylor-green" => format!("Target: particle L2 ≤ {:.2} % of max|v_exact| at t = 2, the run completed (Re = 100; the scored times are t = 1 and 2).", 100.0 * t.l2),
+        _ => format!("Target: u ≤ {:.2} % and v ≤ {:.2} % of U, RMS over Ghia's 15 interior points against the FD reference, at a steady state (the case's own steady rule). Errors are the window means of the steady rule.", 100.0 * t.u, 100.0 * t.v),
+    }
+}
+
+fn peer_line(p: &Peer) -> String {
+    let errors = match (p.l2, p.u_rms, p.v_rms) {
+        (Some(e), ..) => format!("L2 {:.2} % at t = 2", 100.0 * e),
+        (None, Some(u), Some(v)) => format!("u {:.2} % and v {:.2} %", 100.0 * u, 100.0 * v),
+        _ => "no error on record".into(),
+    };
+    format!("The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, {errors} by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.", p.label, p.nx, p.steps, p.wall_seconds)
+}
+
+/// One problem's part of race.md: target, peer, the chosen rows, every row, the figure.
+fn section(out: &mut String, scene: &str, entries: &[&Entry], ctx: &Context) {
+    let peer = ctx.peers.iter().find(|p| p.scene == scene);
+    let _ = writeln!(out, "## {scene}\n");
+    let _ = writeln!(out, "{}\n", target_line(scene, &ctx.target));
+    if let Some(p) = peer {
+        let _ = writeln!(out, "{}\n", peer_line(p));
     }
     for threads in [1usize, 2] {
+        let s = if threads > 1 { "s" } else { "" };
         match entries.iter().find(|e| e.chosen && e.threads == threads) {
             Some(e) => {
-                let ratio = ctx
-                    .peer
+                let ratio = peer
                     .map(|p| {
                         format!(
                             ", {:.1}× sooner than the peer",
@@ -168,13 +226,17 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
                         )
                     })
                     .unwrap_or_default();
-                let _ = writeln!(out, "- **{threads} thread{}**: `{}` at nx = {} reaches the target in {:.1} s{ratio} (u {} %, v {} %). Reproduce: `{}`", if threads > 1 { "s" } else { "" }, e.config.spec, e.config.nx, e.result.wall_seconds, pct(e.result.errors.u_rms), pct(e.result.errors.v_rms), e.command());
+                let r = &e.result;
+                let err = match l2(r) {
+                    Some(x) => format!("L2 {} %", pct(Some(x))),
+                    None => format!("u {} %, v {} %", pct(r.errors.u_rms), pct(r.errors.v_rms)),
+                };
+                let _ = writeln!(out, "- **{threads} thread{s}**: `{}` at nx = {} reaches the target in {:.1} s{ratio} ({err}). Reproduce: `{}`", e.config.spec, e.config.nx, r.wall_seconds, e.command());
             }
             None => {
                 let _ = writeln!(
                     out,
-                    "- **{threads} thread{}**: no eligible configuration reached the target.",
-                    if threads > 1 { "s" } else { "" }
+                    "- **{threads} thread{s}**: no eligible configuration reached the target."
                 );
             }
         }
@@ -189,6 +251,7 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
         "steps",
         "u %",
         "v %",
+        "L2 %",
         "c/U",
         "max |ρ/ρ₀−1| %",
         "clean",
@@ -198,7 +261,7 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    md(&mut out, &head, &rows(entries, ctx.peer));
+    md(out, &head, &rows(entries, peer));
     for e in entries.iter().filter(|e| e.timings.len() > 1) {
         let all: Vec<String> = e.timings.iter().map(|t| format!("{t:.2}")).collect();
         let _ = writeln!(
@@ -213,12 +276,5 @@ fn markdown(entries: &[Entry], ctx: &Context) -> String {
         );
     }
     let _ = writeln!(out);
-    let _ = writeln!(out, "![race](race.svg)\n");
-    let _ = writeln!(out, "Environment: {}\n", ctx.environment);
-    let _ = writeln!(
-        out,
-        "Regenerate with `{}`; every row's own command is in race.csv.",
-        ctx.command
-    );
-    out
+    let _ = writeln!(out, "![{scene}]({})\n", figure(scene));
 }

@@ -14,10 +14,13 @@ pub struct Peer {
     pub nx: usize,
     pub wall_seconds: f64,
     pub steps: u64,
-    pub u_rms: f64,
-    pub v_rms: f64,
-    /// The mean of the u and v centreline RMS errors against our primary reference, as
-    /// `Record::error` scores our own steady runs.
+    /// Centreline RMS errors against our primary reference (steady problems).
+    pub u_rms: Option<f64>,
+    pub v_rms: Option<f64>,
+    /// The particle L2 over max|v_exact| at the last scored time (transient problems).
+    pub l2: Option<f64>,
+    /// As `Record::error` scores our own runs: the L2 where there is one, else the mean of
+    /// the u and v errors.
     pub error: f64,
 }
 
@@ -74,6 +77,8 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
         col("v_rms")?,
     );
     let st = col("steps")?;
+    // Optional: a file of steady problems has no L2 column.
+    let l2_col = col("l2").ok();
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
@@ -86,6 +91,11 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
                 (x.is_finite() && x >= 0.0)
                     .then_some(x)
                     .ok_or(format!("a finite number, not negative, is required: {l}"))
+            };
+            // An empty field is a metric the peer's problem does not have.
+            let opt = |k: Option<usize>| match k.and_then(|k| f.get(k)) {
+                None | Some(&"") => Ok(None),
+                Some(_) => num(k.unwrap_or_default()).map(Some),
             };
             let text = |k: usize| -> std::result::Result<String, String> {
                 let t = f.get(k).ok_or(format!("short row: {l}"))?;
@@ -101,15 +111,22 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
             if !(crate::problem::MIN_NX as f64..=crate::problem::MAX_NX as f64).contains(&nx) {
                 return Err(format!("nx out of range in: {l}"));
             }
+            let (u_rms, v_rms, l2) = (opt(Some(u))?, opt(Some(v))?, opt(l2_col)?);
+            let error = match (l2, u_rms, v_rms) {
+                (Some(e), ..) => e,
+                (None, Some(a), Some(b)) => 0.5 * (a + b),
+                _ => return Err(format!("neither l2 nor both u_rms and v_rms in: {l}")),
+            };
             Ok(Peer {
                 label: text(p)?,
                 scene,
                 nx: nx as usize,
                 wall_seconds: num(w)?,
                 steps: num(st)? as u64,
-                u_rms: num(u)?,
-                v_rms: num(v)?,
-                error: 0.5 * (num(u)? + num(v)?),
+                u_rms,
+                v_rms,
+                l2,
+                error,
             })
         })
         .collect()
@@ -152,5 +169,9 @@ mod tests {
             );
         }
         assert!((ok[0].error - 0.2).abs() < 1e-15 && ok[0].nx == 50);
+        let head = "peer,scene,nx,steps,wall_seconds,u_rms,v_rms,l2";
+        let tg = parse(&format!("{head}\nA,taylor-green,50,9,2,,,0.0144")).unwrap();
+        assert_eq!((tg[0].error, tg[0].u_rms), (0.0144, None));
+        assert!(parse(&format!("{head}\nA,taylor-green,50,9,2,0.1,,")).is_err());
     }
 }

@@ -1,6 +1,7 @@
-//! The race: the cheapest configuration that reaches a target accuracy on cavity-re100, on
-//! 1 thread and on 2, beside a peer's measured time. Runs go one at a time (never two at
-//! once: their wall times are the result), each on its own pool of `threads` threads.
+//! The race: the cheapest configuration that reaches a peer's accuracy, on 1 thread and on
+//! 2, beside the peer's measured time: on cavity-re100 (a steady state) and on taylor-green
+//! (particles that move, scored at t = 2). Runs go one at a time (never two at once: their
+//! wall times are the result), each on its own pool of `threads` threads.
 //!
 //! One timing on a shared machine varies by 10–40 %, more than the gap between the best
 //! configurations, so the finalists (those that reached the target within [`CLOSE`] of the
@@ -8,40 +9,75 @@
 
 use crate::run::{run, RunRequest, RunResult, Status};
 
-/// Target accuracy: RMS of U over Ghia's interior points against the FD reference. The
-/// default is the peer's own error by that metric (PySPH's cavity example, nx = 50,
-/// reference_data/peers/pysph_cavity.csv).
+/// Target accuracy. On the cavity: RMS of U over Ghia's interior points against the FD
+/// reference, at a steady state. On taylor-green: the particle L2 over max|v_exact| at the
+/// last scored time (t = 2). The defaults are the peers' own errors by these metrics
+/// (reference_data/peers/).
 #[derive(Clone, Copy, Debug)]
 pub struct Target {
     pub u: f64,
     pub v: f64,
+    pub l2: f64,
 }
 
 pub const PEER_TARGET: Target = Target {
     u: 0.0081,
     v: 0.0143,
+    l2: 0.0144,
 };
 
-/// One configuration: a variant spec (with its step-rule and sound-speed keys) and nx.
+impl Target {
+    /// Whether a run reached the target: steady within u and v, or completed within L2.
+    pub fn reached(&self, r: &RunResult) -> bool {
+        let e = &r.errors;
+        match r.status {
+            Status::Steady => {
+                e.u_rms.is_some_and(|u| u <= self.u) && e.v_rms.is_some_and(|v| v <= self.v)
+            }
+            Status::Completed => l2(r).is_some_and(|x| x <= self.l2),
+            _ => false,
+        }
+    }
+}
+
+/// The particle L2 at the last scored time of a transient run.
+pub fn l2(r: &RunResult) -> Option<f64> {
+    r.checkpoints.last().map(|c| c.l2)
+}
+
+/// One configuration: a problem, a variant spec (with its step-rule and sound-speed keys)
+/// and nx.
 #[derive(Clone, Copy, Debug)]
 pub struct Config {
+    pub scene: &'static str,
     pub spec: &'static str,
     pub nx: usize,
 }
 
 const fn c(spec: &'static str, nx: usize) -> Config {
-    Config { spec, nx }
+    Config {
+        scene: "cavity-re100",
+        spec,
+        nx,
+    }
 }
 
-/// What the race tries, from the convergence study's fastest steady cavity-re100 runs under
-/// the target (Wendland C4 at h/Δx 1.6–2 at nx = 40) towards coarser resolutions, where a
-/// wider kernel buys accuracy per particle, and a lower sound speed (fewer acoustic steps,
-/// more compressibility error). The losers stay in the table: they show where the target
-/// stops being reached. The nx = 24-26 and c/U = 4 rows were added when the cavity errors
-/// came to be scored over 24 L/U after the steady verdict, which doubled each run's time;
-/// c/U = 4 at nx = 30 when c/U = 4 at nx = 28 came out no worse than c/U = 5 there.
-/// `recommended` itself reaches the target at nx = 30 (0.79 % and 0.86 %; at nx = 20 it is at
-/// 2.29 % and 1.56 %), with two rate evaluations per step.
+const fn tg(spec: &'static str, nx: usize) -> Config {
+    Config {
+        scene: "taylor-green",
+        spec,
+        nx,
+    }
+}
+
+/// What the race tries on the cavity, from the convergence study's fastest steady
+/// cavity-re100 runs under the target (Wendland C4 at h/Δx 1.6–2 at nx = 40) towards coarser
+/// resolutions, where a wider kernel buys accuracy per particle, and a lower sound speed
+/// (fewer acoustic steps, more compressibility error). The losers stay in the table: they
+/// show where the target stops being reached. `recommended` itself reaches the target at
+/// nx = 30, with two rate evaluations per step.
+/// On taylor-green: `recommended` (L2 1.30 % at t = 2 at the peer's nx = 50 in the
+/// convergence study) from nx = 50 down.
 pub const FULL: &[Config] = &[
     c("recommended", 30),
     c("recommended", 26),
@@ -60,12 +96,16 @@ pub const FULL: &[Config] = &[
         "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=4",
         26,
     ),
+    tg("recommended", 50),
+    tg("recommended", 44),
+    tg("recommended", 40),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.
 pub const QUICK: &[Config] = &[
     c("recommended-summation", 16),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 16),
+    tg("recommended", 16),
 ];
 
 /// The weak-compressibility convention the peer's own cavity example keeps (c = 10 U,
@@ -87,7 +127,7 @@ pub struct Entry {
     pub result: RunResult,
     /// Every wall time measured, in order (one, or [`TIMINGS`] for a finalist).
     pub timings: Vec<f64>,
-    /// Steady and within the target on both lines.
+    /// Within the target ([`Target::reached`]).
     pub reached: bool,
     pub chosen: bool,
 }
@@ -102,8 +142,8 @@ impl Entry {
     /// The `sphbench run` command that reproduces this row.
     pub fn command(&self) -> String {
         format!(
-            "sphbench run --scene cavity-re100 --variant {} --nx {} --threads {}",
-            self.config.spec, self.config.nx, self.threads
+            "sphbench run --scene {} --variant {} --nx {} --threads {}",
+            self.config.scene, self.config.spec, self.config.nx, self.threads
         )
     }
 }
@@ -111,16 +151,13 @@ impl Entry {
 /// Runs one configuration on a pool of `threads` threads.
 pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Result<Entry> {
     let variant = crate::variant::load(config.spec)?;
-    let req = RunRequest::new("cavity-re100", variant, config.nx)?;
+    let req = RunRequest::new(config.scene, variant, config.nx)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| std::io::Error::other(e.to_string()))?;
     let result = pool.install(|| run(&req, &mut |_| {}))?;
-    let e = &result.errors;
-    let reached = result.status == Status::Steady
-        && e.u_rms.is_some_and(|u| u <= target.u)
-        && e.v_rms.is_some_and(|v| v <= target.v);
+    let reached = target.reached(&result);
     Ok(Entry {
         config,
         threads,
@@ -131,10 +168,10 @@ pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Resu
     })
 }
 
-/// The entries that reached the target on `threads` threads within [`CLOSE`] of the fastest
-/// of them, by first timing.
-pub fn finalists(entries: &[Entry], threads: usize) -> Vec<usize> {
-    let reached = |e: &&Entry| e.threads == threads && e.eligible();
+/// The entries of `scene` that reached the target on `threads` threads within [`CLOSE`] of
+/// the fastest of them, by first timing.
+pub fn finalists(entries: &[Entry], scene: &str, threads: usize) -> Vec<usize> {
+    let reached = |e: &&Entry| e.config.scene == scene && e.threads == threads && e.eligible();
     let Some(best) = entries
         .iter()
         .filter(reached)
@@ -154,7 +191,8 @@ pub fn finalists(entries: &[Entry], threads: usize) -> Vec<usize> {
 pub fn retime(entry: &mut Entry, target: Target) -> crate::Result<()> {
     let again = run_config(entry.config, entry.threads, target)?;
     let (a, b) = (&entry.result, &again.result);
-    if (a.steps, a.errors.u_rms, a.errors.v_rms) != (b.steps, b.errors.u_rms, b.errors.v_rms) {
+    let same = |r: &RunResult| (r.steps, r.errors.u_rms, r.errors.v_rms, l2(r));
+    if same(a) != same(b) {
         let said = |r: &RunResult| {
             format!(
                 "{} steps, u {:?}, v {:?}",
@@ -185,16 +223,19 @@ fn median(x: &[f64]) -> f64 {
     }
 }
 
-/// Marks, per thread count, the fastest eligible entry (none if none is).
+/// Marks, per problem and thread count, the fastest eligible entry (none if none is).
 pub fn choose(entries: &mut [Entry]) {
-    let mut counts: Vec<usize> = entries.iter().map(|e| e.threads).collect();
-    counts.sort();
-    counts.dedup();
-    for t in counts {
+    let mut cells: Vec<(&str, usize)> = entries
+        .iter()
+        .map(|e| (e.config.scene, e.threads))
+        .collect();
+    cells.sort();
+    cells.dedup();
+    for (scene, t) in cells {
         let best = entries
             .iter()
             .enumerate()
-            .filter(|(_, e)| e.threads == t && e.eligible())
+            .filter(|(_, e)| e.config.scene == scene && e.threads == t && e.eligible())
             .min_by(|a, b| a.1.result.wall_seconds.total_cmp(&b.1.result.wall_seconds))
             .map(|(i, _)| i);
         if let Some(i) = best {
@@ -231,9 +272,10 @@ mod tests {
             entry(1, 8.0, false),
             entry(2, 10.0, true),
         ];
-        assert_eq!(finalists(&e, 1), [0, 1]);
-        assert_eq!(finalists(&e, 2), [4]);
-        assert!(finalists(&e, 3).is_empty());
+        assert_eq!(finalists(&e, "cavity-re100", 1), [0, 1]);
+        assert_eq!(finalists(&e, "cavity-re100", 2), [4]);
+        assert!(finalists(&e, "cavity-re100", 3).is_empty());
+        assert!(finalists(&e, "taylor-green", 1).is_empty());
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&[4.0, 1.0]), 2.5);
     }
@@ -269,7 +311,37 @@ mod tests {
             e.iter().map(|x| x.chosen).collect::<Vec<_>>(),
             [false, false, true]
         );
-        assert_eq!(finalists(&e, 2), [2]);
+        assert_eq!(finalists(&e, "cavity-re100", 2), [2]);
+    }
+
+    /// Taylor–Green is reached by its L2 at the last checkpoint, when it completed; the
+    /// cavity by u and v at a steady state. Each problem has its own chosen row.
+    #[test]
+    fn each_problem_has_its_target_and_its_chosen_row() {
+        let t = Target {
+            u: 0.01,
+            v: 0.01,
+            l2: 0.02,
+        };
+        let mut r = RunResult::default();
+        r.status = Status::Completed;
+        r.checkpoints = vec![crate::score::Checkpoint {
+            l2: 0.015,
+            ..Default::default()
+        }];
+        assert!(t.reached(&r));
+        r.checkpoints[0].l2 = 0.025;
+        assert!(!t.reached(&r));
+        r.status = Status::Steady;
+        r.errors.u_rms = Some(0.005);
+        r.errors.v_rms = Some(0.02);
+        assert!(!t.reached(&r), "v above its target");
+        r.errors.v_rms = Some(0.005);
+        assert!(t.reached(&r));
+        let mut e = vec![entry(1, 3.0, true), entry(1, 5.0, true)];
+        e[1].config = tg("x", 8);
+        choose(&mut e);
+        assert!(e[0].chosen && e[1].chosen);
     }
 
     #[test]

@@ -759,6 +759,13 @@ fn negative_race_targets_get_our_message() {
         "{}",
         stderr(&o)
     );
+    let o = sphbench(&["race", "--target-l2", "2"], tmp.path());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("invalid value for target-l2: 2"),
+        "{}",
+        stderr(&o)
+    );
     let o = sphbench(&["run", "--scene", "stokes-mms", "--nx", "-1"], tmp.path());
     assert!(
         stderr(&o).contains("'-1'") && stderr(&o).contains("--nx"),
