@@ -30,6 +30,11 @@ fn render(
     crate::study::analysis::verdicts::mark_drifting(&mut records);
     let long_time = crate::study::analysis::verdicts::long_time(&records);
     let sequences = crate::study::analysis::verdicts::sequences(&records);
+    let cost = crate::study::analysis::cost::levels(&records);
+    let growth = (
+        "recommended",
+        crate::study::analysis::cost::growth(&records, "recommended"),
+    );
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the peers' measured points")?;
     let ctx = crate::report::convergence_md::Context {
@@ -40,6 +45,8 @@ fn render(
         peers: &peers,
         long_time: &long_time,
         sequences: &sequences,
+        cost: &cost,
+        cost_growth: &growth,
     };
     crate::output::publish(dir, |stage| {
         crate::report::convergence_md::write(

@@ -29,6 +29,12 @@ pub struct Context<'a> {
     /// sequences of resolutions.
     pub long_time: &'a [LongTime],
     pub sequences: &'a [SequenceRow],
+    /// The cost per level and in all, and one variant's cost against nx per problem.
+    pub cost: &'a [crate::study::analysis::cost::Cost],
+    pub cost_growth: &'a (
+        &'a str,
+        std::collections::BTreeMap<String, Vec<(usize, f64)>>,
+    ),
 }
 
 /// The CSV table: one row per planned run, in plan order.
@@ -355,7 +361,10 @@ fn verdict<'a>(
         let failed: Vec<String> = here
             .iter()
             .filter(|r| !counts(r))
-            .map(|r| format!("{} {}", r.member, r.status))
+            .map(|r| match &r.soft_failure {
+                Some(kind) => format!("{} {}, {kind}", r.member, r.status),
+                None => format!("{} {}", r.member, r.status),
+            })
             .collect();
         let text = match (best, base_row(scene, nx)) {
             (Some(b), Some(base)) if counts(base) => format!(
@@ -369,12 +378,12 @@ fn verdict<'a>(
                 b.member,
                 pct(b.error())
             ),
-            (None, _) => format!("{scene} nx={nx}: no member finished"),
+            (None, _) => format!("{scene} nx={nx}: no member finished clean"),
         };
         let fails = if failed.is_empty() {
             String::new()
         } else {
-            format!(" (not finished: {})", failed.join(", "))
+            format!(" (not clean or not finished: {})", failed.join("; "))
         };
         parts.push(format!("{text}{fails}"));
     }
@@ -678,6 +687,12 @@ pub fn write(
         &mut out,
         &crate::study::analysis::verdicts::warm_pairs(rows),
     );
+    let _ = writeln!(out, "## Cost per level\n");
+    super::cost_md::table(&mut out, ctx.cost);
+    let (variant, growth) = ctx.cost_growth;
+    if let Some(f) = super::cost_md::figure(dir, variant, growth)? {
+        let _ = writeln!(out, "![cost of `{variant}` against nx]({f})\n");
+    }
     let _ = writeln!(out, "## One factor at a time\n");
     for base in bases {
         let _ = writeln!(out, "### Around `{base}`\n");

@@ -1,6 +1,7 @@
 //! Rendering: CSV, JSON, markdown and SVG made from results and tables, never physics.
 
 pub mod convergence_md;
+pub mod cost_md;
 pub mod markdown;
 pub mod paper_md;
 pub mod race_md;

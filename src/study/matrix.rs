@@ -124,6 +124,7 @@ pub const FULL: Size = Size {
         ("recommended", "couette", &[40, 80]),
         ("recommended", "cavity-re100", &[80, 160]),
         ("recommended", "cavity-re1", &[80]),
+        ("recommended", "cavity-re1000", &[100]),
         ("recommended-summation", "stokes-mms", &[80, 160]),
         ("recommended-summation", "taylor-green", &[40, 80, 160]),
         ("recommended-summation", "poiseuille", &[40, 80]),
