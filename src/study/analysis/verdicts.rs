@@ -56,8 +56,11 @@ pub struct LongTime {
 
 /// Each long-time rerun beside the steady run it repeats.
 pub fn long_time(rows: &[Record]) -> Vec<LongTime> {
+    // A rerun the follow-ups plan for two reasons (a base that is also among the best) is
+    // one rerun.
+    let mut seen = std::collections::BTreeSet::new();
     rows.iter()
-        .filter(|l| l.family == "longtime")
+        .filter(|l| l.family == "longtime" && seen.insert(l.key.as_str()))
         .filter_map(|l| {
             let first = rows.iter().find(|r| {
                 r.family != "longtime"
@@ -285,6 +288,8 @@ mod tests {
         let a = steady("a", 0.0044, 1e-4);
         let b = steady("b", 0.0044, 1e-4);
         let mut rows = vec![a.clone(), long(&a, 0.0079), b.clone(), long(&b, 0.0045)];
+        rows.push(rows[3].clone());
+        assert_eq!(long_time(&rows).len(), 2, "a rerun listed twice is one row");
         mark_drifting(&mut rows);
         assert_eq!(rows[0].status, "drifting");
         assert!(!rows[0].clean && flagged(&rows[0]) && !usable(&rows[0]));
