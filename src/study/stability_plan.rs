@@ -219,59 +219,44 @@ pub fn tasks(plan: &Plan) -> Vec<Task> {
                 points: pts.collect(),
             });
         }
-        let pts = plan
-            .c_over_u
-            .iter()
-            .map(|&m| Point {
-                c_over_u: Some(m),
-                ..base
-            })
-            .collect();
-        out.push(Task::Points {
-            variant,
-            case: cav.probe(),
-            axis: "c_over_u",
-            points: pts,
-        });
-        let pts = plan
-            .h_over_dx
-            .iter()
-            .map(|&h| Point {
-                h_over_dx: Some(h),
-                ..base
-            })
-            .collect();
-        out.push(Task::Points {
-            variant,
-            case: null.probe(),
-            axis: "h_over_dx",
-            points: pts,
-        });
-        let pts = plan
-            .re
-            .iter()
-            .map(|&re| Point {
-                re: Some(re),
-                ..base
-            })
-            .collect();
-        out.push(Task::Points {
-            variant,
-            case: cav.probe(),
-            axis: "re",
-            points: pts,
-        });
-        let pts = plan
-            .resolutions
-            .iter()
-            .map(|&nx| Point { nx, ..base })
-            .collect();
-        out.push(Task::Points {
-            variant,
-            case: cav.probe(),
-            axis: "nx",
-            points: pts,
-        });
+        let on = |xs: &[f64], f: fn(Point, f64) -> Point| -> Vec<Point> {
+            xs.iter().map(|&x| f(base, x)).collect()
+        };
+        let sweeps = [
+            (
+                cav,
+                "c_over_u",
+                on(plan.c_over_u, |b, m| Point {
+                    c_over_u: Some(m),
+                    ..b
+                }),
+            ),
+            (
+                null,
+                "h_over_dx",
+                on(plan.h_over_dx, |b, h| Point {
+                    h_over_dx: Some(h),
+                    ..b
+                }),
+            ),
+            (cav, "re", on(plan.re, |b, re| Point { re: Some(re), ..b })),
+            (
+                cav,
+                "nx",
+                plan.resolutions
+                    .iter()
+                    .map(|&nx| Point { nx, ..base })
+                    .collect(),
+            ),
+        ];
+        for (case, axis, points) in sweeps {
+            out.push(Task::Points {
+                variant,
+                case: case.probe(),
+                axis,
+                points,
+            });
+        }
     }
     let null = plan.cases.iter().find(|c| c.name == "null-box").copied();
     for (kernel, _) in INFLECTIONS.iter().filter(|_| null.is_some()) {
