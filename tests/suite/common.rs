@@ -18,6 +18,28 @@ pub fn sphbench(args: &[&str], cwd: &Path) -> std::process::Output {
         .expect("spawn sphbench")
 }
 
+/// The smallest run that starts and ends at once: what a test runs to see whether a run may
+/// write where it is pointed (`--out` follows).
+pub const TINY_RUN: [&str; 10] = [
+    "run",
+    "--scene",
+    "stokes-mms",
+    "--variant",
+    "paper-adami",
+    "--nx",
+    "8",
+    "--t-end",
+    "0.001",
+    "--out",
+];
+
+/// [`TINY_RUN`] into `out`.
+pub fn tiny_run(out: &str) -> Vec<&str> {
+    let mut a = TINY_RUN.to_vec();
+    a.push(out);
+    a
+}
+
 pub fn variant(spec: &str) -> sphbench::variant::Variant {
     std::env::set_var(
         "SPHBENCH_VARIANTS",

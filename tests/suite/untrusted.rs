@@ -4,6 +4,7 @@
 //!
 //! Length: one test per mishandled case, each short, sharing the helpers at the top.
 
+use crate::common::tiny_run;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -173,22 +174,7 @@ fn force_leaves_no_marker_in_a_user_folder() {
         let o = sphbench(&args, tmp.path());
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
         assert!(!u.join(".sphbench-output").exists(), "{args:?} marked it");
-        let later = sphbench(
-            &[
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "paper-adami",
-                "--nx",
-                "8",
-                "--t-end",
-                "0.001",
-                "--out",
-                u.to_str().unwrap(),
-            ],
-            tmp.path(),
-        );
+        let later = sphbench(&tiny_run(u.to_str().unwrap()), tmp.path());
         assert!(!later.status.success(), "a later run replaced it");
         assert!(stderr(&later).contains("--force"), "{}", stderr(&later));
         assert_eq!(std::fs::read(u.join("thesis.tex")).unwrap(), b"precious");
@@ -198,22 +184,7 @@ fn force_leaves_no_marker_in_a_user_folder() {
     let u = user_folder(&tmp.path().join("here"));
     let o = sphbench(&["report", "--quick", "--force", "--out", "."], &u);
     assert!(o.status.success(), "{}", stderr(&o));
-    let later = sphbench(
-        &[
-            "run",
-            "--scene",
-            "stokes-mms",
-            "--variant",
-            "paper-adami",
-            "--nx",
-            "8",
-            "--t-end",
-            "0.001",
-            "--out",
-            "here",
-        ],
-        tmp.path(),
-    );
+    let later = sphbench(&tiny_run("here"), tmp.path());
     assert!(!later.status.success());
     assert_eq!(std::fs::read(u.join("thesis.tex")).unwrap(), b"precious");
 }
@@ -224,19 +195,7 @@ fn a_run_never_replaces_a_study_folder() {
     let o = sphbench(&["report", "--quick", "--out", "study"], tmp.path());
     assert!(o.status.success(), "{}", stderr(&o));
     for force in [false, true] {
-        let mut args = vec![
-            "run",
-            "--scene",
-            "stokes-mms",
-            "--variant",
-            "paper-adami",
-            "--nx",
-            "8",
-            "--t-end",
-            "0.001",
-            "--out",
-            "study",
-        ];
+        let mut args = tiny_run("study");
         if force {
             args.push("--force");
         }
