@@ -45,9 +45,9 @@ pub fn write_scripts(
     let word = |p: &Path| shell_word(&p.to_string_lossy());
     let (b, o) = (word(bin), word(out));
     let quick = if a.plan.quick { " --quick" } else { "" };
-    let fresh = if a.fresh { " --fresh" } else { "" };
+    let fresh = if a.exec.fresh { " --fresh" } else { "" };
     let force = if a.plan.force { " --force" } else { "" };
-    let jobs = a.jobs.unwrap_or(1);
+    let jobs = a.exec.jobs.unwrap_or(1);
     let shards = format!(
         "#!/bin/sh\n\
          # Task i of this array runs shard i/{n} of the study into ../shards/i.\n\

@@ -14,33 +14,16 @@ use crate::study::store::Store;
 pub struct StabilityArgs {
     #[command(flatten)]
     pub plan: PlanArgs,
-    /// Concurrent tasks (default: the number of cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Run everything again, ignoring stored records.
-    #[arg(long)]
-    pub fresh: bool,
-    /// Run only shard I of N (1 ≤ I ≤ N): the tasks whose index is I − 1 modulo N.
-    #[arg(long, value_parser = super::study_args::parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    #[command(flatten)]
+    pub exec: super::study_args::ExecArgs,
 }
 
 /// The file in an output folder that names the stability plan it holds.
 pub const PLAN_FILE: &str = "stability-plan.txt";
 
-impl StabilityArgs {
-    fn command(&self) -> String {
-        let mut c = format!("cargo run --release -- stability{}", self.plan.flags());
-        if let Some((i, n)) = self.shard {
-            c.push_str(&format!(" --shard {i}/{n}"));
-        }
-        c
-    }
-}
-
 pub fn run(a: StabilityArgs) -> Result<()> {
     // Checked before the output folder is claimed: bad input leaves nothing behind.
-    let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
+    let (cores, jobs) = super::cores_and_jobs(a.exec.jobs)?;
     let dir = a.plan.dir_for("stability");
     crate::output::claim_dir(&dir, a.plan.force)
         .with_context(|| format!("output folder {}", dir.display()))?;
@@ -51,8 +34,8 @@ pub fn run(a: StabilityArgs) -> Result<()> {
     super::study_args::write_plan(&dir, PLAN_FILE, a.plan.quick)?;
     let revision = crate::study::store::revision();
     let all = tasks(if a.plan.quick { &QUICK } else { &FULL });
-    let which = stability_store::shard(&all, a.shard);
-    super::on_interrupt(st.dir.clone(), a.command());
+    let which = stability_store::shard(&all, a.exec.shard);
+    super::on_interrupt(st.dir.clone(), a.exec.command("stability", &a.plan));
     let pb = progress_bar("stability".into());
     // A line per finished task (a bisection or a list of points), with its last outcome.
     let done = |k: usize, n: usize, r: &TaskRecord| {
@@ -77,13 +60,13 @@ pub fn run(a: StabilityArgs) -> Result<()> {
         plan_order: true,
         jobs,
         threads: cores,
-        fresh: a.fresh,
-        shard: a.shard,
+        fresh: a.exec.fresh,
+        shard: a.exec.shard,
     };
     let (records, reused) = stability_store::execute(&all, &which, &st, how, &revision, &done)
         .context("running the stability study")?;
     pb.finish_and_clear();
-    if a.shard.is_some() {
+    if a.exec.shard.is_some() {
         return Stdout.line(&format!(
             "{} tasks of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`",
             records.len(),

@@ -65,7 +65,7 @@ fn render(
 pub fn convergence(a: StudyArgs) -> Result<()> {
     let dir = a.plan.dir();
     // Checked before the output folder is claimed: bad input leaves nothing behind.
-    let (cores, jobs) = super::cores_and_jobs(a.jobs)?;
+    let (cores, jobs) = super::cores_and_jobs(a.exec.jobs)?;
     if let Some(n) = a.emit_slurm {
         anyhow::ensure!(
             (1..=10_000).contains(&n),
@@ -85,10 +85,10 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     let earlier = st.equivalent(&revision);
     let all = resolve_with(&plan(a.plan.size()), &revision, &earlier)
         .context("resolving the study plan")?;
-    let runs = shard(&all, a.shard);
+    let runs = shard(&all, a.exec.shard);
     st.sweep();
     let holding = reusable(&runs, &st);
-    let reused = if a.fresh { 0 } else { holding.held };
+    let reused = if a.exec.fresh { 0 } else { holding.held };
     for why in holding.rejected.iter().take(5) {
         super::warn(&format!("rejected, to be rerun: {why}"));
     }
@@ -111,8 +111,8 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         plan_order: false,
         jobs,
         threads: cores,
-        fresh: a.fresh,
-        shard: a.shard,
+        fresh: a.exec.fresh,
+        shard: a.exec.shard,
     };
     let pb = progress_bar("convergence".into());
     let done = |k: usize, n: usize, r: &Record| {
@@ -123,7 +123,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         super::say(&pb, format!("[{k}/{n}] {line} ({:.1} s)", r.wall_seconds));
     };
     let mut records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
-    if a.shard.is_some() {
+    if a.exec.shard.is_some() {
         pb.finish_and_clear();
         return Stdout.line(&format!(
             "{} runs of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`, then run `convergence` once more for the follow-up runs",
@@ -140,8 +140,8 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         Stdout.line(&format!(
             "{} follow-up runs (long-time check, finer levels); {} reused, {} to run",
             h.distinct,
-            if a.fresh { 0 } else { h.held },
-            h.distinct - if a.fresh { 0 } else { h.held }
+            if a.exec.fresh { 0 } else { h.held },
+            h.distinct - if a.exec.fresh { 0 } else { h.held }
         ))?;
         records
             .extend(execute(&next, &st, how, &revision, &done).context("running the follow-ups")?);

@@ -25,19 +25,28 @@ pub struct PlanArgs {
     pub force: bool,
 }
 
+/// How a stored study executes (`convergence`, `stability`): its workers, whether stored
+/// records count, and which shard of the plan it runs.
 #[derive(Args, Debug, Clone)]
-pub struct StudyArgs {
-    #[command(flatten)]
-    pub plan: PlanArgs,
-    /// Concurrent runs (default: the number of cores).
+pub struct ExecArgs {
+    /// Concurrent runs or tasks (default: the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Run everything again, ignoring stored records.
     #[arg(long)]
     pub fresh: bool,
-    /// Run only shard I of N (1 ≤ I ≤ N): the distinct runs whose index is I − 1 modulo N.
+    /// Run only shard I of N (1 ≤ I ≤ N): the distinct runs or tasks whose index is I − 1
+    /// modulo N.
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    #[command(flatten)]
+    pub exec: ExecArgs,
     /// Write Slurm batch scripts for N shards into OUT/slurm (a job array and a dependent
     /// merge), run nothing, and print how to submit them.
     #[arg(long, value_name = "N", conflicts_with = "shard")]
@@ -99,13 +108,21 @@ impl PlanArgs {
     }
 }
 
-impl StudyArgs {
-    pub(crate) fn command(&self) -> String {
-        let mut c = format!("cargo run --release -- convergence{}", self.plan.flags());
+impl ExecArgs {
+    /// The command that reruns `command` with these flags (the shard is the one that names
+    /// what it ran; jobs and --fresh do not change what it writes).
+    pub(crate) fn command(&self, command: &str, plan: &PlanArgs) -> String {
+        let mut c = format!("cargo run --release -- {command}{}", plan.flags());
         if let Some((i, n)) = self.shard {
             c.push_str(&format!(" --shard {i}/{n}"));
         }
         c
+    }
+}
+
+impl StudyArgs {
+    pub(crate) fn command(&self) -> String {
+        self.exec.command("convergence", &self.plan)
     }
 }
 
