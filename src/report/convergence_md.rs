@@ -263,19 +263,15 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
             .find(|r| r.family == "base" && r.scene == scene && r.nx == nx)
             .copied()
     };
-    let families = [
-        "kernel",
-        "density",
-        "viscosity",
-        "wall",
-        "eos",
-        "integrator",
-        "h_over_dx",
-        "tvf_background",
-        "delta_sph",
-        "c_over_u",
-        "cfl",
-    ];
+    // A family varies one variant key (a component, h/Δx, or a swept key), in plan order;
+    // `base` is the base's own row.
+    let is_key = |f: &str| crate::variant::keys::KEYS.iter().any(|k| k.name == f);
+    let families = first_seen(
+        of_base
+            .iter()
+            .map(|r| r.family.as_str())
+            .filter(|f| *f != "base" && is_key(f)),
+    );
     for family in families {
         let members = first_seen(
             of_base
