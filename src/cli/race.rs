@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::study::race::{
-    choose, finalists, retime, run_config, Entry, Target, FULL, PEER_TARGET, QUICK, TIMINGS,
+    choose, finalists, retime, run_config, scenes, Entry, Target, FULL, PEER_TARGET, QUICK, TIMINGS,
 };
 
 #[derive(Args, Debug, Clone)]
@@ -88,10 +88,11 @@ pub fn run(a: RaceArgs) -> Result<()> {
     let pb = progress_bar("race".into());
     pb.set_length(2 * configs.len() as u64);
     let mut entries = Vec::new();
-    let mut scenes: Vec<&str> = configs.iter().map(|c| c.scene).collect();
-    scenes.dedup();
     // One at a time: the wall time is the result.
-    for (scene, threads) in scenes.iter().flat_map(|&s| [(s, 1), (s, 2)]) {
+    for (scene, threads) in scenes(configs.iter().copied())
+        .into_iter()
+        .flat_map(|s| [(s, 1), (s, 2)])
+    {
         for &c in configs.iter().filter(|c| c.scene == scene) {
             pb.set_message(format!("{scene} {} nx={} threads={threads}", c.spec, c.nx));
             let e = run_config(c, threads, target)

@@ -113,17 +113,6 @@ fn figure(scene: &str) -> String {
     }
 }
 
-/// The problems in the order the race ran them.
-fn scenes(entries: &[Entry]) -> Vec<&'static str> {
-    let mut out: Vec<&'static str> = Vec::new();
-    for e in entries {
-        if !out.contains(&e.config.scene) {
-            out.push(e.config.scene);
-        }
-    }
-    out
-}
-
 /// Wall time against the error over the target, per thread count, with the peer's point.
 fn chart(path: &Path, scene: &str, entries: &[&Entry], ctx: &Context) -> Result<()> {
     let mut series: Vec<Series> = [1usize, 2]
@@ -174,7 +163,7 @@ pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
     let _ = writeln!(out, "Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache).\n");
     let _ = writeln!(out, "Only a configuration that reached the target, ran clean (no soft failure after the lid's ramp, or from t = 0 on taylor-green, which has none; no drift) and at c ≥ {:.0} U (Ma ≤ 0.1, the weak-compressibility convention the peer's own example keeps) may be chosen; the rows at a lower sound speed stay in the table with their density deviation (largest |ρ/ρ₀ − 1| over the scored span), which grows as Ma².\n", crate::study::race::MIN_C_OVER_U);
     let _ = writeln!(out, "Every configuration runs once per thread count. Those eligible within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
-    for scene in scenes(entries) {
+    for scene in crate::study::race::scenes(entries.iter().map(|e| e.config)) {
         let here: Vec<&Entry> = entries.iter().filter(|e| e.config.scene == scene).collect();
         chart(&dir.join(figure(scene)), scene, &here, ctx)?;
         section(&mut out, scene, &here, ctx);

@@ -108,6 +108,17 @@ pub const QUICK: &[Config] = &[
     tg("recommended", 16),
 ];
 
+/// The problems of `configs`, in the order they first appear (the order the race runs them).
+pub fn scenes(configs: impl IntoIterator<Item = Config>) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = Vec::new();
+    for c in configs {
+        if !out.contains(&c.scene) {
+            out.push(c.scene);
+        }
+    }
+    out
+}
+
 /// The weak-compressibility convention the peer's own cavity example keeps (c = 10 U,
 /// Ma = 0.1): a configuration at a lower sound speed may reach the target but is not chosen,
 /// since its density error (of order Ma²) is not what the peer pays for.
