@@ -66,12 +66,7 @@ pub fn figure(
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .fold(x0, f64::max);
     for (k, label) in [(3, "∝ nx³"), (4, "∝ nx⁴")] {
-        let y = |x: f64| y0 * (x / x0).powi(k);
-        series.push(Series::new(
-            label,
-            vec![(x0, y(x0)), (hi, y(hi))],
-            Style::Dashed,
-        ));
+        series.push(Series::power_guide(label, k, (x0, y0), x0, hi));
     }
     let name = "convergence_cost.svg".to_string();
     let axes = Axes::linear(

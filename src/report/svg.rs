@@ -40,6 +40,14 @@ impl Series {
     pub fn with_bars(self, bars: Vec<f64>) -> Self {
         Self { bars, ..self }
     }
+
+    /// A dashed guide y = y₀ (x/x₀)^k through `anchor` = (x₀, y₀), drawn over [lo, hi]
+    /// (a slope on log-log axes).
+    pub fn power_guide(label: &str, k: i32, anchor: (f64, f64), lo: f64, hi: f64) -> Self {
+        let (x0, y0) = anchor;
+        let y = |x: f64| y0 * (x / x0).powi(k);
+        Self::new(label, vec![(lo, y(lo)), (hi, y(hi))], Style::Dashed)
+    }
 }
 
 /// Axes of a chart.

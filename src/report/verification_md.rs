@@ -288,12 +288,7 @@ pub fn figures(
         let anchor = &first.seq.levels[0];
         let (x0, y0) = (1.0 / anchor.nx as f64, 100.0 * anchor.error);
         for (k, label) in [(1, "slope 1"), (2, "slope 2")] {
-            let y = |x: f64| y0 * (x / x0).powi(k);
-            series.push(Series::new(
-                label,
-                vec![(lo, y(lo)), (hi, y(hi))],
-                Style::Dashed,
-            ));
+            series.push(Series::power_guide(label, k, (x0, y0), lo, hi));
         }
         let name = format!("convergence_{scene}.svg");
         let axes = Axes::linear(
