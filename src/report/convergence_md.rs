@@ -292,7 +292,7 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         cells.sort();
         cells.dedup();
         let _ = writeln!(out, "#### {family} around `{base}`\n");
-        let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why.\n");
+        let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base, then the ratio of steps (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why. The runs were made at different times, two at once on a shared machine, and the same run's time per step differs by up to about 3× between its stored copies: a wall-time ratio within that is noise. The steps are exact (an integrator's rate evaluations per step, one or two, are not in them).\n");
         let head: Vec<String> = std::iter::once("member".to_string())
             .chain(cells.iter().map(|(s, n)| format!("{s} {n}")))
             .collect();
@@ -307,9 +307,10 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
                     (None, _) => "–".into(),
                     (Some(r), Some(b)) if counts(r) && counts(b) => match (r.error(), b.error()) {
                         (Some(e), Some(eb)) => format!(
-                            "{:.2}× / {:.2}×",
+                            "{:.2}× / {:.2}× ({:.2}× steps)",
                             e / eb,
-                            r.wall_seconds / b.wall_seconds.max(1e-9)
+                            r.wall_seconds / b.wall_seconds.max(1e-9),
+                            r.steps as f64 / b.steps.max(1) as f64
                         ),
                         _ => "–".into(),
                     },

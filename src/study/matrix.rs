@@ -140,24 +140,44 @@ pub const FULL: Size = Size {
     finer_nx: Some(80),
     focus: &[("recommended", "cavity-re100", 40, &[1.3, 2.0])],
     // The transport velocity's background pressure (Adami, Hu & Adams 2013 use p_b = p₀;
-    // `recommended` has 16 c²ρ₀), the δ-SPH diffusion, the sound speed and the step.
+    // `recommended` has 16 c²ρ₀), the δ-SPH diffusion, the sound speed, the step and the
+    // EOS's background pressure.
     sweeps: &[
         (
             "recommended",
             "cavity-re100",
             40,
             "tvf_background",
-            &["1", "4", "32"],
+            &["1", "4", "8", "12", "24", "32"],
         ),
         (
             "recommended",
             "cavity-re100",
             40,
             "delta_sph",
-            &["0.05", "0.2"],
+            &["0.05", "0.15", "0.2", "0.3"],
         ),
-        ("recommended", "cavity-re100", 40, "c_over_u", &["15", "20"]),
-        ("recommended", "cavity-re100", 40, "cfl", &["0.15"]),
+        (
+            "recommended",
+            "cavity-re100",
+            40,
+            "c_over_u",
+            &["12", "15", "20", "25"],
+        ),
+        (
+            "recommended",
+            "cavity-re100",
+            40,
+            "cfl",
+            &["0.1", "0.15", "0.2"],
+        ),
+        (
+            "recommended",
+            "cavity-re100",
+            40,
+            "background",
+            &["0.1", "1"],
+        ),
     ],
 };
 
