@@ -70,24 +70,27 @@ const fn tg(spec: &'static str, nx: usize) -> Config {
     }
 }
 
-/// What the race tries on the cavity, from the convergence study's fastest steady
-/// cavity-re100 runs under the target (Wendland C4 at h/Δx 1.6–2 at nx = 40) towards coarser
-/// resolutions, where a wider kernel buys accuracy per particle, and a lower sound speed
-/// (fewer acoustic steps, more compressibility error). The losers stay in the table: they
-/// show where the target stops being reached. `recommended` itself reaches the target at
-/// nx = 30, with two rate evaluations per step.
+/// What the race tries on the cavity: `recommended` (it reaches the target at nx = 30) and
+/// the convergence study's clean one-factor members of it at coarser resolutions, where they
+/// stay clean and under the target (the Tait EOS to nx = 24, the Gaussian kernel to nx = 20;
+/// `recommended` itself clumps at nx = 26). The losers stay in the table: they show where
+/// the target, or cleanliness, stops. The old base with a wide Wendland C4, and the same at a
+/// lower sound speed (fewer acoustic steps, more compressibility error), show what a
+/// flagged or Ma > 0.1 run would have bought.
 /// On taylor-green: `recommended` (L2 1.30 % at t = 2 at the peer's nx = 50 in the
 /// convergence study) from nx = 50 down.
 pub const FULL: &[Config] = &[
     c("recommended", 30),
     c("recommended", 26),
-    c("recommended", 24),
+    c("recommended+eos=tait", 26),
+    c("recommended+eos=tait", 24),
+    c("recommended+eos=tait", 22),
+    c("recommended+kernel=gaussian", 24),
+    c("recommended+kernel=gaussian", 22),
+    c("recommended+kernel=gaussian", 20),
+    c("recommended+kernel=gaussian", 18),
     c("recommended-summation", 40),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=1.6", 40),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 32),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 30),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 28),
-    c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 24),
     c(
         "recommended-summation+kernel=wendland-c4+h_over_dx=2+c_over_u=5",
         28,
