@@ -84,14 +84,25 @@ pub struct Size {
     /// The resolution at which the best clean variants of each problem run again
     /// (`study::followups`); none in the quick plan, which must stay within minutes.
     pub finer_nx: Option<usize>,
-    /// One-factor families around a scored variant on one problem and resolution, with its
-    /// own h/Δx sweep: (variant, problem, nx, h/Δx values). The first base is flagged after
-    /// the lid's ramp on cavity-re100, so its families there rank nothing; the ranking needs
-    /// members of a clean base.
-    pub focus: &'static [(&'static str, &'static str, usize, &'static [f64])],
+    /// One-factor families around a scored variant on one problem and resolution. The first
+    /// base is flagged after the lid's ramp on cavity-re100, so its families there rank
+    /// nothing; the ranking needs members of a clean base.
+    pub focus: &'static [Focus],
     /// One variant key swept around a focus variant: (variant, problem, nx, key, values).
     /// The family is the key.
     pub sweeps: &'static [Sweep],
+}
+
+/// One-factor families around `variant` on one problem and resolution, with its own h/Δx
+/// sweep and further members.
+#[derive(Clone, Copy, Debug)]
+pub struct Focus {
+    pub variant: &'static str,
+    pub problem: &'static str,
+    pub nx: usize,
+    pub h_over_dx: &'static [f64],
+    /// Members beside the one-factor ones: (family, member, the overrides of `variant`).
+    pub members: &'static [(&'static str, &'static str, &'static str)],
 }
 
 /// A variant key swept around a variant on one problem and resolution.
@@ -138,7 +149,13 @@ pub const FULL: Size = Size {
     ],
     warm_check: &[("recommended", "cavity-re100", &[40, 80])],
     finer_nx: Some(80),
-    focus: &[("recommended", "cavity-re100", 40, &[1.3, 2.0])],
+    focus: &[Focus {
+        variant: "recommended",
+        problem: "cavity-re100",
+        nx: 40,
+        h_over_dx: &[1.3, 2.0],
+        members: RECOMMENDED_MEMBERS,
+    }],
     // The transport velocity's background pressure (Adami, Hu & Adams 2013 use p_b = p₀;
     // `recommended` has 16 c²ρ₀), the δ-SPH diffusion, the sound speed, the step and the
     // EOS's background pressure.
@@ -208,9 +225,9 @@ impl Size {
     /// variants.
     pub fn family_bases(&self) -> Vec<&'static str> {
         let mut out: Vec<&'static str> = self.bases.to_vec();
-        for &(v, ..) in self.focus {
-            if !out.contains(&v) {
-                out.push(v);
+        for f in self.focus {
+            if !out.contains(&f.variant) {
+                out.push(f.variant);
             }
         }
         out
@@ -278,6 +295,35 @@ const COMPANIONS: &[(Family, &str, &str)] = &[
     ),
 ];
 
+/// Members of `recommended`'s families that flag or fail at its settings on cavity-re100 at
+/// nx = 40, with the change each needs to run clean there (found with `sphbench run --scene
+/// cavity-re100 --nx 40`; the flags at the base's settings are in reports/convergence.md):
+/// - summation-tvf flags density fluctuation at t = 7.2 with p_b = 16c²ρ₀, not at 8c²ρ₀;
+/// - the lagged kick–drift–kick, first order in the continuity, flags density fluctuation at
+///   t = 4.6 with C = 0.25, not with C = 0.15 (p_b = 8c²ρ₀ does not mend it);
+/// - the Wendland kernels leave the domain with p_b = 16c²ρ₀; C2 at h = 1.6Δx with p_b = 4c²ρ₀
+///   runs clean (C4 at h = 2Δx with 4c²ρ₀ still clumps, at h = Δx it fails kernel consistency).
+/// No Morris-wall setting tried (p_b = 8 or 12c²ρ₀, C = 0.15) clears its kernel-consistency
+/// flag at the end of the ramp, nor any h = 1.3Δx quintic (p_b = 8 or 24c²ρ₀, C = 0.15) its
+/// clumping.
+const RECOMMENDED_MEMBERS: &[(&str, &str, &str)] = &[
+    (
+        "density",
+        "summation-tvf+tvf_background=8",
+        "density=summation-tvf+tvf_background=8",
+    ),
+    (
+        "integrator",
+        "kdk-lagged+cfl=0.15",
+        "integrator=kdk-lagged+cfl=0.15",
+    ),
+    (
+        "h_over_dx",
+        "wendland-c2@1.6+tvf_background=4",
+        "kernel=wendland-c2+h_over_dx=1.6+tvf_background=4",
+    ),
+];
+
 /// Every member of every family, and h/Δx per kernel, around `base`: (family, member, spec).
 pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)> {
     let mut out = vec![("base".to_string(), "base".to_string(), base.to_string())];
@@ -285,14 +331,14 @@ pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)
         for name in registry::names(family) {
             let spec = format!("{base}+{}={name}", family.key());
             out.push((family.key().into(), name.into(), spec.clone()));
-            for &(_, _, extra) in COMPANIONS
+            for &(_, _, with) in COMPANIONS
                 .iter()
                 .filter(|(f, n, _)| *f == family && *n == name)
             {
                 out.push((
                     family.key().into(),
-                    format!("{name}+{extra}"),
-                    format!("{spec}+{extra}"),
+                    format!("{name}+{with}"),
+                    format!("{spec}+{with}"),
                 ));
             }
         }
@@ -511,9 +557,13 @@ pub fn plan(size: &Size) -> Vec<Planned> {
             }
         }
     }
-    for &(spec, scene, nx, hdx) in size.focus {
-        for (family, member, s) in one_factor(spec, hdx) {
-            out.push(planned(scene, s, nx, spec, &family, &member));
+    for f in size.focus {
+        for (family, member, s) in one_factor(f.variant, f.h_over_dx) {
+            out.push(planned(f.problem, s, f.nx, f.variant, &family, &member));
+        }
+        for &(family, member, with) in f.members {
+            let s = format!("{}+{with}", f.variant);
+            out.push(planned(f.problem, s, f.nx, f.variant, family, member));
         }
     }
     for &(spec, scene, nx, key, values) in size.sweeps {
@@ -572,6 +622,12 @@ mod tests {
         );
         for (_, _, spec) in &m {
             crate::variant::load(spec).unwrap_or_else(|e| panic!("{spec}: {e}"));
+        }
+        for f in FULL.focus {
+            for (_, _, with) in f.members {
+                let spec = format!("{}+{with}", f.variant);
+                crate::variant::load(&spec).unwrap_or_else(|e| panic!("{spec}: {e}"));
+            }
         }
     }
 
