@@ -195,6 +195,24 @@ pub const FULL: Size = Size {
             "background",
             &["0.1", "1"],
         ),
+        // `recommended` drifts on cavity-re1 at nx = 40 in its long-time check (the mean
+        // nearest-neighbour distance); these members run it too, and the best clean three
+        // get the check of their own.
+        ("recommended", "cavity-re1", 40, "eos", &["tait"]),
+        (
+            "recommended",
+            "cavity-re1",
+            40,
+            "tvf_background",
+            &["8", "12"],
+        ),
+        (
+            "recommended",
+            "cavity-re1",
+            40,
+            "delta_sph",
+            &["0.15", "0.2"],
+        ),
     ],
 };
 
