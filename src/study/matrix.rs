@@ -320,7 +320,7 @@ const COMPANIONS: &[(Family, &str, &str)] = &[
 /// - the lagged kick–drift–kick, first order in the continuity, flags density fluctuation at
 ///   t = 4.6 with C = 0.25, not with C = 0.15 (p_b = 8c²ρ₀ does not mend it);
 /// - the Wendland kernels leave the domain with p_b = 16c²ρ₀; C2 at h = 1.6Δx with p_b = 4c²ρ₀
-///   runs clean (C4 at h = 2Δx with 4c²ρ₀ still clumps, at h = Δx it fails kernel consistency).
+///   runs clean (C4 with 4c²ρ₀ still clumps at h = 2Δx and flags kernel consistency at h = Δx).
 /// No Morris-wall setting tried (p_b = 8 or 12c²ρ₀, C = 0.15) clears its kernel-consistency
 /// flag at the end of the ramp, nor any h = 1.3Δx quintic (p_b = 8 or 24c²ρ₀, C = 0.15) its
 /// clumping.
