@@ -649,6 +649,32 @@ mod tests {
         }
     }
 
+    /// A focus member is planned in its family around the focus variant, beside the
+    /// one-factor members, so the family table and its verdict see it.
+    #[test]
+    fn focus_members_join_their_family() {
+        let p = plan(&FULL);
+        for f in FULL.focus {
+            for &(family, member, with) in f.members {
+                let spec = format!("{}+{with}", f.variant);
+                let found = p
+                    .iter()
+                    .filter(|r| r.base == f.variant && r.family == family && r.member == member);
+                let hits: Vec<_> = found.collect();
+                assert_eq!(hits.len(), 1, "{member}");
+                assert_eq!(
+                    (hits[0].scene, hits[0].nx, hits[0].spec.as_str()),
+                    (f.problem, f.nx, spec.as_str())
+                );
+                assert!(
+                    p.iter()
+                        .any(|r| r.base == f.variant && r.family == family && r.member != member),
+                    "{family} has its one-factor members too"
+                );
+            }
+        }
+    }
+
     #[test]
     fn departure_sets_are_the_subsets() {
         assert_eq!(departure_sets(1).len(), DEPARTURES.len());
