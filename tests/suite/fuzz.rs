@@ -889,21 +889,12 @@ fn hostile_output_paths_never_destroy_or_escape() {
         let out = dir.join(rel);
         let force = rng.below(2) == 0;
         let mut args: Vec<String> = match rng.below(4) {
-            0 | 1 => [
-                "run",
-                "--scene",
-                "stokes-mms",
-                "--variant",
-                "paper-adami",
-                "--nx",
-                "8",
-                "--t-end",
-                "0.001",
-                "--max-steps",
-                "40",
-            ]
-            .map(String::from)
-            .to_vec(),
+            // The tiny run, its `--out` given below.
+            0 | 1 => crate::common::TINY_RUN[..crate::common::TINY_RUN.len() - 1]
+                .iter()
+                .chain(&["--max-steps", "40"])
+                .map(|a| a.to_string())
+                .collect(),
             2 => ["report", "--quick"].map(String::from).to_vec(),
             _ => ["convergence", "--quick", "--emit-slurm", "1"]
                 .map(String::from)
