@@ -47,6 +47,7 @@ fn render(
         sequences: &sequences,
         cost: &cost,
         cost_growth: &growth,
+        pace_spread: crate::study::analysis::cost::pace_spread(&records),
     };
     crate::output::publish(dir, |stage| {
         crate::report::convergence_md::write(

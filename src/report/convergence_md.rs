@@ -35,6 +35,8 @@ pub struct Context<'a> {
         &'a str,
         std::collections::BTreeMap<String, Vec<(usize, f64)>>,
     ),
+    /// How far the time per particle-step of one variant's stored runs spreads.
+    pub pace_spread: Option<crate::study::analysis::cost::Spread>,
 }
 
 /// The CSV table: one row per planned run, in plan order.
@@ -292,7 +294,7 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
         cells.sort();
         cells.dedup();
         let _ = writeln!(out, "#### {family} around `{base}`\n");
-        let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base, then the ratio of steps (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why. The runs were made at different times, two at once on a shared machine, and the same run's time per step differs by up to about 3× between its stored copies: a wall-time ratio within that is noise. The steps are exact (an integrator's rate evaluations per step, one or two, are not in them).\n");
+        let _ = writeln!(out, "Each cell: error ratio × and wall-time ratio × against the base, then the ratio of steps (error: mean of the u and v centreline RMS; for transient problems the particle L2 at the last scored time). Not finished: the status and why. A wall-time ratio is worth no more than the spread at the top of this section; the steps are exact (an integrator's rate evaluations per step, one or two, are not in them).\n");
         let head: Vec<String> = std::iter::once("member".to_string())
             .chain(cells.iter().map(|(s, n)| format!("{s} {n}")))
             .collect();
@@ -691,6 +693,9 @@ pub fn write(
         let _ = writeln!(out, "![cost of `{variant}` against nx]({f})\n");
     }
     let _ = writeln!(out, "## One factor at a time\n");
+    if let Some(s) = &ctx.pace_spread {
+        let _ = writeln!(out, "The runs were made at different times, two at once on a shared machine. Between the stored runs of one variant on one problem and resolution, the core time per particle-step spreads up to {:.1}× (`{}` on {} at nx = {}), so a wall-time ratio inside that is noise.\n", s.ratio, s.spec, s.scene, s.nx);
+    }
     for base in bases {
         let _ = writeln!(out, "### Around `{base}`\n");
         family_tables(&mut out, rows, base);

@@ -85,6 +85,41 @@ pub fn growth(rows: &[Record], variant: &str) -> BTreeMap<String, Vec<(usize, f6
     out
 }
 
+/// The widest spread of core time per particle-step between the stored runs of one variant
+/// on one problem and resolution: what a wall-time ratio of two runs made at different times
+/// on a shared machine is worth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spread {
+    /// The slowest run's time per particle-step over the fastest's.
+    pub ratio: f64,
+    pub spec: String,
+    pub scene: String,
+    pub nx: usize,
+}
+
+/// The [`Spread`] over every variant, problem and resolution with two or more distinct runs.
+pub fn pace_spread(rows: &[Record]) -> Option<Spread> {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut by: BTreeMap<(&str, &str, usize), (f64, f64)> = BTreeMap::new();
+    for r in rows.iter().filter(|r| {
+        r.particle_steps > 0.0 && r.wall_seconds.is_finite() && seen.insert(r.key.as_str())
+    }) {
+        let pace = r.wall_seconds * r.threads.max(1) as f64 / r.particle_steps;
+        let (lo, hi) = by
+            .entry((r.spec.as_str(), r.scene.as_str(), r.nx))
+            .or_insert((pace, pace));
+        (*lo, *hi) = (lo.min(pace), hi.max(pace));
+    }
+    by.into_iter()
+        .map(|((spec, scene, nx), (lo, hi))| Spread {
+            ratio: hi / lo,
+            spec: spec.into(),
+            scene: scene.into(),
+            nx,
+        })
+        .max_by(|a, b| a.ratio.total_cmp(&b.ratio))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,5 +147,24 @@ mod tests {
         assert_eq!((c[2].scene.as_str(), c[2].runs), ("all", 3));
         assert_eq!((c[2].core_seconds, c[2].steps), (11.0, 200));
         assert!((c[0].ns_per_particle_step() - 1.5e5).abs() < 1e-6);
+    }
+
+    /// The spread compares distinct runs of one variant, problem and nx: a key stored twice
+    /// is one run, and another nx is another group.
+    #[test]
+    fn pace_spread_is_the_widest_within_one_group() {
+        let mut a = Record::example();
+        (a.key, a.scene, a.nx, a.threads) = ("1".into(), "s".into(), 20, 1);
+        (a.wall_seconds, a.particle_steps) = (1.0, 1e6);
+        let mut slow = a.clone();
+        (slow.key, slow.wall_seconds) = ("2".into(), 2.5);
+        let mut other_nx = a.clone();
+        (other_nx.key, other_nx.nx, other_nx.wall_seconds) = ("3".into(), 40, 100.0);
+        assert_eq!(
+            pace_spread(&[a.clone(), a.clone()]).map(|s| s.ratio),
+            Some(1.0)
+        );
+        let s = pace_spread(&[a, slow, other_nx]).unwrap();
+        assert!((s.ratio - 2.5).abs() < 1e-12 && s.nx == 20, "{s:?}");
     }
 }
