@@ -213,8 +213,29 @@ pub const FULL: Size = Size {
             "delta_sph",
             &["0.15", "0.2"],
         ),
+        // The one member that passes cavity-re1's long-time check, on the other problems
+        // at the resolutions the targets name.
+        ("recommended", "stokes-mms", 40, "tvf_background", &["12"]),
+        ("recommended", "poiseuille", 20, "tvf_background", &["12"]),
+        ("recommended", "couette", 20, "tvf_background", &["12"]),
+        // On taylor-green `recommended`'s error rises with nx: its start, where the exact
+        // flow strains the lattice, releases the background pressure's work.
+        tg_background(50),
+        tg_background(80),
+        tg_background(160),
     ],
 };
+
+/// The background pressures swept around `recommended` on taylor-green at nx.
+const fn tg_background(nx: usize) -> Sweep {
+    (
+        "recommended",
+        "taylor-green",
+        nx,
+        "tvf_background",
+        &["1", "4", "12"],
+    )
+}
 
 pub const QUICK: Size = Size {
     scenes: &["cavity-re100", "stokes-mms"],
