@@ -681,6 +681,10 @@ pub fn write(
     for (scene, f) in super::verification_md::figures(dir, ctx.sequences)? {
         let _ = writeln!(out, "![{scene}: error against Δx]({f})\n");
     }
+    for v in scored {
+        let scenes = crate::study::analysis::verdicts::unclean_sequences(rows, v);
+        super::verification_md::unclean(&mut out, v, &scenes);
+    }
     let _ = writeln!(out, "## Warm starts against cold starts\n");
     super::verification_md::warm_starts(
         &mut out,

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use super::markdown::table as md;
 use crate::study::analysis::gci::{Behaviour, Sequence, SAFETY};
 use crate::study::analysis::verdicts::{
-    flagged, status_of, LongTime, SequenceRow, WarmPair, LONG_TIME_FLOOR,
+    flagged, status_of, LongTime, SequenceRow, UncleanRow, WarmPair, LONG_TIME_FLOOR,
 };
 use crate::study::store::Record;
 
@@ -199,6 +199,37 @@ pub fn sequences(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
         })
         .collect();
     md(out, &head, &body);
+}
+
+/// Per problem on which `variant` never ran clean: its errors by resolution, with the flag
+/// of each run, beside those of its ladders and sweeps there.
+pub fn unclean(out: &mut String, variant: &str, scenes: &[(String, Vec<UncleanRow>)]) {
+    for (scene, rows) in scenes {
+        let _ = writeln!(out, "### {scene}: no run of `{variant}` is clean\n\nThe table above takes clean runs only, so it has nothing for {scene}. Here is every run of `{variant}` there, and of its ladders and sweeps, with the flag of each: none is ranked and none enters an order.\n");
+        let mut nx: Vec<usize> = rows
+            .iter()
+            .flat_map(|r| r.levels.iter().map(|l| l.0))
+            .collect();
+        nx.sort_unstable();
+        nx.dedup();
+        let mut head = vec!["variant".to_string()];
+        head.extend(nx.iter().map(|n| format!("nx = {n}")));
+        let body: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| {
+                let mut cells = vec![format!("`{}`", r.label)];
+                cells.extend(
+                    nx.iter()
+                        .map(|n| match r.levels.iter().find(|l| l.0 == *n) {
+                            Some((_, e, st)) => format!("{}: {st}", opt(*e, pct)),
+                            None => "–".into(),
+                        }),
+                );
+                cells
+            })
+            .collect();
+        md(out, &head, &body);
+    }
 }
 
 /// Warm starts beside cold ones at the same resolution.

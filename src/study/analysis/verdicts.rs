@@ -229,6 +229,60 @@ pub fn sequences(rows: &[Record]) -> Vec<SequenceRow> {
         .collect()
 }
 
+/// One run of `variant` and what it varies, on a problem none of whose runs of it is clean,
+/// at every resolution it ran at: error and status, clean or not.
+#[derive(Clone, Debug)]
+pub struct UncleanRow {
+    /// The variant, its ladder (`variant (ladder-h)`), or its sweep member (`variant+key=v`).
+    pub label: String,
+    /// (nx, error if any, status with its flag), by nx.
+    pub levels: Vec<(usize, Option<f64>, String)>,
+}
+
+/// The problems on which `variant` ran but never clean, each with the rows of `variant`, its
+/// ladders and its sweeps there that ran at two resolutions or more. The three-grid table
+/// takes clean runs only and says nothing on such a problem; this is what it leaves out.
+pub fn unclean_sequences(rows: &[Record], variant: &str) -> Vec<(String, Vec<UncleanRow>)> {
+    let mine = |r: &&Record| !repeats(r) && (r.spec == variant || r.base == variant);
+    let mut scenes: Vec<&str> = rows.iter().filter(mine).map(|r| r.scene.as_str()).collect();
+    scenes.sort();
+    scenes.dedup();
+    scenes.retain(|s| {
+        !rows
+            .iter()
+            .any(|r| r.scene == *s && r.spec == variant && usable(r))
+    });
+    scenes
+        .into_iter()
+        .map(|scene| {
+            let mut by: BTreeMap<String, Vec<(usize, Option<f64>, String)>> = BTreeMap::new();
+            for r in rows.iter().filter(mine).filter(|r| r.scene == scene) {
+                let label = match r.family.as_str() {
+                    _ if r.spec == variant => variant.to_string(),
+                    "ladder-h" | "ladder-c" => format!("{variant} ({})", r.family),
+                    f if r.spec == format!("{variant}+{f}={}", r.member) => r.spec.clone(),
+                    _ => continue,
+                };
+                let levels = by.entry(label).or_default();
+                if !levels.iter().any(|l| l.0 == r.nx) {
+                    levels.push((r.nx, r.error(), status_of(r)));
+                }
+            }
+            let mut out: Vec<UncleanRow> = by
+                .into_iter()
+                .filter(|(_, l)| l.len() >= 2)
+                .map(|(label, mut levels)| {
+                    levels.sort_by_key(|l| l.0);
+                    UncleanRow { label, levels }
+                })
+                .collect();
+            out.sort_by_key(|r| r.label != variant);
+            (scene.to_string(), out)
+        })
+        .filter(|(_, r)| !r.is_empty())
+        .collect()
+}
+
 /// A cold run beside its warm start from nx/2, at one resolution.
 #[derive(Clone, Debug)]
 pub struct WarmPair<'a> {
@@ -370,5 +424,53 @@ mod tests {
             vec![(160, "steady (clumping at t = 3.000)".to_string())]
         );
         assert!((s.seq.three.unwrap().order.unwrap() - 2.0).abs() < 1e-9);
+    }
+
+    /// A problem where the variant has a clean run is left to the three-grid table; on one
+    /// where it has none, its levels and its sweep's come out with their flags, and a
+    /// member at one resolution only, or another base's run, does not.
+    #[test]
+    fn unclean_sequences_show_every_level_where_none_is_clean() {
+        let run =
+            |scene: &str, spec: &str, family: &str, member: &str, nx: usize, clean: bool| Record {
+                key: format!("{scene}{spec}{nx}"),
+                scene: scene.into(),
+                spec: spec.into(),
+                base: "r".into(),
+                family: family.into(),
+                member: member.into(),
+                status: "completed".into(),
+                nx,
+                clean,
+                soft_failure: (!clean).then(|| "clumping".to_string()),
+                soft_failure_time: (!clean).then_some(0.061),
+                l2: Some(0.01 * nx as f64 / 40.0),
+                ..Record::example()
+            };
+        let rows = vec![
+            run("tg", "r", "base", "base", 40, false),
+            run("tg", "r", "base", "base", 80, false),
+            run("tg", "r+p=1", "p", "1", 40, false),
+            run("tg", "r+p=1", "p", "1", 80, true),
+            run("tg", "r+q=2", "q", "2", 40, false),
+            run("tg", "other", "base", "base", 40, false),
+            run("cavity", "r", "base", "base", 40, true),
+            run("cavity", "r", "base", "base", 80, false),
+        ];
+        let got = unclean_sequences(&rows, "r");
+        assert_eq!(got.len(), 1, "{got:?}");
+        let (scene, table) = &got[0];
+        assert_eq!(scene, "tg");
+        let labels: Vec<&str> = table.iter().map(|r| r.label.as_str()).collect();
+        assert_eq!(labels, ["r", "r+p=1"]);
+        assert_eq!(
+            table[0].levels[1],
+            (
+                80,
+                Some(0.02),
+                "completed (clumping at t = 0.061)".to_string()
+            )
+        );
+        assert_eq!(table[1].levels[1].2, "completed");
     }
 }
