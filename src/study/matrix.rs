@@ -114,6 +114,12 @@ pub type Sweep = (
     &'static [&'static str],
 );
 
+/// The candidate to succeed `recommended`: the one member of its families that passes
+/// cavity-re1's long-time check (where `recommended` drifts), scored on every problem and
+/// deep level as `recommended` is. Its records are keyed by its settings, so they serve
+/// unchanged if `recommended` takes them.
+pub const CANDIDATE: &str = "recommended+tvf_background=12";
+
 pub const FULL: Size = Size {
     scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
     nx: &[20, 30, 40],
@@ -127,7 +133,7 @@ pub const FULL: Size = Size {
     departures: 4,
     high_re: &[("cavity-re400", 50), ("cavity-re1000", 50)],
     family_fine: &[("density", "taylor-green", 50)],
-    scored: &["recommended"],
+    scored: &["recommended", CANDIDATE],
     deep: &[
         ("recommended", "stokes-mms", &[80, 160]),
         ("recommended", "taylor-green", &[40, 80, 160]),
@@ -142,6 +148,13 @@ pub const FULL: Size = Size {
         ("recommended-summation", "couette", &[40, 80, 160]),
         ("recommended-summation", "cavity-re100", &[80]),
         ("recommended-summation", "cavity-re1", &[80]),
+        // Where the background pressure matters: the candidate's errors equal
+        // `recommended`'s to twelve digits on stokes-mms at nx = 40 and 80, and to three on
+        // the channels at 20 across.
+        (CANDIDATE, "taylor-green", &[40, 80, 160]),
+        (CANDIDATE, "cavity-re100", &[80, 160]),
+        (CANDIDATE, "cavity-re1", &[80]),
+        (CANDIDATE, "cavity-re1000", &[100]),
     ],
     ladders: &[
         ("taylor-green", &[40, 80, 160]),
