@@ -115,9 +115,9 @@ pub type Sweep = (
 );
 
 /// The candidate to succeed `recommended`: the one member of its families that passes
-/// cavity-re1's long-time check (where `recommended` drifts), scored on every problem and
-/// deep level as `recommended` is. Its records are keyed by its settings, so they serve
-/// unchanged if `recommended` takes them.
+/// cavity-re1's long-time check (where `recommended` drifts), scored on every problem as
+/// `recommended` is, and at the deep levels where the background pressure matters. Its
+/// records are keyed by its settings, so they serve unchanged if `recommended` takes them.
 pub const CANDIDATE: &str = "recommended+tvf_background=12";
 
 pub const FULL: Size = Size {
@@ -226,13 +226,9 @@ pub const FULL: Size = Size {
             "delta_sph",
             &["0.15", "0.2"],
         ),
-        // The one member that passes cavity-re1's long-time check, on the other problems
-        // at the resolutions the targets name.
-        ("recommended", "stokes-mms", 40, "tvf_background", &["12"]),
-        ("recommended", "poiseuille", 20, "tvf_background", &["12"]),
-        ("recommended", "couette", 20, "tvf_background", &["12"]),
-        // On taylor-green `recommended`'s error rises with nx: its start, where the exact
-        // flow strains the lattice, releases the background pressure's work.
+        // On taylor-green `recommended`'s error rises with nx: at nx ≥ 80 its start, where
+        // the exact flow strains the lattice, ends in a density pulse the background
+        // pressure sets.
         tg_background(50),
         tg_background(80),
         tg_background(160),
