@@ -114,11 +114,15 @@ pub type Sweep = (
     &'static [&'static str],
 );
 
-/// The candidate to succeed `recommended`: the one member of its families that passes
-/// cavity-re1's long-time check (where `recommended` drifts), scored on every problem as
-/// `recommended` is, and at the deep levels where the background pressure matters. Its
-/// records are keyed by its settings, so they serve unchanged if `recommended` takes them.
-pub const CANDIDATE: &str = "recommended+tvf_background=12";
+/// Candidates to succeed `recommended`, scored on every problem as it is, and at the deep
+/// levels where the background pressure p_b matters. p_b = 12 c²ρ₀ is the member of its
+/// families that passed cavity-re1's long-time check, where `recommended` drifts, but it clumps
+/// on cavity-re100 at nx = 30; p_b = 14 sits between it and `recommended`'s 16. Records are
+/// keyed by resolved settings, so these serve unchanged if `recommended` takes one of them.
+pub const CANDIDATES: [&str; 2] = [
+    "recommended+tvf_background=14",
+    "recommended+tvf_background=12",
+];
 
 pub const FULL: Size = Size {
     scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
@@ -133,7 +137,7 @@ pub const FULL: Size = Size {
     departures: 4,
     high_re: &[("cavity-re400", 50), ("cavity-re1000", 50)],
     family_fine: &[("density", "taylor-green", 50)],
-    scored: &["recommended", CANDIDATE],
+    scored: &["recommended", CANDIDATES[0], CANDIDATES[1]],
     deep: &[
         ("recommended", "stokes-mms", &[80, 160]),
         ("recommended", "taylor-green", &[40, 80, 160]),
@@ -148,13 +152,17 @@ pub const FULL: Size = Size {
         ("recommended-summation", "couette", &[40, 80, 160]),
         ("recommended-summation", "cavity-re100", &[80]),
         ("recommended-summation", "cavity-re1", &[80]),
-        // Where the background pressure matters: the candidate's errors equal
+        // Where the background pressure matters: the candidates' errors equal
         // `recommended`'s to twelve digits on stokes-mms at nx = 40 and 80, and to three on
         // the channels at 20 across.
-        (CANDIDATE, "taylor-green", &[40, 80, 160]),
-        (CANDIDATE, "cavity-re100", &[80, 160]),
-        (CANDIDATE, "cavity-re1", &[80]),
-        (CANDIDATE, "cavity-re1000", &[100]),
+        (CANDIDATES[0], "taylor-green", &[40, 80, 160]),
+        (CANDIDATES[0], "cavity-re100", &[80, 160]),
+        (CANDIDATES[0], "cavity-re1", &[80]),
+        (CANDIDATES[0], "cavity-re1000", &[100]),
+        (CANDIDATES[1], "taylor-green", &[40, 80, 160]),
+        (CANDIDATES[1], "cavity-re100", &[80, 160]),
+        (CANDIDATES[1], "cavity-re1", &[80]),
+        (CANDIDATES[1], "cavity-re1000", &[100]),
     ],
     ladders: &[
         ("taylor-green", &[40, 80, 160]),
