@@ -116,9 +116,9 @@ pub type Sweep = (
 
 /// Candidates to succeed `recommended`, scored on every problem as it is, and at the deep
 /// levels where the background pressure p_b matters. p_b = 12 c²ρ₀ is the member of its
-/// families that passed cavity-re1's long-time check, where `recommended` drifts, but it clumps
-/// on cavity-re100 at nx = 30; p_b = 14 sits between it and `recommended`'s 16. Records are
-/// keyed by resolved settings, so these serve unchanged if `recommended` takes one of them.
+/// families that passed cavity-re1's long-time check, where `recommended` drifts; p_b = 14
+/// sits between it and `recommended`'s 16 (convergence.md scores both). Records are keyed by
+/// resolved settings, so these serve unchanged if `recommended` takes one of them.
 pub const CANDIDATES: [&str; 2] = [
     "recommended+tvf_background=14",
     "recommended+tvf_background=12",
@@ -152,9 +152,8 @@ pub const FULL: Size = Size {
         ("recommended-summation", "couette", &[40, 80, 160]),
         ("recommended-summation", "cavity-re100", &[80]),
         ("recommended-summation", "cavity-re1", &[80]),
-        // Where the background pressure matters: the candidates' errors equal
-        // `recommended`'s to twelve digits on stokes-mms at nx = 40 and 80, and to three on
-        // the channels at 20 across.
+        // Not on stokes-mms or the channels: the background pressure does not move their
+        // errors (the candidates' rows there in convergence.md).
         (CANDIDATES[0], "taylor-green", &[40, 80, 160]),
         (CANDIDATES[0], "cavity-re100", &[80, 160]),
         (CANDIDATES[0], "cavity-re1", &[80]),
@@ -234,9 +233,9 @@ pub const FULL: Size = Size {
             "delta_sph",
             &["0.15", "0.2"],
         ),
-        // On taylor-green `recommended`'s error rises with nx: at nx ≥ 80 its start, where
-        // the exact flow strains the lattice, ends in a density pulse the background
-        // pressure sets.
+        // On taylor-green `recommended`'s error rises with nx; the background pressure sets
+        // what its start, where the exact flow strains the lattice, costs
+        // (docs/physics.md, failure rules).
         tg_background(50),
         tg_background(80),
         tg_background(160),
