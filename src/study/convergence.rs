@@ -265,7 +265,9 @@ pub fn stored_or_missing(all: &[&Resolved], store: &Store) -> (Vec<Record>, Vec<
     let mut missing = Vec::new();
     for r in all {
         match r.record(store) {
+            // A record is found by what ran; the row names it as this plan does.
             Some(rec) => out.push(Record {
+                variant: r.variant.name.clone(),
                 family: r.planned.family.clone(),
                 member: r.planned.member.clone(),
                 base: r.planned.base.clone(),

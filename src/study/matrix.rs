@@ -69,13 +69,14 @@ pub struct Size {
     /// to tell the forms' own error from the resolution's.
     pub family_fine: &'static [(&'static str, &'static str, usize)],
     /// Variants scored as the first base is, on every problem, resolution and high-Re
-    /// cavity, without families of their own: the project's recommendation, which is not
-    /// the base the families vary (its families, about 450 runs at its cost, are not planned).
+    /// cavity, without families of their own: the project's recommendation and the
+    /// alternatives it was chosen over, which are not the bases the families vary (a base's
+    /// families are about 450 runs at its cost).
     pub scored: &'static [&'static str],
     /// The deep levels, where users run: (variant, problem, resolutions) beyond the matrix,
     /// for the three-grid statistics (`study::analysis::gci`).
     pub deep: &'static [(&'static str, &'static str, &'static [usize])],
-    /// Ladders that may converge: (problem, resolutions) on which `recommended` runs with
+    /// Ladders that may converge: (problem, resolutions) on which the focus variant runs with
     /// h/Δx ∝ nx^{1/3} and, apart, with c/U ∝ nx^{1/2}, both from their values at nx = 40.
     pub ladders: &'static [(&'static str, &'static [usize])],
     /// Warm and cold starts side by side: (variant, problem, resolutions); each runs cold
@@ -114,15 +115,14 @@ pub type Sweep = (
     &'static [&'static str],
 );
 
-/// Candidates to succeed `recommended`, scored on every problem as it is, and at the deep
-/// levels where the background pressure p_b matters. p_b = 12 c²ρ₀ is the member of its
-/// families that passed cavity-re1's long-time check, where `recommended` drifts; p_b = 14
-/// sits between it and `recommended`'s 16 (convergence.md scores both). Records are keyed by
-/// resolved settings, so these serve unchanged if `recommended` takes one of them.
-pub const CANDIDATES: [&str; 2] = [
-    "recommended+tvf_background=14",
-    "recommended+tvf_background=12",
-];
+/// Scored as `recommended` is, beside it: its predecessor (p_b = 16 c²ρ₀), around which
+/// the focus families, sweeps and ladders run, and the rejected p_b = 12 c²ρ₀, so that the
+/// report shows what the choice of 14 rests on (docs/physics.md, failure rules).
+pub const ALTERNATIVES: [&str; 2] = ["recommended-pb16", "recommended+tvf_background=12"];
+
+/// The variant the families, sweeps and ladders vary: `recommended`'s predecessor, whose
+/// families are in the store (their records are keyed by resolved settings).
+const FOCUS: &str = ALTERNATIVES[0];
 
 pub const FULL: Size = Size {
     scenes: &["cavity-re100", "stokes-mms", "cavity-re1"],
@@ -137,7 +137,7 @@ pub const FULL: Size = Size {
     departures: 4,
     high_re: &[("cavity-re400", 50), ("cavity-re1000", 50)],
     family_fine: &[("density", "taylor-green", 50)],
-    scored: &["recommended", CANDIDATES[0], CANDIDATES[1]],
+    scored: &["recommended", ALTERNATIVES[0], ALTERNATIVES[1]],
     deep: &[
         ("recommended", "stokes-mms", &[80, 160]),
         ("recommended", "taylor-green", &[40, 80, 160]),
@@ -152,89 +152,75 @@ pub const FULL: Size = Size {
         ("recommended-summation", "couette", &[40, 80, 160]),
         ("recommended-summation", "cavity-re100", &[80]),
         ("recommended-summation", "cavity-re1", &[80]),
-        // Not on stokes-mms or the channels: the background pressure does not move their
-        // errors (the candidates' rows there in convergence.md).
-        (CANDIDATES[0], "taylor-green", &[40, 80, 160]),
-        (CANDIDATES[0], "cavity-re100", &[80, 160]),
-        (CANDIDATES[0], "cavity-re1", &[80]),
-        (CANDIDATES[0], "cavity-re1000", &[100]),
-        (CANDIDATES[1], "taylor-green", &[40, 80, 160]),
-        (CANDIDATES[1], "cavity-re100", &[80, 160]),
-        (CANDIDATES[1], "cavity-re1", &[80]),
-        (CANDIDATES[1], "cavity-re1000", &[100]),
+        (FOCUS, "stokes-mms", &[80, 160]),
+        (FOCUS, "taylor-green", &[40, 80, 160]),
+        (FOCUS, "poiseuille", &[40, 80, 160]),
+        (FOCUS, "couette", &[40, 80, 160]),
+        (FOCUS, "cavity-re100", &[80, 160]),
+        (FOCUS, "cavity-re1", &[80]),
+        (FOCUS, "cavity-re1000", &[100]),
+        (ALTERNATIVES[1], "taylor-green", &[40, 80, 160]),
+        (ALTERNATIVES[1], "cavity-re100", &[80, 160]),
+        (ALTERNATIVES[1], "cavity-re1", &[80]),
+        (ALTERNATIVES[1], "cavity-re1000", &[100]),
     ],
     ladders: &[
         ("taylor-green", &[40, 80, 160]),
         ("cavity-re100", &[40, 80]),
     ],
-    warm_check: &[("recommended", "cavity-re100", &[40, 80])],
+    warm_check: &[
+        ("recommended", "cavity-re100", &[40, 80]),
+        (FOCUS, "cavity-re100", &[40, 80]),
+    ],
     finer_nx: Some(80),
     focus: &[Focus {
-        variant: "recommended",
+        variant: FOCUS,
         problem: "cavity-re100",
         nx: 40,
         h_over_dx: &[1.3, 2.0],
-        members: RECOMMENDED_MEMBERS,
+        members: FOCUS_MEMBERS,
     }],
     // The transport velocity's background pressure (Adami, Hu & Adams 2013 use p_b = p₀;
-    // `recommended` has 16 c²ρ₀), the δ-SPH diffusion, the sound speed, the step and the
-    // EOS's background pressure.
+    // the focus variant has 16 c²ρ₀, `recommended` the member 14), the δ-SPH diffusion, the
+    // sound speed, the step and the EOS's background pressure.
     sweeps: &[
         (
-            "recommended",
+            FOCUS,
             "cavity-re100",
             40,
             "tvf_background",
-            &["1", "4", "8", "12", "24", "32"],
+            &["1", "4", "8", "12", "14", "24", "32"],
         ),
         (
-            "recommended",
+            FOCUS,
             "cavity-re100",
             40,
             "delta_sph",
             &["0.05", "0.15", "0.2", "0.3"],
         ),
         (
-            "recommended",
+            FOCUS,
             "cavity-re100",
             40,
             "c_over_u",
             &["12", "15", "20", "25"],
         ),
-        (
-            "recommended",
-            "cavity-re100",
-            40,
-            "cfl",
-            &["0.1", "0.15", "0.2"],
-        ),
-        (
-            "recommended",
-            "cavity-re100",
-            40,
-            "background",
-            &["0.1", "1"],
-        ),
-        // `recommended` drifts on cavity-re1 at nx = 40 in its long-time check (the mean
+        (FOCUS, "cavity-re100", 40, "cfl", &["0.1", "0.15", "0.2"]),
+        (FOCUS, "cavity-re100", 40, "background", &["0.1", "1"]),
+        // The focus variant drifts on cavity-re1 at nx = 40 in its long-time check (the mean
         // nearest-neighbour distance); these members run it too, and the best clean three
         // get the check of their own.
-        ("recommended", "cavity-re1", 40, "eos", &["tait"]),
+        (FOCUS, "cavity-re1", 40, "eos", &["tait"]),
         (
-            "recommended",
+            FOCUS,
             "cavity-re1",
             40,
             "tvf_background",
-            &["8", "12"],
+            &["8", "12", "14"],
         ),
-        (
-            "recommended",
-            "cavity-re1",
-            40,
-            "delta_sph",
-            &["0.15", "0.2"],
-        ),
-        // On taylor-green `recommended`'s error rises with nx; the background pressure sets
-        // what its start, where the exact flow strains the lattice, costs
+        (FOCUS, "cavity-re1", 40, "delta_sph", &["0.15", "0.2"]),
+        // On taylor-green the focus variant's error rises with nx; the background pressure
+        // sets what its start, where the exact flow strains the lattice, costs
         // (docs/physics.md, failure rules).
         tg_background(50),
         tg_background(80),
@@ -242,14 +228,14 @@ pub const FULL: Size = Size {
     ],
 };
 
-/// The background pressures swept around `recommended` on taylor-green at nx.
+/// The background pressures swept around the focus variant on taylor-green at nx.
 const fn tg_background(nx: usize) -> Sweep {
     (
-        "recommended",
+        FOCUS,
         "taylor-green",
         nx,
         "tvf_background",
-        &["1", "4", "12"],
+        &["1", "4", "12", "14"],
     )
 }
 
@@ -340,7 +326,7 @@ fn planned(
 ///   cavity from nx = 40 on; C = 0.15 is inside that limit.
 /// - The transport velocity with an integrated pressure fails taylor-green with the lagged
 ///   kick–drift–kick; it needs the predictor–corrector and p_b = 16c²ρ₀
-///   (`scheme::density::ContinuityTvf`): with them it is `variants/recommended.toml`.
+///   (`scheme::density::ContinuityTvf`): with them it is `variants/recommended-pb16.toml`.
 const COMPANIONS: &[(Family, &str, &str)] = &[
     (Family::Density, "continuity-delta", "cfl=0.15"),
     (
@@ -350,8 +336,8 @@ const COMPANIONS: &[(Family, &str, &str)] = &[
     ),
 ];
 
-/// Members of `recommended`'s families that flag or fail at its settings on cavity-re100 at
-/// nx = 40, with the change each needs to run clean there (found with `sphbench run --scene
+/// Members of the focus variant's families that flag or fail at its settings on cavity-re100
+/// at nx = 40, with the change each needs to run clean there (found with `sphbench run --scene
 /// cavity-re100 --nx 40`; the flags at the base's settings are in reports/convergence.md):
 /// - summation-tvf flags density fluctuation at t = 7.2 with p_b = 16c²ρ₀, not at 8c²ρ₀;
 /// - the lagged kick–drift–kick, first order in the continuity, flags density fluctuation at
@@ -361,7 +347,7 @@ const COMPANIONS: &[(Family, &str, &str)] = &[
 /// No Morris-wall setting tried (p_b = 8 or 12c²ρ₀, C = 0.15) clears its kernel-consistency
 /// flag at the end of the ramp, nor any h = 1.3Δx quintic (p_b = 8 or 24c²ρ₀, C = 0.15) its
 /// clumping.
-const RECOMMENDED_MEMBERS: &[(&str, &str, &str)] = &[
+const FOCUS_MEMBERS: &[(&str, &str, &str)] = &[
     (
         "density",
         "summation-tvf+tvf_background=8",
@@ -608,7 +594,7 @@ pub fn plan(size: &Size) -> Vec<Planned> {
     for &(scene, nxs) in size.ladders {
         for &nx in nxs {
             for (family, spec) in ladder_specs(nx) {
-                out.push(planned(scene, spec, nx, "recommended", family, "base"));
+                out.push(planned(scene, spec, nx, FOCUS, family, "base"));
             }
         }
     }
@@ -639,19 +625,19 @@ pub fn plan(size: &Size) -> Vec<Planned> {
     out
 }
 
-/// `recommended` on the two ladders at nx: h/Δx = (nx/40)^{1/3} (its h/Δx at 40 is 1) and
-/// c/U = 10 (nx/40)^{1/2} (its c at 40 is 10 U), each to three digits.
+/// The focus variant on the two ladders at nx: h/Δx = (nx/40)^{1/3} (its h/Δx at 40 is 1)
+/// and c/U = 10 (nx/40)^{1/2} (its c at 40 is 10 U), each to three digits.
 pub fn ladder_specs(nx: usize) -> [(&'static str, String); 2] {
     let r = nx as f64 / 40.0;
     let three = |x: f64| (x * 1000.0).round() / 1000.0;
     [
         (
             "ladder-h",
-            format!("recommended+h_over_dx={}", three(r.powf(1.0 / 3.0))),
+            format!("{FOCUS}+h_over_dx={}", three(r.powf(1.0 / 3.0))),
         ),
         (
             "ladder-c",
-            format!("recommended+c_over_u={}", three(10.0 * r.sqrt())),
+            format!("{FOCUS}+c_over_u={}", three(10.0 * r.sqrt())),
         ),
     ]
 }

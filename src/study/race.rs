@@ -70,11 +70,10 @@ const fn tg(spec: &'static str, nx: usize) -> Config {
     }
 }
 
-/// What the race tries on the cavity: `recommended` (it reaches the target at nx = 30) and
-/// the convergence study's clean one-factor members of it at coarser resolutions, where they
-/// stay clean and under the target (the Tait EOS to nx = 24, the Gaussian kernel to nx = 20;
-/// `recommended` itself clumps at nx = 26). The losers stay in the table: they show where
-/// the target, or cleanliness, stops. The old base with a wide Wendland C4, and the same at a
+/// What the race tries on the cavity: `recommended`, and the members that ran clean in its
+/// predecessor's families in the convergence study (the Tait EOS, the Gaussian kernel: both
+/// `recommended-pb16+…` there) on `recommended` itself, at resolutions down to where
+/// cleanliness or the target stops. The losers stay in the table, with their flags. The old base with a wide Wendland C4, and the same at a
 /// lower sound speed (fewer acoustic steps, more compressibility error), show what a
 /// flagged or Ma > 0.1 run would have bought.
 /// On taylor-green: `recommended` (L2 1.30 % at t = 2 at the peer's nx = 50 in the

@@ -26,12 +26,33 @@ pub struct TaskRecord {
 /// fields decide the rows as much as the numerics do (comments and tests aside).
 const DRIVER: &str = include_str!("stability.rs");
 
-/// The key of a task at a code revision.
-pub fn key(t: &Task, revision: &str) -> String {
-    store::fnv1a(&format!(
-        "stability|{revision}|{}|{t:?}",
-        store::fnv1a(&super::revision::canonical(DRIVER))
-    ))
+/// The key of a task at a code revision, with its variant's resolved settings (a task
+/// names its variant, and a name may come to mean other settings).
+pub fn key(t: &Task, revision: &str) -> Result<String> {
+    let v = crate::variant::load(names(t).0)?;
+    Ok(store::fnv1a(&format!(
+        "stability|{revision}|{}|{t:?}|{}",
+        store::fnv1a(&super::revision::canonical(DRIVER)),
+        store::settings(&v)
+    )))
+}
+
+/// A task's variant, case and axis.
+fn names(t: &Task) -> (&'static str, &'static str, &'static str) {
+    match t {
+        Task::Points {
+            variant,
+            case,
+            axis,
+            ..
+        }
+        | Task::Bisect {
+            variant,
+            case,
+            axis,
+            ..
+        } => (variant, case.name, axis),
+    }
 }
 
 /// The store folder of a stability output folder.
@@ -112,21 +133,8 @@ pub fn shard(tasks: &[Task], shard: Option<(usize, usize)>) -> Vec<usize> {
 /// The stored record of a task, if there is a valid one for exactly this task: the task
 /// it names and every row's variant, case and axis are the task's.
 pub fn stored(st: &Store<TaskRecord>, t: &Task, revision: &str) -> Option<TaskRecord> {
-    let (variant, case, axis) = match t {
-        Task::Points {
-            variant,
-            case,
-            axis,
-            ..
-        }
-        | Task::Bisect {
-            variant,
-            case,
-            axis,
-            ..
-        } => (*variant, case.name, *axis),
-    };
-    st.get(&key(t, revision)).filter(|r| {
+    let (variant, case, axis) = names(t);
+    st.get(&key(t, revision).ok()?).filter(|r| {
         r.task == format!("{t:?}")
             && r.rows
                 .iter()
@@ -158,7 +166,7 @@ pub fn execute(
         let t = &tasks[which[todo[j]]];
         let (rows, limit) = run_task(t)?;
         let r = TaskRecord {
-            key: key(t, revision),
+            key: key(t, revision)?,
             revision: revision.into(),
             task: format!("{t:?}"),
             rows,
@@ -282,7 +290,7 @@ mod tests {
         // Another revision reads nothing; a record under another task's key is not used.
         assert!(stored(&merged, &all[0], "r2").is_none());
         let mut wrong = stored(&merged, &all[0], "r1").unwrap();
-        wrong.key = key(&all[1], "r1");
+        wrong.key = key(&all[1], "r1").unwrap();
         merged.put(&wrong).unwrap();
         assert!(stored(&merged, &all[1], "r1").is_none());
     }

@@ -467,16 +467,22 @@ impl Record {
 
 /// The key of a planned run: everything that decides its numbers.
 pub fn key(p: &Planned, v: &crate::variant::Variant, revision: &str) -> String {
-    let settings: Vec<String> = v.settings.iter().map(|(k, x)| format!("{k}={x}")).collect();
     fnv1a(&format!(
         "{revision}|{}|{}|{:?}|{:?}|{}{}",
         p.scene,
         p.nx,
         p.dt,
         p.t_end,
-        settings.join(";"),
+        settings(v),
         p.start.key()
     ))
+}
+
+/// A variant's resolved settings, the part of a key that says what ran (not its name: a
+/// name may come to mean other settings, and two names the same ones).
+pub fn settings(v: &crate::variant::Variant) -> String {
+    let s: Vec<String> = v.settings.iter().map(|(k, x)| format!("{k}={x}")).collect();
+    s.join(";")
 }
 
 /// Why a key has no usable record.

@@ -193,24 +193,24 @@ fn transient_csv_agrees_and_is_within(
 }
 
 /// Poiseuille from rest at Morris' Re, 20 particles across, `recommended`: measured L2
-/// 0.17 %, 0.27 %, 0.37 %, 0.61 % at t = 0.01-0.2 L²/ν and 0.95 % at the steady state
-/// (L∞ 1.14 %).
+/// 0.11 %, 0.19 %, 0.29 %, 0.52 % at t = 0.01-0.2 L²/ν and 0.82 % at the steady state
+/// (L∞ at most 0.99 %).
 #[test]
 fn poiseuille_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("poiseuille", "recommended", "20", 0.01);
 }
 
-/// Couette start-up, 20 particles across, `recommended`: measured L2 0.68 %, 0.26 %,
-/// 0.21 %, 0.15 % at t = 0.01-0.2 L²/ν and 0.03 % at the steady state (L∞ 1.81 % at
-/// t = 0.01, the plate's impulsive start, and at most 0.47 % after).
+/// Couette start-up, 20 particles across, `recommended`: measured L2 0.47 %, 0.22 %,
+/// 0.19 %, 0.13 % at t = 0.01-0.2 L²/ν and 0.02 % at the steady state (L∞ 1.28 % at
+/// t = 0.01, the plate's impulsive start, and at most 0.38 % after).
 #[test]
 fn couette_is_within_1_percent_of_the_series() {
     transient_csv_agrees_and_is_within("couette", "recommended", "20", 0.01);
 }
 
 /// Taylor–Green at Re = 100, nx = 50, with `recommended` (the pressure integrated): measured
-/// L2 0.82 % and 1.45 % of max|v_exact| at t = 1 and 2, kinetic-energy decay-rate errors
-/// 0.49 % and 0.79 %. `recommended-summation` (summed density) gives 32 % and 33 % here.
+/// L2 0.75 % and 1.32 % of max|v_exact| at t = 1 and 2, kinetic-energy decay-rate errors
+/// 1.13 % at both. `recommended-summation` (summed density) gives 32 % and 33 % here.
 #[test]
 fn recommended_taylor_green_is_within_2_percent_at_nx50() {
     let summary = transient_csv_agrees_and_is_within("taylor-green", "recommended", "50", 0.02);
