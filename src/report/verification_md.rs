@@ -234,7 +234,7 @@ pub fn unclean(out: &mut String, variant: &str, scenes: &[(String, Vec<UncleanRo
 
 /// Warm starts beside cold ones at the same resolution.
 pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
-    let _ = writeln!(out, "A warm start begins from the steady state of nx/2, moved onto the finer lattice by moving least squares, and is scored after three steady windows of its own. It is equivalent when the two agree within their scored noise.\n");
+    let _ = writeln!(out, "A warm start begins from the steady state of nx/2, moved onto the finer lattice by moving least squares, and is scored after three steady windows of its own. It is equivalent when both are clean and agree within two standard errors of their difference, √(SE_w² + SE_c²), in u and in v.\n");
     if pairs.is_empty() {
         let _ = writeln!(out, "No warm/cold pair is in the store yet.\n");
         return;
@@ -250,6 +250,8 @@ pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
         "cold s",
         "warm s (its coarse level)",
         "time ratio",
+        "|warm − cold| / SE (u, v)",
+        "equivalent",
     ]
     .map(String::from);
     let body: Vec<Vec<String>> = pairs
@@ -267,6 +269,9 @@ pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
                 format!("{:.0}", p.cold.wall_seconds),
                 format!("{:.0} ({:.0})", p.warm.wall_seconds, p.warm.climbed_seconds),
                 format!("{:.2}", p.warm.wall_seconds / p.cold.wall_seconds.max(1e-9)),
+                p.gap_in_se()
+                    .map_or("–".into(), |(u, v)| format!("{u:.1}, {v:.1}")),
+                if p.equivalent() { "yes" } else { "no" }.into(),
             ]
         })
         .collect();

@@ -290,6 +290,29 @@ pub struct WarmPair<'a> {
     pub warm: &'a Record,
 }
 
+impl WarmPair<'_> {
+    /// The gap between warm and cold in u and in v, over the standard error of that
+    /// difference, √(SE_w² + SE_c²); none where a run has no steady error.
+    pub fn gap_in_se(&self) -> Option<(f64, f64)> {
+        let gap = |w: Option<f64>, c: Option<f64>, sw: Option<f64>, sc: Option<f64>| {
+            let se = sw?.hypot(sc?);
+            Some((w? - c?).abs() / se.max(f64::MIN_POSITIVE))
+        };
+        let (w, c) = (self.warm, self.cold);
+        Some((
+            gap(w.u_rms, c.u_rms, w.u_sem, c.u_sem)?,
+            gap(w.v_rms, c.v_rms, w.v_sem, c.v_sem)?,
+        ))
+    }
+
+    /// Equivalent: both clean, and within two standard errors in u and in v.
+    pub fn equivalent(&self) -> bool {
+        self.warm.clean
+            && self.cold.clean
+            && self.gap_in_se().is_some_and(|(u, v)| u <= 2.0 && v <= 2.0)
+    }
+}
+
 /// The planned warm/cold pairs.
 pub fn warm_pairs(rows: &[Record]) -> Vec<WarmPair<'_>> {
     let of = |m: &'static str| {
@@ -337,6 +360,23 @@ mod tests {
 
     /// A change of 0.35 % of U over the doubled run marks the row drifting (the symptom
     /// that opened this check); one within two standard errors does not.
+    #[test]
+    fn a_warm_start_is_equivalent_within_two_standard_errors() {
+        let mk = |member: &str, u: f64, se: f64| Record {
+            family: "warm-start".into(),
+            member: member.into(),
+            clean: true,
+            ..steady(member, u, se)
+        };
+        let rows = [mk("cold", 0.0100, 0.0003), mk("warm", 0.0106, 0.0004)];
+        let pairs = warm_pairs(&rows);
+        let (u, v) = pairs[0].gap_in_se().unwrap();
+        assert!((u - 1.2).abs() < 1e-9 && (v - 1.2).abs() < 1e-9, "{u} {v}");
+        assert!(pairs[0].equivalent());
+        let rows = [mk("cold", 0.0100, 0.0003), mk("warm", 0.0112, 0.0004)];
+        assert!(!warm_pairs(&rows)[0].equivalent());
+    }
+
     #[test]
     fn the_long_time_check_marks_a_drifting_row() {
         let a = steady("a", 0.0044, 1e-4);
