@@ -250,7 +250,7 @@ pub fn warm_starts(out: &mut String, pairs: &[WarmPair]) {
         "cold s",
         "warm s (its coarse level)",
         "time ratio",
-        "|warm − cold| / SE (u, v)",
+        "warm − cold, over its SE (u, v)",
         "equivalent",
     ]
     .map(String::from);
