@@ -73,11 +73,11 @@ const fn tg(spec: &'static str, nx: usize) -> Config {
 /// What the race tries on the cavity: `recommended`, and the members that ran clean in its
 /// predecessor's families in the convergence study (the Tait EOS, the Gaussian kernel: both
 /// `recommended-pb16+…` there) on `recommended` itself, at resolutions down to where
-/// cleanliness or the target stops. The losers stay in the table, with their flags. The old base with a wide Wendland C4, and the same at a
-/// lower sound speed (fewer acoustic steps, more compressibility error), show what a
-/// flagged or Ma > 0.1 run would have bought.
-/// On taylor-green: `recommended` (L2 1.30 % at t = 2 at the peer's nx = 50 in the
-/// convergence study) from nx = 50 down.
+/// cleanliness or the target stops. The losers stay in the table, with their flags. The old
+/// base with a wide Wendland C4, and the same at a lower sound speed (fewer acoustic steps,
+/// more compressibility error), show what a flagged or Ma > 0.1 run would have bought.
+/// On taylor-green: `recommended` from the peer's nx = 50 down (convergence.md has its
+/// errors there).
 pub const FULL: &[Config] = &[
     c("recommended", 30),
     c("recommended", 26),

@@ -358,8 +358,7 @@ mod tests {
         }
     }
 
-    /// A change of 0.35 % of U over the doubled run marks the row drifting (the symptom
-    /// that opened this check); one within two standard errors does not.
+    /// A gap of 1.2 standard errors of the difference is equivalent; one of 2.4 is not.
     #[test]
     fn a_warm_start_is_equivalent_within_two_standard_errors() {
         let mk = |member: &str, u: f64, se: f64| Record {
@@ -377,6 +376,8 @@ mod tests {
         assert!(!warm_pairs(&rows)[0].equivalent());
     }
 
+    /// A change of 0.35 % of U over the doubled run marks the row drifting (the symptom
+    /// that opened this check); one within two standard errors does not.
     #[test]
     fn the_long_time_check_marks_a_drifting_row() {
         let a = steady("a", 0.0044, 1e-4);
