@@ -305,10 +305,10 @@ impl WarmPair<'_> {
         ))
     }
 
-    /// Equivalent: both clean, and within two standard errors in u and in v.
+    /// Equivalent: both finished clean, and within two standard errors in u and in v.
     pub fn equivalent(&self) -> bool {
-        self.warm.clean
-            && self.cold.clean
+        usable(self.warm)
+            && usable(self.cold)
             && self.gap_in_se().is_some_and(|(u, v)| u <= 2.0 && v <= 2.0)
     }
 }
