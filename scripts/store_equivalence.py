@@ -9,12 +9,16 @@ time is at most --budget seconds: every problem, family and component at the coa
 resolutions. It compares each number of each summary with its record (all but the wall
 time). Only when every one is equal does it append a line to the store's equivalent.csv,
 
-    NEW,OLD,<how many runs were compared, when, with what command>
+    NEW,OLD,EXCEPT,<how many runs were compared, when, with what command>
 
 after which the studies at NEW reuse OLD's records. A reused record keeps the revision it was
 computed at, and the convergence report says how many rows came from which revision.
 
-    python3 scripts/store_equivalence.py --from src-1f1375e10bd1afee [--budget 20] [--store reports/store]
+A change meant to alter one component only (a faster exp, which only the Gaussian kernel
+calls) is shown with --except kernel=gaussian: that component's records are neither rerun
+nor reused, and the studies rerun them at NEW.
+
+    python3 scripts/store_equivalence.py --from src-1f1375e10bd1afee [--budget 20] [--except kernel=gaussian] [--store reports/store]
 """
 import argparse, concurrent.futures as cf, datetime, glob, json, math, os, subprocess, sys, tempfile
 from pathlib import Path
@@ -30,6 +34,10 @@ FIELDS = {
     "u_sem": ("errors", "u_sem"), "v_sem": ("errors", "v_sem"),
     "field_rms": ("errors", "field_rms"), "steady_resolution": ("steady_resolution",),
 }
+
+
+# The component families a record names (the variant keys of src/registry.rs).
+FAMILIES = ("kernel", "density", "viscosity", "wall", "eos", "integrator")
 
 
 def current_revision():
@@ -81,10 +89,15 @@ def main():
     ap.add_argument("--budget", type=float, default=20.0, help="largest recorded wall time rerun, s")
     ap.add_argument("--store", default=str(ROOT / "reports/store"))
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--except", dest="exc", default="", metavar="FAMILY=COMPONENT",
+                    help="the one component the change touched, e.g. kernel=gaussian")
     a = ap.parse_args()
+    family, _, component = a.exc.partition("=")
+    if a.exc and (family not in FAMILIES or not component):
+        sys.exit(f"--except {a.exc!r}: expected FAMILY=COMPONENT with FAMILY one of {', '.join(FAMILIES)}")
     new = current_revision()
     recs = [json.load(open(f)) for f in glob.glob(f"{a.store}/*.json")]
-    recs = [r for r in recs if r["revision"] == a.old]
+    recs = [r for r in recs if r["revision"] == a.old and not (a.exc and r.get(family) == component)]
     pick = sorted((r for r in recs if (r["wall_seconds"] or 0) <= a.budget and r["status"] != "failed"),
                   key=lambda r: -(r["wall_seconds"] or 0))
     print(f"{new} against {a.old}: {len(pick)} of its {len(recs)} records rerun (wall time <= {a.budget} s)")
@@ -102,12 +115,13 @@ def main():
         sys.exit(f"{differ} of {len(pick)} runs differ: {new} does not reproduce {a.old}; nothing recorded")
     path = Path(a.store) / "equivalent.csv"
     if not path.exists():
-        path.write_text("revision,same_numbers_as,evidence\n")
+        path.write_text("revision,same_numbers_as,except,evidence\n")
     when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d")
     evidence = (f"{len(pick)} of {len(recs)} records rerun equal in every number ({len(scenes)} problems; "
-                f"wall time <= {a.budget:g} s) on {when} by scripts/store_equivalence.py --from {a.old} --budget {a.budget:g}")
+                f"wall time <= {a.budget:g} s) on {when} by scripts/store_equivalence.py --from {a.old} --budget {a.budget:g}"
+                + (f" --except {a.exc}" if a.exc else ""))
     with open(path, "a") as f:
-        f.write(f"{new},{a.old},{evidence}\n")
+        f.write(f"{new},{a.old},{a.exc},{evidence}\n")
     print(f"all {len(pick)} equal; recorded in {path}")
 
 

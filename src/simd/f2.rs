@@ -54,6 +54,14 @@ mod imp {
         pub fn max(self, o: Self) -> Self {
             unsafe { F2(_mm_max_pd(self.0, o.0)) }
         }
+        /// 2ⁿ from the low bits of n + 1.5·2⁵² (`Real::pow2_shifted`), in the integer lanes.
+        #[inline(always)]
+        pub fn pow2_shifted(self) -> Self {
+            unsafe {
+                let bits = _mm_add_epi64(_mm_castpd_si128(self.0), _mm_set1_epi64x(1023));
+                F2(_mm_castsi128_pd(_mm_slli_epi64::<52>(bits)))
+            }
+        }
         #[inline(always)]
         pub fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {
             unsafe {
@@ -132,7 +140,12 @@ mod imp {
         #[inline(always)]
         pub fn max(self, o: Self) -> Self {
             use crate::simd::Real;
-            F2([self.0[0].max(o.0[0]), Real::max(self.0[1], o.0[1])])
+            F2([Real::max(self.0[0], o.0[0]), Real::max(self.0[1], o.0[1])])
+        }
+        #[inline(always)]
+        pub fn pow2_shifted(self) -> Self {
+            use crate::simd::Real;
+            F2([self.0[0].pow2_shifted(), self.0[1].pow2_shifted()])
         }
         #[inline(always)]
         pub fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {
@@ -184,8 +197,8 @@ impl Real for F2 {
         F2::max(self, other)
     }
     #[inline(always)]
-    fn exp(self) -> Self {
-        F2::new(self.lo().exp(), self.hi().exp())
+    fn pow2_shifted(self) -> Self {
+        F2::pow2_shifted(self)
     }
     #[inline(always)]
     fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {

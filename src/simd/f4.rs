@@ -182,9 +182,9 @@ impl Real for F4 {
         F4::max(self, other)
     }
     #[inline(always)]
-    fn exp(self) -> Self {
+    fn pow2_shifted(self) -> Self {
         let (lo, hi) = self.halves();
-        F4::from_halves(Real::exp(lo), Real::exp(hi))
+        F4::from_halves(lo.pow2_shifted(), hi.pow2_shifted())
     }
     #[inline(always)]
     fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {

@@ -1,13 +1,14 @@
 //! Lanes of f64 for the pair loop: [`F2`] (one SSE2 vector) and [`F4`] (one AVX vector, or
-//! two [`F2`] without AVX). Every operation is a correctly rounded IEEE one, so a lane computes
-//! exactly what the scalar code computes: [`Real`] is implemented for f64 and both vectors,
-//! and the kernels are written once for any of them.
+//! two [`F2`] without AVX). Every operation is a correctly rounded IEEE one, or built of them
+//! (`exp`, in exp.rs), so a lane computes exactly what the scalar code computes: [`Real`] is
+//! implemented for f64 and both vectors, and the kernels are written once for any of them.
 //!
 //! Measured on the 2-core EPYC (scratch benchmark of the paper scheme's pair terms, nx = 160,
 //! one thread): 1.2e8 pair interactions/s for a scalar half-list loop, 1.8e8 with two [`F2`]
 //! per iteration. The compiler's own vectorisation of the same loop written on `[f64; 4]`
 //! ranged from 1.1e8 to 1.95e8 depending on target features, so the lanes are explicit.
 
+mod exp;
 mod f2;
 mod f4;
 
@@ -28,8 +29,13 @@ pub trait Real:
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn max(self, other: Self) -> Self;
-    /// e^self, lane by lane.
-    fn exp(self) -> Self;
+    /// e^self, lane by lane ([`exp::exp`]: the same bits in every width, not libm's).
+    fn exp(self) -> Self {
+        exp::exp(self)
+    }
+    /// 2ⁿ, lane by lane, for self = n + 1.5·2⁵² with an integer n in [−1022, 1023] (the
+    /// exponent step of [`exp::exp`]).
+    fn pow2_shifted(self) -> Self;
     /// `yes` where self < bound, else `no`, lane by lane.
     fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self;
 }
@@ -53,8 +59,8 @@ impl Real for f64 {
         }
     }
     #[inline(always)]
-    fn exp(self) -> Self {
-        f64::exp(self)
+    fn pow2_shifted(self) -> Self {
+        f64::from_bits(self.to_bits().wrapping_add(1023) << 52)
     }
     #[inline(always)]
     fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self {
@@ -93,7 +99,7 @@ mod tests {
         for w in xs.windows(2) {
             let (a, b) = (w[0], w[1]);
             let v = F2::new(a, b);
-            let f = |x: f64| ((x * 1.3 + 0.2).max(0.1) / (x + 2.0)).sqrt() - (-x * x).exp();
+            let f = |x: f64| ((x * 1.3 + 0.2).max(0.1) / (x + 2.0)).sqrt() - Real::exp(-x * x);
             let g = |x: F2| {
                 ((x * F2::splat(1.3) + F2::splat(0.2)).max(F2::splat(0.1)) / (x + F2::splat(2.0)))
                     .sqrt()

@@ -3,7 +3,7 @@
 //! records come back in plan order, so the tables do not depend on which run ended first.
 
 use super::matrix::{Planned, Start};
-use super::store::{key, Record, Store, Unusable};
+use super::store::{key, Earlier, Record, Store, Unusable};
 use crate::error::{Error, Result};
 use crate::run::{run, RunOptions, RunRequest};
 use crate::variant::Variant;
@@ -101,7 +101,13 @@ pub fn resolve(plan: &[Planned], revision: &str) -> Result<Vec<Resolved>> {
 }
 
 /// [`resolve`], with the keys at the `earlier` revisions too.
-pub fn resolve_with(plan: &[Planned], revision: &str, earlier: &[String]) -> Result<Vec<Resolved>> {
+/// An earlier revision stands for a run only down the chain to the first equivalence that
+/// leaves the run's component out.
+pub fn resolve_with(
+    plan: &[Planned],
+    revision: &str,
+    earlier: &[Earlier],
+) -> Result<Vec<Resolved>> {
     plan.iter()
         .map(|p| {
             let variant = crate::variant::load(&p.spec)?;
@@ -110,7 +116,8 @@ pub fn resolve_with(plan: &[Planned], revision: &str, earlier: &[String]) -> Res
                 revision: revision.to_string(),
                 earlier: earlier
                     .iter()
-                    .map(|r| (key(p, &variant, r), r.clone()))
+                    .take_while(|e| !e.excludes(&variant))
+                    .map(|e| (key(p, &variant, &e.revision), e.revision.clone()))
                     .collect(),
                 planned: p.clone(),
                 variant,
@@ -477,11 +484,21 @@ mod concurrency {
         .unwrap();
         let plain = resolve(&plan(&QUICK), "rev-new").unwrap();
         assert!(plain[0].record(&st).is_none());
-        let with = resolve_with(&plan(&QUICK), "rev-new", &["rev-old".into()]).unwrap();
+        let earlier = |except: Option<&str>| Earlier {
+            revision: "rev-old".into(),
+            except: except.map(str::to_string),
+        };
+        let with = resolve_with(&plan(&QUICK), "rev-new", &[earlier(None)]).unwrap();
         let found = with[0].record(&st).expect("found under the earlier key");
         assert_eq!(
             (found.revision.as_str(), found.key.as_str()),
             ("rev-old", r.key.as_str())
         );
+        let kernel = format!(
+            "kernel={}",
+            r.variant.component(crate::registry::Family::Kernel)
+        );
+        let except = resolve_with(&plan(&QUICK), "rev-new", &[earlier(Some(&kernel))]).unwrap();
+        assert!(except[0].record(&st).is_none(), "its component is excepted");
     }
 }

@@ -16,6 +16,32 @@ use super::matrix::Planned;
 pub use super::revision::{fnv1a, revision};
 use crate::error::Result;
 use crate::run::RunResult;
+use crate::variant::Variant;
+
+/// An earlier revision whose records stand for a later one's ([`Store::equivalent`]), except
+/// for the runs of one component, the one the change between them touched (`except`, as
+/// `kernel=gaussian`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Earlier {
+    pub revision: String,
+    pub except: Option<String>,
+}
+
+impl Earlier {
+    /// Whether the equivalence leaves out the runs of `v`: those of the excepted component,
+    /// and every run if the exception names no component.
+    pub fn excludes(&self, v: &Variant) -> bool {
+        use crate::registry::Family;
+        let Some(except) = &self.except else {
+            return false;
+        };
+        let named = except.split_once('=').and_then(|(family, name)| {
+            let f = Family::ALL.into_iter().find(|f| f.key() == family)?;
+            Some(v.component(f) == name)
+        });
+        named.unwrap_or(true)
+    }
+}
 
 /// One stored run: what was planned, what the variant resolved to, and the result's
 /// numbers (the table columns). A field this version does not know makes a file not a
@@ -586,28 +612,36 @@ impl<R: Stored> Store<R> {
     }
 
     /// The earlier revisions whose records stand for `revision`'s, newest first, from
-    /// `equivalent.csv` (`revision,same_numbers_as,evidence` per line, written by
+    /// `equivalent.csv` (`revision,same_numbers_as,except,evidence` per line, written by
     /// `scripts/store_equivalence.py` only when every record it reran came out equal). A
     /// record keeps the revision it was computed at, so a report shows where it came from.
-    pub fn equivalent(&self, revision: &str) -> Vec<String> {
+    pub fn equivalent(&self, revision: &str) -> Vec<Earlier> {
         let text =
             crate::output::read_text(&self.dir.join("equivalent.csv"), 1 << 20).unwrap_or_default();
-        let pairs: Vec<(&str, &str)> = text
-            .lines()
-            .skip(1)
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+        let except = header.iter().position(|c| c.trim() == "except");
+        let links: Vec<(&str, Earlier)> = lines
             .filter_map(|l| {
-                let mut f = l.split(',');
-                Some((f.next()?.trim(), f.next()?.trim()))
+                let f: Vec<&str> = l.split(',').map(str::trim).collect();
+                let except = except.and_then(|i| f.get(i)).filter(|e| !e.is_empty());
+                Some((
+                    *f.first()?,
+                    Earlier {
+                        revision: f.get(1)?.to_string(),
+                        except: except.map(|e| e.to_string()),
+                    },
+                ))
             })
             .collect();
-        let mut out: Vec<String> = Vec::new();
-        let mut at = revision.to_string();
-        while let Some(&(_, old)) = pairs.iter().find(|(new, _)| *new == at) {
-            if old == revision || out.iter().any(|o| o == old) {
+        let mut out: Vec<Earlier> = Vec::new();
+        let mut at = revision;
+        while let Some((_, e)) = links.iter().find(|(new, _)| *new == at) {
+            if e.revision == revision || out.iter().any(|o| o.revision == e.revision) {
                 break;
             }
-            out.push(old.to_string());
-            at = old.to_string();
+            out.push(e.clone());
+            at = &e.revision;
         }
         out
     }
@@ -787,11 +821,39 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let st = Store::<Record>::new(tmp.path());
         assert!(st.equivalent("c").is_empty(), "no file: no equivalents");
-        let csv = "revision,same_numbers_as,evidence\nc,b,12 runs\nb,a,3 runs\na,c,loop\n";
+        let csv = "revision,same_numbers_as,except,evidence\nc,b,,12 runs\nb,a,kernel=gaussian,3 runs\na,c,,loop\n";
         std::fs::write(tmp.path().join("equivalent.csv"), csv).unwrap();
-        assert_eq!(st.equivalent("c"), ["b", "a"]);
-        assert_eq!(st.equivalent("b"), ["a", "c"]);
+        let revisions =
+            |r: &str| -> Vec<String> { st.equivalent(r).into_iter().map(|e| e.revision).collect() };
+        assert_eq!(revisions("c"), ["b", "a"]);
+        assert_eq!(revisions("b"), ["a", "c"]);
         assert!(st.equivalent("z").is_empty());
+        assert_eq!(
+            st.equivalent("b")[0].except.as_deref(),
+            Some("kernel=gaussian")
+        );
+        assert_eq!(st.equivalent("b")[1].except, None);
+    }
+
+    /// An exception leaves out the runs of its component only, and one that names no
+    /// component leaves out every run.
+    #[test]
+    fn an_exception_leaves_out_its_component() {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        let load = |s: &str| crate::variant::load(s).unwrap();
+        let e = |except: Option<&str>| Earlier {
+            revision: "a".into(),
+            except: except.map(str::to_string),
+        };
+        let (plain, gaussian) = (load("recommended"), load("recommended+kernel=gaussian"));
+        assert!(!e(None).excludes(&gaussian));
+        assert!(e(Some("kernel=gaussian")).excludes(&gaussian));
+        assert!(!e(Some("kernel=gaussian")).excludes(&plain));
+        assert!(e(Some("colour=red")).excludes(&plain));
+        assert!(e(Some("anything")).excludes(&plain));
     }
 
     #[test]
