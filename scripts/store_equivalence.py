@@ -7,7 +7,10 @@ hours of work to get the same numbers. This script reruns, with `sphbench run` o
 each (--jobs at a time, by default the core count), every record of the earlier revision in the store whose recorded wall
 time is at most --budget seconds: every problem, family and component at the coarse
 resolutions. It compares each number of each summary with its record (all but the wall
-time). Only when every one is equal does it append a line to the store's equivalent.csv,
+time). A record is rerun under the name the current plan gives its key (reports/convergence.csv
+beside the store): a variant file edited since the record was made, as `recommended`'s was, no
+longer resolves to its settings under its old name, and records the plan does not use are left
+out. Only when every one is equal does it append a line to the store's equivalent.csv,
 
     NEW,OLD,EXCEPT,<how many runs were compared, when, with what command>
 
@@ -20,7 +23,7 @@ nor reused, and the studies rerun them at NEW.
 
     python3 scripts/store_equivalence.py --from src-1f1375e10bd1afee [--budget 20] [--except kernel=gaussian] [--store reports/store]
 """
-import argparse, concurrent.futures as cf, datetime, glob, json, math, os, subprocess, sys, tempfile
+import argparse, concurrent.futures as cf, csv, datetime, glob, json, math, os, subprocess, sys, tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -62,9 +65,9 @@ def same(a, b):
     return a == b
 
 
-def rerun(rec, tmp):
+def rerun(rec, spec, tmp):
     out = Path(tmp) / rec["key"]
-    cmd = [str(BIN), "run", "--scene", rec["scene"], "--variant", rec["variant"],
+    cmd = [str(BIN), "run", "--scene", rec["scene"], "--variant", spec,
            "--nx", str(rec["nx"]), "--threads", "1", "--out", str(out)]
     if rec.get("dt") is not None:
         cmd += ["--dt", repr(rec["dt"])]
@@ -97,7 +100,12 @@ def main():
         sys.exit(f"--except {a.exc!r}: expected FAMILY=COMPONENT with FAMILY one of {', '.join(FAMILIES)}")
     new = current_revision()
     recs = [json.load(open(f)) for f in glob.glob(f"{a.store}/*.json")]
-    recs = [r for r in recs if r["revision"] == a.old and not (a.exc and r.get(family) == component)]
+    report = Path(a.store).parent / "convergence.csv"
+    if not report.is_file():
+        sys.exit(f"{report}: not found (the plan's names for the stored keys)")
+    spec = {row["key"]: row["spec"] for row in csv.DictReader(open(report))}
+    recs = [r for r in recs if r["revision"] == a.old and r["key"] in spec
+            and not (a.exc and r.get(family) == component)]
     pick = sorted((r for r in recs if (r["wall_seconds"] or 0) <= a.budget and r["status"] != "failed"),
                   key=lambda r: -(r["wall_seconds"] or 0))
     print(f"{new} against {a.old}: {len(pick)} of its {len(recs)} records rerun (wall time <= {a.budget} s)")
@@ -105,10 +113,10 @@ def main():
         sys.exit("nothing to compare")
     differ = 0
     with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(a.jobs) as pool:
-        for k, (rec, s, bad) in enumerate(pool.map(lambda r: rerun(r, tmp), pick), 1):
+        for k, (rec, s, bad) in enumerate(pool.map(lambda r: rerun(r, spec[r["key"]], tmp), pick), 1):
             ok = s is not None and not bad
             differ += not ok
-            print(f"[{k}/{len(pick)}] {'same' if ok else 'DIFFERS'} {rec['scene']} {rec['variant']} nx={rec['nx']}"
+            print(f"[{k}/{len(pick)}] {'same' if ok else 'DIFFERS'} {rec['scene']} {spec[rec['key']]} nx={rec['nx']}"
                   + ("" if ok else "\n    " + "\n    ".join(bad)), flush=True)
     scenes = sorted({r["scene"] for r in pick})
     if differ:
