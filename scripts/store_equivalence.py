@@ -7,10 +7,10 @@ hours of work to get the same numbers. This script reruns, with `sphbench run` o
 each (--jobs at a time, by default the core count), every record of the earlier revision in the store whose recorded wall
 time is at most --budget seconds: every problem, family and component at the coarse
 resolutions. It compares each number of each summary with its record (all but the wall
-time). A record is rerun under the name the current plan gives its key (reports/convergence.csv
-beside the store): a variant file edited since the record was made, as `recommended`'s was, no
-longer resolves to its settings under its old name, and records the plan does not use are left
-out. Only when every one is equal does it append a line to the store's equivalent.csv,
+time). A record the convergence plan uses is rerun under the name the plan gives its key
+(convergence.csv beside the store), any other under its own: a variant file edited since the
+record was made, as `recommended`'s was, no longer resolves to the record's settings under its
+old name. Only when every one is equal does it append a line to the store's equivalent.csv,
 
     NEW,OLD,EXCEPT,<how many runs were compared, when, with what command>
 
@@ -101,11 +101,9 @@ def main():
     new = current_revision()
     recs = [json.load(open(f)) for f in glob.glob(f"{a.store}/*.json")]
     report = Path(a.store).parent / "convergence.csv"
-    if not report.is_file():
-        sys.exit(f"{report}: not found (the plan's names for the stored keys)")
-    spec = {row["key"]: row["spec"] for row in csv.DictReader(open(report))}
-    recs = [r for r in recs if r["revision"] == a.old and r["key"] in spec
-            and not (a.exc and r.get(family) == component)]
+    named = {row["key"]: row["spec"] for row in csv.DictReader(open(report))} if report.is_file() else {}
+    recs = [r for r in recs if r["revision"] == a.old and not (a.exc and r.get(family) == component)]
+    spec = {r["key"]: named.get(r["key"], r["spec"]) for r in recs}
     pick = sorted((r for r in recs if (r["wall_seconds"] or 0) <= a.budget and r["status"] != "failed"),
                   key=lambda r: -(r["wall_seconds"] or 0))
     print(f"{new} against {a.old}: {len(pick)} of its {len(recs)} records rerun (wall time <= {a.budget} s)")
