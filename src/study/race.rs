@@ -76,6 +76,9 @@ const fn tg(spec: &'static str, nx: usize) -> Config {
 /// cleanliness or the target stops. The losers stay in the table, with their flags. The old
 /// base with a wide Wendland C4, and the same at a lower sound speed (fewer acoustic steps,
 /// more compressibility error), show what a flagged or Ma > 0.1 run would have bought.
+/// The Gaussian member also with the lagged kick–drift–kick: one rate evaluation per step
+/// where the predictor–corrector takes two, at the price of first order in the viscous and
+/// continuity terms, which the race measures rather than assumes.
 /// On taylor-green: `recommended` from the peer's nx = 50 down (convergence.md has its
 /// errors there).
 pub const FULL: &[Config] = &[
@@ -88,6 +91,9 @@ pub const FULL: &[Config] = &[
     c("recommended+kernel=gaussian", 22),
     c("recommended+kernel=gaussian", 20),
     c("recommended+kernel=gaussian", 18),
+    c("recommended+kernel=gaussian+integrator=kdk-lagged", 22),
+    c("recommended+kernel=gaussian+integrator=kdk-lagged", 20),
+    c("recommended+kernel=gaussian+integrator=kdk-lagged", 18),
     c("recommended-summation", 40),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 30),
     c(
