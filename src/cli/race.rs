@@ -6,7 +6,8 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::study::race::{
-    choose, finalists, retime, run_config, scenes, Entry, Target, FULL, PEER_TARGET, QUICK, TIMINGS,
+    choose, finalists, long_check, retime, run_config, scenes, Entry, Target, FULL, PEER_TARGET,
+    QUICK, TIMINGS,
 };
 
 #[derive(Args, Debug, Clone)]
@@ -108,8 +109,22 @@ pub fn run(a: RaceArgs) -> Result<()> {
         }
         retime_finalists(&mut entries, scene, threads, target, &pb)?;
     }
+    choose(&mut entries, |e| {
+        pb.set_message(format!("long-time check of {}", e.command()));
+        let long = long_check(e)?;
+        let verdict = match (long.passed, long.change) {
+            (true, Some(c)) => format!("passed, change {:.3} % of U", 100.0 * c),
+            (false, Some(c)) => format!("failed, change {:.3} % of U", 100.0 * c),
+            (_, None) => format!("failed, the rerun ended {}", long.status.label()),
+        };
+        super::say(
+            &pb,
+            format!("to t = {:.0}: {}  ({verdict})", long.t_end, e.command()),
+        );
+        Ok(long)
+    })
+    .context("the long-time check of the race's fastest rows")?;
     pb.finish_and_clear();
-    choose(&mut entries);
     let command = format!("cargo run --release -- race{}", a.plan.flags());
     let ctx = crate::report::race_md::Context {
         target,

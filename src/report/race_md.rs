@@ -14,7 +14,9 @@ use crate::study::race::{l2, Entry, Target, CLOSE, TIMINGS};
 
 /// race.csv: one row per problem, configuration and thread count (the status is in
 /// race.md; `reached` implies `steady` on the cavity, `completed` on taylor-green). `err_u`
-/// and `err_v` are the centreline errors; `l2` is taylor-green's particle L2 at t = 2.
+/// and `err_v` are the centreline errors; `l2` is taylor-green's particle L2 at t = 2;
+/// `long_time_change` and `long_time_passed` are the long-time check of the steady rows
+/// the choice considered (empty for the others).
 pub fn table(entries: &[Entry]) -> Result<DataFrame> {
     let s = |f: &dyn Fn(&Entry) -> String| entries.iter().map(f).collect::<Vec<_>>();
     let o = |f: &dyn Fn(&Entry) -> Option<f64>| entries.iter().map(f).collect::<Vec<_>>();
@@ -34,6 +36,14 @@ pub fn table(entries: &[Entry]) -> Result<DataFrame> {
         Column::new("c_over_u".into(), o(&|e| Some(e.result.c_over_u))),
         Column::new("density_dev".into(), o(&|e| e.result.scored_density_dev)),
         Column::new("clean".into(), b(&|e| e.result.clean)),
+        Column::new("long_time_change".into(), o(&|e| e.long.as_ref()?.change)),
+        Column::new(
+            "long_time_passed".into(),
+            entries
+                .iter()
+                .map(|e| e.long.as_ref().map(|l| l.passed))
+                .collect::<Vec<_>>(),
+        ),
         Column::new("chosen".into(), b(&|e| e.chosen)),
         Column::new("command".into(), s(&|e| e.command())),
     ];
@@ -84,6 +94,8 @@ fn rows(entries: &[&Entry], peer: Option<&Peer>) -> Vec<Vec<String>> {
                 r.status.label().to_string(),
                 if e.chosen {
                     "**chosen**".into()
+                } else if e.long.as_ref().is_some_and(|l| !l.passed) {
+                    "eligible, long-time check failed".into()
                 } else if e.eligible() {
                     "eligible".into()
                 } else if e.reached {
@@ -163,6 +175,7 @@ pub fn write(dir: &Path, entries: &[Entry], ctx: &Context) -> Result<()> {
     let _ = writeln!(out, "Runs go one at a time (run the race on an otherwise idle machine: its wall times are the result); wall time is the solve (the FD reference is read from its cache).\n");
     let _ = writeln!(out, "Only a configuration that reached the target, ran clean (no soft failure after the lid's ramp, or from t = 0 on taylor-green, which has none; no drift) and at c ≥ {:.0} U (Ma ≤ 0.1, the weak-compressibility convention the peer's own example keeps) may be chosen; the rows at a lower sound speed stay in the table with their density deviation (largest |ρ/ρ₀ − 1| over the scored span), which grows as Ma².\n", crate::study::race::MIN_C_OVER_U);
     let _ = writeln!(out, "Every configuration runs once per thread count. Those eligible within {:.0} % of the fastest of them are the finalists: each is run until it has {TIMINGS} timings, the finalists taking turns, and its wall time is their median (every timing is listed below the table). The ranking is by that median.\n", 100.0 * (CLOSE - 1.0));
+    let _ = writeln!(out, "A steady row is chosen only if its long-time check passes: rerun to twice its simulated time, it ends clean and steady and its u and v move by at most max({:.2} % of U, two standard errors of the change), the convergence study's rule. The fastest eligible rows are checked in turn until one passes.\n", 100.0 * crate::study::analysis::verdicts::LONG_TIME_FLOOR);
     for scene in crate::study::race::scenes(entries.iter().map(|e| e.config)) {
         let here: Vec<&Entry> = entries.iter().filter(|e| e.config.scene == scene).collect();
         chart(&dir.join(figure(scene)), scene, &here, ctx)?;
@@ -195,6 +208,21 @@ fn peer_line(p: &Peer) -> String {
     format!("The peer: {}, nx = {}, {} steps, solve {:.1} s on one core of this machine, {errors} by the same metric (reference_data/peers/, with how it was measured). The target is its accuracy.", p.label, p.nx, p.steps, p.wall_seconds)
 }
 
+/// A passed long-time check, after the chosen row's errors.
+fn long_line(l: &crate::study::race::LongCheck) -> String {
+    match (l.errors, l.change) {
+        (Some((u, v)), Some(c)) => format!(
+            "; run to t = {:.0}: u {} %, v {} %, a change of {:.3} % of U (threshold {:.3} %)",
+            l.t_end,
+            pct(Some(u)),
+            pct(Some(v)),
+            100.0 * c,
+            100.0 * l.threshold
+        ),
+        _ => String::new(),
+    }
+}
+
 /// One problem's part of race.md: target, peer, the chosen rows, every row, the figure.
 fn section(out: &mut String, scene: &str, entries: &[&Entry], ctx: &Context) {
     let peer = ctx.peers.iter().find(|p| p.scene == scene);
@@ -220,7 +248,8 @@ fn section(out: &mut String, scene: &str, entries: &[&Entry], ctx: &Context) {
                     Some(x) => format!("L2 {} %", pct(Some(x))),
                     None => format!("u {} %, v {} %", pct(r.errors.u_rms), pct(r.errors.v_rms)),
                 };
-                let _ = writeln!(out, "- **{threads} thread{s}**: `{}` at nx = {} reaches the target in {:.1} s{ratio} ({err}). Reproduce: `{}`", e.config.spec, e.config.nx, r.wall_seconds, e.command());
+                let long = e.long.as_ref().map(long_line).unwrap_or_default();
+                let _ = writeln!(out, "- **{threads} thread{s}**: `{}` at nx = {} reaches the target in {:.1} s{ratio} ({err}){long}. Reproduce: `{}`", e.config.spec, e.config.nx, r.wall_seconds, e.command());
             }
             None => {
                 let _ = writeln!(
@@ -266,4 +295,44 @@ fn section(out: &mut String, scene: &str, entries: &[&Entry], ctx: &Context) {
     }
     let _ = writeln!(out);
     let _ = writeln!(out, "![{scene}]({})\n", figure(scene));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::{RunResult, Status};
+    use crate::study::race::{Config, LongCheck};
+
+    /// The long-time check is in race.csv for the rows the choice checked, empty elsewhere.
+    #[test]
+    fn race_csv_holds_the_long_time_check() {
+        let config = Config {
+            scene: "cavity-re100",
+            spec: "recommended",
+            nx: 20,
+        };
+        let entry = |long| Entry {
+            config,
+            threads: 1,
+            result: RunResult::default(),
+            timings: vec![1.0],
+            reached: true,
+            long,
+            chosen: false,
+        };
+        let check = LongCheck {
+            t_end: 92.0,
+            status: Status::Steady,
+            errors: Some((0.007, 0.003)),
+            change: Some(2e-4),
+            threshold: 5e-4,
+            passed: true,
+        };
+        let df = table(&[entry(Some(check)), entry(None)]).unwrap();
+        let change = df.column("long_time_change").unwrap().f64().unwrap();
+        assert_eq!(change.get(0), Some(2e-4));
+        assert_eq!(change.get(1), None);
+        let passed = df.column("long_time_passed").unwrap().bool().unwrap();
+        assert_eq!((passed.get(0), passed.get(1)), (Some(true), None));
+    }
 }

@@ -6,8 +6,12 @@
 //! One timing on a shared machine varies by 10–40 %, more than the gap between the best
 //! configurations, so the finalists (those that reached the target within [`CLOSE`] of the
 //! fastest) are timed [`TIMINGS`] times in all, taking turns, and ranked by their median.
+//! A steady row is chosen only if it also passes the long-time check of the convergence
+//! study (run to twice its steady end, errors moved by at most [`LONG_TIME_FLOOR`] or two
+//! standard errors): the race's answer must not depend on when the run happened to stop.
 
-use crate::run::{run, RunRequest, RunResult, Status};
+use crate::run::{run, RunOptions, RunRequest, RunResult, Status};
+use crate::study::analysis::verdicts::LONG_TIME_FLOOR;
 
 /// Target accuracy. On the cavity: RMS of U over Ghia's interior points against the FD
 /// reference, at a steady state. On taylor-green: the particle L2 over max|v_exact| at the
@@ -47,7 +51,7 @@ pub fn l2(r: &RunResult) -> Option<f64> {
 
 /// One configuration: a problem, a variant spec (with its step-rule and sound-speed keys)
 /// and nx.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     pub scene: &'static str,
     pub spec: &'static str,
@@ -148,7 +152,50 @@ pub struct Entry {
     pub timings: Vec<f64>,
     /// Within the target ([`Target::reached`]).
     pub reached: bool,
+    /// The long-time check, for the steady entries [`choose`] considered.
+    pub long: Option<LongCheck>,
     pub chosen: bool,
+}
+
+/// A steady run beside its rerun to twice its simulated time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LongCheck {
+    /// The rerun's end time (the case's time unit), its status and its u and v errors.
+    pub t_end: f64,
+    pub status: Status,
+    pub errors: Option<(f64, f64)>,
+    /// max(|Δu|, |Δv|), and the threshold it is held to.
+    pub change: Option<f64>,
+    pub threshold: f64,
+    pub passed: bool,
+}
+
+impl LongCheck {
+    /// The check of `first` against `long`, its rerun: passed when the rerun ended clean
+    /// and steady and moved u and v by at most max([`LONG_TIME_FLOOR`], 2 SE of the change).
+    pub fn of(first: &RunResult, long: &RunResult) -> LongCheck {
+        let pair = |r: &RunResult| r.errors.u_rms.zip(r.errors.v_rms);
+        let se = |r: &RunResult| {
+            r.errors
+                .u_sem
+                .unwrap_or(0.0)
+                .max(r.errors.v_sem.unwrap_or(0.0))
+        };
+        let usable = long.status == Status::Steady && long.clean;
+        let errors = pair(long).filter(|_| usable);
+        let change = pair(first)
+            .zip(errors)
+            .map(|((u0, v0), (u1, v1))| (u1 - u0).abs().max((v1 - v0).abs()));
+        let threshold = LONG_TIME_FLOOR.max(2.0 * se(first).hypot(se(long)));
+        LongCheck {
+            t_end: long.simulated_time_scaled,
+            status: long.status,
+            errors,
+            change,
+            threshold,
+            passed: change.is_some_and(|c| c <= threshold),
+        }
+    }
 }
 
 impl Entry {
@@ -183,8 +230,26 @@ pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Resu
         timings: vec![result.wall_seconds],
         result,
         reached,
+        long: None,
         chosen: false,
     })
+}
+
+/// The long-time check of a steady entry: its configuration rerun on its threads to twice
+/// the simulated time of its first run.
+pub fn long_check(entry: &Entry) -> crate::Result<LongCheck> {
+    let c = entry.config;
+    let mut req = RunRequest::new(c.scene, crate::variant::load(c.spec)?, c.nx)?;
+    req.options = RunOptions {
+        t_end: Some(2.0 * entry.result.simulated_time_scaled),
+        ..RunOptions::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(entry.threads)
+        .build()
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let long = pool.install(|| run(&req, &mut |_| {}))?;
+    Ok(LongCheck::of(&entry.result, &long))
 }
 
 /// The entries of `scene` that reached the target on `threads` threads within [`CLOSE`] of
@@ -242,8 +307,14 @@ fn median(x: &[f64]) -> f64 {
     }
 }
 
-/// Marks, per problem and thread count, the fastest eligible entry (none if none is).
-pub fn choose(entries: &mut [Entry]) {
+/// Marks, per problem and thread count, the fastest eligible entry that passes `check`
+/// (none if none does). `check` is asked for steady entries only, fastest first, and only
+/// until one passes; a configuration checked on one thread count is not rerun for the other
+/// (the results are the same bits on any number of threads).
+pub fn choose(
+    entries: &mut [Entry],
+    mut check: impl FnMut(&Entry) -> crate::Result<LongCheck>,
+) -> crate::Result<()> {
     let mut cells: Vec<(&str, usize)> = entries
         .iter()
         .map(|e| (e.config.scene, e.threads))
@@ -251,16 +322,45 @@ pub fn choose(entries: &mut [Entry]) {
     cells.sort();
     cells.dedup();
     for (scene, t) in cells {
-        let best = entries
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.config.scene == scene && e.threads == t && e.eligible())
-            .min_by(|a, b| a.1.result.wall_seconds.total_cmp(&b.1.result.wall_seconds))
-            .map(|(i, _)| i);
-        if let Some(i) = best {
+        let mut order: Vec<usize> = (0..entries.len())
+            .filter(|&i| {
+                let e = &entries[i];
+                e.config.scene == scene && e.threads == t && e.eligible()
+            })
+            .collect();
+        order.sort_by(|&a, &b| {
+            let wall = |i: usize| entries[i].result.wall_seconds;
+            wall(a).total_cmp(&wall(b))
+        });
+        for i in order {
+            if entries[i].result.status == Status::Steady && !passes_long(entries, i, &mut check)? {
+                continue;
+            }
             entries[i].chosen = true;
+            break;
         }
     }
+    Ok(())
+}
+
+/// Whether entry `i` passes its long-time check: the one already made for its configuration
+/// (on the other thread count), else `check`'s; kept in the entry either way.
+fn passes_long(
+    entries: &mut [Entry],
+    i: usize,
+    check: &mut impl FnMut(&Entry) -> crate::Result<LongCheck>,
+) -> crate::Result<bool> {
+    let c = entries[i].config;
+    let done = entries
+        .iter()
+        .find_map(|e| e.long.clone().filter(|_| e.config == c));
+    let long = match done {
+        Some(l) => l,
+        None => check(&entries[i])?,
+    };
+    let passed = long.passed;
+    entries[i].long = Some(long);
+    Ok(passed)
 }
 
 #[cfg(test)]
@@ -278,8 +378,14 @@ mod tests {
             result,
             timings: vec![wall],
             reached,
+            long: None,
             chosen: false,
         }
+    }
+
+    /// No entry of these tests is steady, so no long-time check may be asked for.
+    fn unchecked(_: &Entry) -> crate::Result<LongCheck> {
+        panic!("a long-time check asked for an entry that is not steady")
     }
 
     #[test]
@@ -309,7 +415,7 @@ mod tests {
             entry(2, 4.0, true),
             entry(3, 1.0, false),
         ];
-        choose(&mut e);
+        choose(&mut e, unchecked).unwrap();
         let chosen: Vec<bool> = e.iter().map(|x| x.chosen).collect();
         assert_eq!(chosen, [false, false, true, false, true, false]);
     }
@@ -325,7 +431,7 @@ mod tests {
         ];
         e[0].result.clean = false;
         e[1].result.c_over_u = 4.0;
-        choose(&mut e);
+        choose(&mut e, unchecked).unwrap();
         assert_eq!(
             e.iter().map(|x| x.chosen).collect::<Vec<_>>(),
             [false, false, true]
@@ -359,8 +465,65 @@ mod tests {
         assert!(t.reached(&r));
         let mut e = vec![entry(1, 3.0, true), entry(1, 5.0, true)];
         e[1].config = tg("x", 8);
-        choose(&mut e);
+        choose(&mut e, unchecked).unwrap();
         assert!(e[0].chosen && e[1].chosen);
+    }
+
+    fn steady(u: f64, v: f64, se: f64) -> RunResult {
+        let mut r = RunResult::default();
+        (r.status, r.clean, r.c_over_u) = (Status::Steady, true, 10.0);
+        r.simulated_time_scaled = 46.0;
+        (r.errors.u_rms, r.errors.v_rms) = (Some(u), Some(v));
+        (r.errors.u_sem, r.errors.v_sem) = (Some(se), Some(se));
+        r
+    }
+
+    /// The change is held to max(0.05 % of U, two standard errors of the change); a rerun
+    /// that is not clean and steady fails.
+    #[test]
+    fn the_long_time_check_holds_the_change_to_its_threshold() {
+        let first = steady(0.0070, 0.0030, 1e-5);
+        let near = LongCheck::of(&first, &steady(0.0074, 0.0032, 1e-5));
+        assert!(near.passed && (near.change.unwrap() - 4e-4).abs() < 1e-12);
+        assert_eq!(near.threshold, LONG_TIME_FLOOR);
+        assert!(!LongCheck::of(&first, &steady(0.0076, 0.0030, 1e-5)).passed);
+        let noisy = LongCheck::of(&first, &steady(0.0076, 0.0030, 4e-4));
+        assert!(noisy.passed, "two SE of the change exceed the floor");
+        let mut flagged = steady(0.0070, 0.0030, 1e-5);
+        flagged.clean = false;
+        let f = LongCheck::of(&first, &flagged);
+        assert!(!f.passed && f.errors.is_none() && f.change.is_none());
+    }
+
+    /// The fastest eligible steady entry whose long-time check fails is passed over for the
+    /// next; a configuration is checked once for both thread counts.
+    #[test]
+    fn a_steady_row_is_chosen_only_if_its_long_time_check_passes() {
+        let mut e = vec![
+            entry(1, 5.0, true),
+            entry(1, 7.0, true),
+            entry(2, 3.0, true),
+        ];
+        e[1].config.nx = 10;
+        for x in &mut e {
+            let wall = x.result.wall_seconds;
+            x.result = steady(0.007, 0.003, 1e-5);
+            x.result.wall_seconds = wall;
+        }
+        let mut asked = Vec::new();
+        choose(&mut e, |x| {
+            asked.push((x.config.nx, x.threads));
+            // The nx = 8 configuration drifts when run longer; nx = 10 holds.
+            let u = if x.config.nx == 8 { 0.009 } else { 0.007 };
+            Ok(LongCheck::of(&x.result, &steady(u, 0.003, 1e-5)))
+        })
+        .unwrap();
+        assert_eq!(asked, [(8, 1), (10, 1)], "nx = 8 is checked once");
+        assert_eq!(
+            e.iter().map(|x| x.chosen).collect::<Vec<_>>(),
+            [false, true, false]
+        );
+        assert!(e.iter().all(|x| x.long.is_some()));
     }
 
     #[test]
