@@ -218,11 +218,7 @@ impl Entry {
 pub fn run_config(config: Config, threads: usize, target: Target) -> crate::Result<Entry> {
     let variant = crate::variant::load(config.spec)?;
     let req = RunRequest::new(config.scene, variant, config.nx)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
-    let result = pool.install(|| run(&req, &mut |_| {}))?;
+    let result = run_on(&req, threads)?;
     let reached = target.reached(&result);
     Ok(Entry {
         config,
@@ -244,12 +240,17 @@ pub fn long_check(entry: &Entry) -> crate::Result<LongCheck> {
         t_end: Some(2.0 * entry.result.simulated_time_scaled),
         ..RunOptions::default()
     };
+    let long = run_on(&req, entry.threads)?;
+    Ok(LongCheck::of(&entry.result, &long))
+}
+
+/// `req` run on a pool of its own of `threads` threads.
+fn run_on(req: &RunRequest, threads: usize) -> crate::Result<RunResult> {
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(entry.threads)
+        .num_threads(threads)
         .build()
         .map_err(|e| std::io::Error::other(e.to_string()))?;
-    let long = pool.install(|| run(&req, &mut |_| {}))?;
-    Ok(LongCheck::of(&entry.result, &long))
+    pool.install(|| run(req, &mut |_| {}))
 }
 
 /// The entries of `scene` that reached the target on `threads` threads within [`CLOSE`] of
