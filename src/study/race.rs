@@ -7,11 +7,12 @@
 //! configurations, so the finalists (those that reached the target within [`CLOSE`] of the
 //! fastest) are timed [`TIMINGS`] times in all, taking turns, and ranked by their median.
 //! A steady row is chosen only if it also passes the long-time check of the convergence
-//! study (run to twice its steady end, errors moved by at most [`LONG_TIME_FLOOR`] or two
-//! standard errors): the race's answer must not depend on when the run happened to stop.
+//! study (`verdicts::long_time_threshold`: run to twice its steady end, errors moved by at most
+//! 0.05 % of U or two standard errors), so that the race's answer does not depend on when
+//! the run happened to stop.
 
 use crate::run::{run, RunOptions, RunRequest, RunResult, Status};
-use crate::study::analysis::verdicts::LONG_TIME_FLOOR;
+use crate::study::analysis::verdicts::{long_time_change, long_time_threshold};
 
 /// Target accuracy. On the cavity: RMS of U over Ghia's interior points against the FD
 /// reference, at a steady state. On taylor-green: the particle L2 over max|v_exact| at the
@@ -172,7 +173,7 @@ pub struct LongCheck {
 
 impl LongCheck {
     /// The check of `first` against `long`, its rerun: passed when the rerun ended clean
-    /// and steady and moved u and v by at most max([`LONG_TIME_FLOOR`], 2 SE of the change).
+    /// and steady and moved u and v by at most [`long_time_threshold`].
     pub fn of(first: &RunResult, long: &RunResult) -> LongCheck {
         let pair = |r: &RunResult| r.errors.u_rms.zip(r.errors.v_rms);
         let se = |r: &RunResult| {
@@ -183,10 +184,8 @@ impl LongCheck {
         };
         let usable = long.status == Status::Steady && long.clean;
         let errors = pair(long).filter(|_| usable);
-        let change = pair(first)
-            .zip(errors)
-            .map(|((u0, v0), (u1, v1))| (u1 - u0).abs().max((v1 - v0).abs()));
-        let threshold = LONG_TIME_FLOOR.max(2.0 * se(first).hypot(se(long)));
+        let change = pair(first).zip(errors).map(|(a, b)| long_time_change(a, b));
+        let threshold = long_time_threshold(se(first), se(long));
         LongCheck {
             t_end: long.simulated_time_scaled,
             status: long.status,
@@ -367,6 +366,7 @@ fn passes_long(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::analysis::verdicts::LONG_TIME_FLOOR;
 
     fn entry(threads: usize, wall: f64, reached: bool) -> Entry {
         let mut result = RunResult::default();

@@ -34,6 +34,18 @@ pub fn se(r: &Record) -> f64 {
 /// of U, or two standard errors of the change.
 pub const LONG_TIME_FLOOR: f64 = 5e-4;
 
+/// The long-time check's change between a run's (u, v) errors and its rerun's:
+/// max(|Δu|, |Δv|).
+pub fn long_time_change(first: (f64, f64), long: (f64, f64)) -> f64 {
+    (long.0 - first.0).abs().max((long.1 - first.1).abs())
+}
+
+/// The threshold that change is held to: max([`LONG_TIME_FLOOR`], two standard errors of
+/// the change, from each run's own).
+pub fn long_time_threshold(se_first: f64, se_long: f64) -> f64 {
+    LONG_TIME_FLOOR.max(2.0 * se_first.hypot(se_long))
+}
+
 /// A steady run beside its rerun to twice its steady end.
 #[derive(Clone, Debug)]
 pub struct LongTime {
@@ -72,8 +84,8 @@ pub fn long_time(rows: &[Record]) -> Vec<LongTime> {
             })?;
             let (u0, v0) = (first.u_rms?, first.v_rms?);
             let long = usable(l).then_some(l.u_rms.zip(l.v_rms)).flatten();
-            let threshold = LONG_TIME_FLOOR.max(2.0 * se(first).hypot(se(l)));
-            let change = long.map(|(u1, v1)| (u1 - u0).abs().max((v1 - v0).abs()));
+            let threshold = long_time_threshold(se(first), se(l));
+            let change = long.map(|long| long_time_change((u0, v0), long));
             Some(LongTime {
                 key: first.key.clone(),
                 scene: l.scene.clone(),
