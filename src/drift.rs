@@ -1,7 +1,7 @@
 //! Whether the particle state is steady over a scored span, not only the probes: a linear
 //! trend of each monitored quantity, fitted over the span, against its noise. A quantity
 //! drifts when its change over the span exceeds all of
-//! - twice the standard error of that change (batch means of [`BATCHES`] consecutive
+//! - twice the standard error of that change (batch means of `BATCHES` consecutive
 //!   batches, so that correlated samples do not understate it),
 //! - twice the residual scatter about the trend (its own fluctuation), and
 //! - a floor that makes it matter: a tenth of the quantity's soft bound (the drift would
@@ -62,7 +62,7 @@ enum Floor {
 }
 
 /// The trends of every watched quantity over the samples with `from ≤ t ≤ to` (seconds);
-/// empty when the span holds fewer than 2·[`BATCHES`] samples.
+/// empty when the span holds fewer than 2·`BATCHES` samples.
 pub fn trends(
     series: &[Sample],
     from: f64,

@@ -109,7 +109,7 @@ pub enum BodyForce {
 
 /// A body acceleration that depends on position.
 pub trait ForceField: Send + Sync {
-    /// Adds the acceleration at (x[i], y[i]) to `rate[i][0..2]`.
+    /// Adds the acceleration at (`x[i]`, `y[i]`) to `rate[i][0..2]`.
     fn add(&self, x: &[f64], y: &[f64], rate: &mut [[f64; 5]]);
 }
 

@@ -1,5 +1,5 @@
-//! reports/race.md, race.csv and one figure per problem (race.svg for the cavity,
-//! race_<scene>.svg otherwise), from the race's entries and the peers' points.
+//! reports/race.md, race.csv and one figure per problem (`race.svg` for the cavity,
+//! `race_<scene>.svg` otherwise), from the race's entries and the peers' points.
 
 use std::fmt::Write as _;
 use std::path::Path;

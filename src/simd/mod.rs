@@ -29,12 +29,12 @@ pub trait Real:
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn max(self, other: Self) -> Self;
-    /// e^self, lane by lane ([`exp::exp`]: the same bits in every width, not libm's).
+    /// e^self, lane by lane (`exp::exp`: the same bits in every width, not libm's).
     fn exp(self) -> Self {
         exp::exp(self)
     }
     /// 2ⁿ, lane by lane, for self = n + 1.5·2⁵² with an integer n in [−1022, 1023] (the
-    /// exponent step of [`exp::exp`]).
+    /// exponent step of `exp::exp`).
     fn pow2_shifted(self) -> Self;
     /// `yes` where self < bound, else `no`, lane by lane.
     fn select_lt(self, bound: f64, yes: Self, no: Self) -> Self;

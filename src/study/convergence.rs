@@ -177,7 +177,7 @@ fn run_one(r: &Resolved, revision: &str) -> Record {
     run_resolved(r, revision).0
 }
 
-/// [`run_one`], with the run's whole result (its profiles, for a figure) when it ran.
+/// `run_one`, with the run's whole result (its profiles, for a figure) when it ran.
 pub fn run_resolved(r: &Resolved, revision: &str) -> (Record, Option<crate::run::RunResult>) {
     let p = &r.planned;
     let options = RunOptions {

@@ -294,7 +294,7 @@ const KERNEL_VARIANTS: &[(&str, &str)] = &[
     ("wendland-c4", "recommended-summation+kernel=wendland-c4"),
 ];
 
-/// The variant of `kernel` in [`KERNEL_VARIANTS`] (the plans name only those kernels; an
+/// The variant of `kernel` in `KERNEL_VARIANTS` (the plans name only those kernels; an
 /// unknown one falls back to its own override spelled out, which then fails to load with a
 /// clear error rather than running a different kernel).
 pub fn kernel_variant(kernel: &str) -> &'static str {

@@ -298,7 +298,7 @@ const CHECK_GRID: usize = 32;
 /// An independent check of a cached reference, RMS on both centrelines: against Ghia et
 /// al.'s table where they tabulate the Re (within 0.02 U in u and 0.05 U in v: the cache at
 /// its own Re is within 0.0034 and 0.037, the latter Ghia's Re = 400 v table, and a cache of
-/// a neighbouring tabulated Re at least 0.088 away), else against a solve on [`CHECK_GRID`]
+/// a neighbouring tabulated Re at least 0.088 away), else against a solve on `CHECK_GRID`
 /// cells (a few hundredths of a second), within twice that grid's own error (1.3e-3 at
 /// Re = 1, where the Re = 100 profiles are 3.4e-2 away). Measured with the caches of Re = 1,
 /// 100, 400 and 1000; a test checks that each cache passes and the others fail.
