@@ -19,7 +19,8 @@ computed at, and the convergence report says how many rows came from which revis
 
 A change meant to alter one component only (a faster exp, which only the Gaussian kernel
 calls) is shown with --except kernel=gaussian: that component's records are neither rerun
-nor reused, and the studies rerun them at NEW.
+nor reused, and the studies rerun them at NEW. One problem's change (its start) is shown
+the same way with --except scene=taylor-green.
 
     python3 scripts/store_equivalence.py --from src-1f1375e10bd1afee [--budget 20] [--except kernel=gaussian] [--store reports/store]
 """
@@ -39,8 +40,9 @@ FIELDS = {
 }
 
 
-# The component families a record names (the variant keys of src/registry.rs).
-FAMILIES = ("kernel", "density", "viscosity", "wall", "eos", "integrator")
+# The component families a record names (the variant keys of src/registry.rs), and its
+# problem: what an exception may name.
+FAMILIES = ("kernel", "density", "viscosity", "wall", "eos", "integrator", "scene")
 
 
 def current_revision():
@@ -93,7 +95,7 @@ def main():
     ap.add_argument("--store", default=str(ROOT / "reports/store"))
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--except", dest="exc", default="", metavar="FAMILY=COMPONENT",
-                    help="the one component the change touched, e.g. kernel=gaussian")
+                    help="the one component or problem the change touched, e.g. kernel=gaussian, scene=taylor-green")
     a = ap.parse_args()
     family, _, component = a.exc.partition("=")
     if a.exc and (family not in FAMILIES or not component):

@@ -7,7 +7,7 @@
 //! read at the same points), else the 129 nodes of the FD reference.
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Energy, Lines, Problem, Reference, SteadyRule, Termination};
+use super::{BodyForce, Case, Energy, Lines, Problem, Reference, Start, SteadyRule, Termination};
 use crate::error::Result;
 use crate::reference::fd_cavity;
 use crate::reference::ghia::{self, RefPoint};
@@ -199,6 +199,7 @@ impl Problem for Cavity {
             energy: Energy::Driven,
             corner_pressure: 4.0,
             sequenced: re > 10.0,
+            start: Start::Lattice,
         })
     }
 }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
 use super::poiseuille::channel_lines;
-use super::{BodyForce, Case, Energy, Exact, Problem, Reference, SteadyRule, Termination};
+use super::{BodyForce, Case, Energy, Exact, Problem, Reference, Start, SteadyRule, Termination};
 use crate::error::Result;
 
 pub struct Couette;
@@ -97,6 +97,7 @@ impl Problem for Couette {
             energy: Energy::Driven,
             corner_pressure: 0.0,
             sequenced: false,
+            start: Start::Lattice,
         })
     }
 }

@@ -77,6 +77,43 @@ impl BoxGeometry {
         f
     }
 
+    /// Whether the turned lattice fits the box ([`Self::turned_fluid`]).
+    pub fn turns(&self) -> bool {
+        self.nx % 5 == 0 && self.ny % 5 == 0
+    }
+
+    /// Fluid at rest with ρ = ρ₀ on the lattice turned by θ = atan(3/4): the points
+    /// (Δx/5)·(4i − 3j + 5/2, 3i + 4j + 5/2), wrapped into the box. Its spacing is Δx and it holds nx·ny
+    /// particles, since 3, 4, 5 is a Pythagorean triple; it is periodic only if 5 divides nx
+    /// and ny (`None` otherwise). Its nearest neighbours lie 36.87° off the x and y axes.
+    pub fn turned_fluid(&self, rho0: f64) -> Option<Fluid> {
+        if !self.turns() {
+            return None;
+        }
+        let (ax, ay) = (5 * self.nx as i64, 5 * self.ny as i64);
+        // (i + 5/2)·Δx/5, wrapped into the box: the aligned lattice's offset of Δx/2.
+        let at = |i: i64, n: i64| ((2 * i + 5) % (2 * n)) as f64 * self.dx / 10.0;
+        let mut f = Fluid {
+            mass: rho0 * self.dx * self.dx,
+            ..Default::default()
+        };
+        // (a, b) = (4i − 3j, 3i + 4j) for integers i, j exactly when 25 | 4a + 3b.
+        for b in 0..ay {
+            for a in 0..ax {
+                if (4 * a + 3 * b) % 25 == 0 {
+                    f.x.push(at(a, ax));
+                    f.y.push(at(b, ay));
+                }
+            }
+        }
+        let n = f.x.len();
+        f.u = vec![0.0; n];
+        f.v = vec![0.0; n];
+        f.rho = vec![rho0; n];
+        f.id = (0..n as u32).collect();
+        Some(f)
+    }
+
     /// The velocity of a wall particle that lies on (or beyond) the given sides: the side's
     /// own velocity if it is one side, at rest if it is a corner of two.
     fn velocity_of(&self, sides: &[Side]) -> [f64; 2] {
@@ -215,6 +252,39 @@ mod tests {
                 Some([0.0, 0.0]),
             ],
             periodic: [false, false],
+        }
+    }
+
+    #[test]
+    fn turned_lattice_has_the_spacing_and_count_of_the_aligned_one_off_the_axes() {
+        let g = BoxGeometry {
+            periodic: [true, true],
+            walls: [None; 4],
+            ..cavity(10)
+        };
+        assert!(BoxGeometry {
+            nx: 12,
+            ny: 12,
+            ..g.clone()
+        }
+        .turned_fluid(1.0)
+        .is_none());
+        let f = g.turned_fluid(1.0).expect("5 divides 10");
+        assert_eq!(f.len(), 100);
+        let wrap = |d: f64| d - d.round();
+        for a in 0..f.len() {
+            assert!((0.0..1.0).contains(&f.x[a]) && (0.0..1.0).contains(&f.y[a]));
+            let mut near = Vec::new();
+            for b in (0..f.len()).filter(|&b| b != a) {
+                let (rx, ry) = (wrap(f.x[b] - f.x[a]), wrap(f.y[b] - f.y[a]));
+                let r = rx.hypot(ry) / g.dx;
+                assert!(r > 1.0 - 1e-9, "pair at {r} dx");
+                if r < 1.0 + 1e-9 {
+                    near.push(ry.atan2(rx).to_degrees().rem_euclid(90.0));
+                }
+            }
+            assert_eq!(near.len(), 4);
+            assert!(near.iter().all(|d| (d - 36.87).abs() < 0.01), "{near:?}");
         }
     }
 

@@ -27,6 +27,7 @@ pub static PROBLEMS: &[&dyn Problem] = &[
     &cavity::Cavity::RE1000,
     &taylor_green::TaylorGreen::RE100,
     &taylor_green::TaylorGreen::RE1000,
+    &taylor_green::TaylorGreen::ALIGNED,
     &poiseuille::Poiseuille::MORRIS,
     &poiseuille::Poiseuille::RE1,
     &couette::Couette,
@@ -95,7 +96,23 @@ pub fn case(problem: &dyn Problem, nx: usize, reynolds: Option<f64>) -> Result<C
             ),
         });
     }
-    problem.case(nx, re)
+    let case = problem.case(nx, re)?;
+    if case.start == Start::Turned && !case.geometry.turns() {
+        let lo = nx / 5 * 5;
+        let near = match lo >= MIN_NX {
+            true => format!("{lo} or {}", lo + 5),
+            false => (lo + 5).to_string(),
+        };
+        return Err(Error::InvalidValue {
+            key: "nx".into(),
+            value: nx.to_string(),
+            reason: format!(
+                "{} starts on the lattice turned by atan(3/4), which fits the periodic box only when nx is a multiple of 5 (try {near})",
+                problem.name()
+            ),
+        });
+    }
+    Ok(case)
 }
 
 /// A uniform or position-dependent body acceleration.
@@ -259,6 +276,18 @@ pub struct Case {
     /// A convective steady case whose spin-up dominates a fine run: from nx = 2·[`LADDER_BASE`]
     /// on, `run` reaches it by grid sequencing (`run::ladder`).
     pub sequenced: bool,
+    /// The particles' start arrangement.
+    pub start: Start,
+}
+
+/// Where the fluid particles start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// The box's lattice, aligned with its sides ([`BoxGeometry::fluid`]).
+    Lattice,
+    /// The lattice turned by atan(3/4) ([`BoxGeometry::turned_fluid`]): where the flow strains
+    /// along the box axes, the aligned lattice's neighbours close up along them at once.
+    Turned,
 }
 
 /// The coarsest level of a grid sequence.

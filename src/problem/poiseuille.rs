@@ -10,7 +10,9 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
-use super::{BodyForce, Case, Energy, Exact, Lines, Problem, Reference, SteadyRule, Termination};
+use super::{
+    BodyForce, Case, Energy, Exact, Lines, Problem, Reference, Start, SteadyRule, Termination,
+};
 use crate::error::Result;
 use crate::reference::ghia::RefPoint;
 
@@ -126,6 +128,7 @@ impl Problem for Poiseuille {
             energy: Energy::Driven,
             corner_pressure: 0.0,
             sequenced: false,
+            start: Start::Lattice,
         })
     }
 }

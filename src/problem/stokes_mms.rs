@@ -7,7 +7,8 @@ use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
 use super::{
-    BodyForce, Case, Energy, Exact, FieldFn, Lines, Problem, Reference, SteadyRule, Termination,
+    BodyForce, Case, Energy, Exact, FieldFn, Lines, Problem, Reference, Start, SteadyRule,
+    Termination,
 };
 use crate::error::Result;
 use crate::reference::analytic::{mms_laplacian, mms_max_speed, mms_velocity};
@@ -129,6 +130,7 @@ impl Problem for StokesMms {
             energy: Energy::Driven,
             corner_pressure: 0.0,
             sequenced: false,
+            start: Start::Lattice,
         })
     }
 }

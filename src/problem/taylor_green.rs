@@ -8,13 +8,19 @@
 //! density, a displacement of the lattice of about 0.01Δx): started at p = 0, the vortex
 //! has nothing to hold it in and the particles coast outwards until an acoustic pressure
 //! builds up, which alone costs a 2 % velocity error by t = 0.01 (measured).
+//!
+//! The particles start on the lattice turned by atan(3/4). At the hyperbolic points the flow
+//! strains along the box axes at rate 2πU/L, and it closes up the aligned lattice's
+//! neighbours along them before any scheme can act: its exact flow map has 2.4 % of the
+//! particles closer than 0.7Δx at t = 0.06 (`scripts/lattice_strain.py`, docs/physics.md,
+//! failure rules). `taylor-green-aligned` keeps the aligned start, to measure what it costs.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
 
 use super::geometry::BoxGeometry;
 use super::{
-    BodyForce, Case, Energy, Exact, InitialPressure, Lines, Problem, Reference, Termination,
+    BodyForce, Case, Energy, Exact, InitialPressure, Lines, Problem, Reference, Start, Termination,
 };
 use crate::error::Result;
 use crate::reference::ghia::RefPoint;
@@ -22,16 +28,24 @@ use crate::reference::ghia::RefPoint;
 pub struct TaylorGreen {
     name: &'static str,
     re: f64,
+    start: Start,
 }
 
 impl TaylorGreen {
     pub const RE100: TaylorGreen = TaylorGreen {
         name: "taylor-green",
         re: 100.0,
+        start: Start::Turned,
     };
     pub const RE1000: TaylorGreen = TaylorGreen {
         name: "taylor-green-re1000",
         re: 1000.0,
+        start: Start::Turned,
+    };
+    pub const ALIGNED: TaylorGreen = TaylorGreen {
+        name: "taylor-green-aligned",
+        re: 100.0,
+        start: Start::Lattice,
     };
 }
 
@@ -64,7 +78,10 @@ impl Problem for TaylorGreen {
     }
 
     fn summary(&self) -> &'static str {
-        "decaying Taylor-Green vortex, periodic unit square, exact solution (Taylor & Green 1937; Adami et al. 2013)"
+        match self.start {
+            Start::Turned => "decaying Taylor-Green vortex, periodic unit square, exact solution (Taylor & Green 1937; Adami et al. 2013); starts on the lattice turned by atan(3/4), so nx must be a multiple of 5",
+            Start::Lattice => "taylor-green from the axis-aligned lattice, which the flow's strain closes up before any scheme acts (docs/physics.md, failure rules); any nx",
+        }
     }
 
     fn reynolds(&self) -> f64 {
@@ -132,6 +149,7 @@ impl Problem for TaylorGreen {
             energy: Energy::Decays,
             corner_pressure: 0.0,
             sequenced: false,
+            start: self.start,
         })
     }
 }

@@ -6,7 +6,7 @@ use crate::executor::{Executor, Settings, StepRule};
 use crate::particles::Walls;
 use serde::Serialize;
 
-use crate::problem::{self, BodyForce, Case, Termination};
+use crate::problem::{self, BodyForce, Case, Start, Termination};
 use crate::scheme::wall::LennardJones;
 use crate::solver::{Params, WallModel};
 use crate::variant::{Variant, WallKind};
@@ -145,7 +145,11 @@ fn initial_fluid(
     c2: f64,
     summation: bool,
 ) -> crate::particles::Fluid {
-    let mut f = case.geometry.fluid(case.rho0);
+    let mut f = match case.start {
+        Start::Lattice => case.geometry.fluid(case.rho0),
+        Start::Turned => (case.geometry.turned_fluid(case.rho0))
+            .expect("problem::case admits a turned start only where the lattice fits"),
+    };
     if let Some(p0) = &case.initial_pressure {
         for i in 0..f.len() {
             let (x, y) = (f.x[i], f.y[i]);

@@ -116,7 +116,7 @@ pub fn resolve_with(
                 revision: revision.to_string(),
                 earlier: earlier
                     .iter()
-                    .take_while(|e| !e.excludes(&variant))
+                    .take_while(|e| !e.excludes(&p.scene, &variant))
                     .map(|e| (key(p, &variant, &e.revision), e.revision.clone()))
                     .collect(),
                 planned: p.clone(),

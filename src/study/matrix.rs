@@ -243,7 +243,7 @@ pub const QUICK: Size = Size {
     scenes: &["cavity-re100", "stokes-mms"],
     nx: &[16, 24],
     transient: &["taylor-green", "poiseuille"],
-    transient_nx: &[16],
+    transient_nx: &[15],
     bases: &["recommended-summation"],
     other_nx: &[],
     h_over_dx: &[1.3],
@@ -251,7 +251,7 @@ pub const QUICK: Size = Size {
     factorial: false,
     departures: 1,
     high_re: &[],
-    family_fine: &[("density", "taylor-green", 32)],
+    family_fine: &[("density", "taylor-green", 30)],
     scored: &["recommended"],
     deep: &[("recommended", "stokes-mms", &[48])],
     ladders: &[],
@@ -563,7 +563,7 @@ pub fn plan(size: &Size) -> Vec<Planned> {
         out.extend(base_rows(size, spec));
     }
     out.extend(departures(size));
-    out.extend(temporal(if size.factorial { 32 } else { 16 }));
+    out.extend(temporal(if size.factorial { 30 } else { 15 }));
     for spec in size.bases.iter().take(1).chain(size.scored) {
         for &(scene, nx) in size.high_re {
             out.push(planned(scene, spec.to_string(), nx, spec, "base", "base"));

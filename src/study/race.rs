@@ -110,7 +110,7 @@ pub const FULL: &[Config] = &[
         26,
     ),
     tg("recommended", 50),
-    tg("recommended", 44),
+    tg("recommended", 45),
     tg("recommended", 40),
 ];
 
@@ -118,7 +118,7 @@ pub const FULL: &[Config] = &[
 pub const QUICK: &[Config] = &[
     c("recommended-summation", 16),
     c("recommended-summation+kernel=wendland-c4+h_over_dx=2", 16),
-    tg("recommended", 16),
+    tg("recommended", 15),
 ];
 
 /// The problems of `configs`, in the order they first appear (the order the race runs them).

@@ -77,7 +77,7 @@ pub const FULL: Plan = Plan {
         case("cavity-re100", "cavity-re100", (50.0, 10.0), false),
         case("cavity-re1", "cavity-re1", (2.0, 0.5), false),
         case("stokes-mms", "stokes-mms", (0.3, 0.3), false),
-        case("taylor-green", "taylor-green", (2.0, 1.0), false),
+        case("taylor-green", "taylor-green-aligned", (2.0, 1.0), false),
         case("poiseuille", "poiseuille", (1.0, 1.0), false),
     ],
     bisected: &[
@@ -127,7 +127,7 @@ pub const QUICK: Plan = Plan {
         case("cavity-re100", "cavity-re100", (3.0, 3.0), false),
         case("cavity-re1", "cavity-re1", (0.5, 0.5), false),
         case("stokes-mms", "stokes-mms", (0.2, 0.2), false),
-        case("taylor-green", "taylor-green", (1.0, 1.0), false),
+        case("taylor-green", "taylor-green-aligned", (1.0, 1.0), false),
         case("poiseuille", "poiseuille", (0.3, 0.3), false),
     ],
     bisected: &["null-box", "cavity-re100", "cavity-re1", "stokes-mms"],

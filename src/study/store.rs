@@ -19,8 +19,8 @@ use crate::run::RunResult;
 use crate::variant::Variant;
 
 /// An earlier revision whose records stand for a later one's ([`Store::equivalent`]), except
-/// for the runs of one component, the one the change between them touched (`except`, as
-/// `kernel=gaussian`).
+/// for the runs of one component or problem, the one the change between them touched
+/// (`except`, as `kernel=gaussian` or `scene=taylor-green`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Earlier {
     pub revision: String,
@@ -28,14 +28,17 @@ pub struct Earlier {
 }
 
 impl Earlier {
-    /// Whether the equivalence leaves out the runs of `v`: those of the excepted component,
-    /// and every run if the exception names no component.
-    pub fn excludes(&self, v: &Variant) -> bool {
+    /// Whether the equivalence leaves out the runs of `v` on `scene`: those of the excepted
+    /// component or scene, and every run if the exception names neither.
+    pub fn excludes(&self, scene: &str, v: &Variant) -> bool {
         use crate::registry::Family;
         let Some(except) = &self.except else {
             return false;
         };
         let named = except.split_once('=').and_then(|(family, name)| {
+            if family == "scene" {
+                return Some(scene == name);
+            }
             let f = Family::ALL.into_iter().find(|f| f.key() == family)?;
             Some(v.component(f) == name)
         });
@@ -835,10 +838,10 @@ mod tests {
         assert_eq!(st.equivalent("b")[1].except, None);
     }
 
-    /// An exception leaves out the runs of its component only, and one that names no
-    /// component leaves out every run.
+    /// An exception leaves out the runs of its component or scene only, and one that names
+    /// neither leaves out every run.
     #[test]
-    fn an_exception_leaves_out_its_component() {
+    fn an_exception_leaves_out_its_component_or_scene() {
         std::env::set_var(
             "SPHBENCH_VARIANTS",
             concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
@@ -849,11 +852,14 @@ mod tests {
             except: except.map(str::to_string),
         };
         let (plain, gaussian) = (load("recommended"), load("recommended+kernel=gaussian"));
-        assert!(!e(None).excludes(&gaussian));
-        assert!(e(Some("kernel=gaussian")).excludes(&gaussian));
-        assert!(!e(Some("kernel=gaussian")).excludes(&plain));
-        assert!(e(Some("colour=red")).excludes(&plain));
-        assert!(e(Some("anything")).excludes(&plain));
+        let tg = "taylor-green";
+        assert!(!e(None).excludes(tg, &gaussian));
+        assert!(e(Some("kernel=gaussian")).excludes(tg, &gaussian));
+        assert!(!e(Some("kernel=gaussian")).excludes(tg, &plain));
+        assert!(e(Some("scene=taylor-green")).excludes(tg, &plain));
+        assert!(!e(Some("scene=taylor-green")).excludes("taylor-green-aligned", &plain));
+        assert!(e(Some("colour=red")).excludes(tg, &plain));
+        assert!(e(Some("anything")).excludes(tg, &plain));
     }
 
     #[test]

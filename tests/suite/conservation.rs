@@ -8,7 +8,7 @@ use super::common::*;
 fn periodic_flow_conserves_momentum() {
     for integrator in ["kdk-lagged", "symplectic-euler", "predictor-corrector"] {
         let spec = format!("recommended-summation+integrator={integrator}+density=continuity");
-        let mut ex = executor_of("taylor-green", &spec, 16);
+        let mut ex = executor_of("taylor-green", &spec, 15);
         let mom = |ex: &sphbench::executor::Executor| {
             let f = &ex.fluid;
             let px: f64 = f.u.iter().sum();

@@ -2,7 +2,7 @@
 
 use super::common::*;
 
-/// Five problems at nx = 20, with the paper's scheme and with `recommended-summation`,
+/// Five problems at nx = 20 (taylor-green from both starts), with the paper's scheme and with `recommended-summation`,
 /// pinned to every printed digit: any change of any bit fails, and a deliberate change of
 /// the numerics updates the pins in the same commit, which says what moved and why.
 #[test]
@@ -77,18 +77,32 @@ const PINS: &[Pin] = &[
         [None, Some(0.020807232028488255), Some(0.014041467902413918)],
     ),
     (
-        "taylor-green",
+        "taylor-green-aligned",
         "paper",
         1675,
         "completed",
         [Some(0.6898136977472749), None, None],
     ),
     (
-        "taylor-green",
+        "taylor-green-aligned",
         "recommended-summation",
         1658,
         "completed",
         [Some(0.30142453027219246), None, None],
+    ),
+    (
+        "taylor-green",
+        "paper",
+        1665,
+        "completed",
+        [Some(0.8272673080210876), None, None],
+    ),
+    (
+        "taylor-green",
+        "recommended-summation",
+        1684,
+        "completed",
+        [Some(0.11368866498048232), None, None],
     ),
     (
         "poiseuille",

@@ -657,7 +657,7 @@ fn at_rest_needs_a_moving_wall_and_is_scored_against_rest() {
                 "--variant",
                 "paper-adami",
                 "--nx",
-                "8",
+                "10",
                 "--t-end",
                 "0.001",
             ],
