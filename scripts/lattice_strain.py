@@ -4,13 +4,14 @@
 Advects the start lattice of `sphbench run --scene taylor-green --nx N` (cell-centred,
 spacing dx = 1/N) with the exact velocity (RK4), and prints at each sample time the
 share of particles whose nearest neighbour is closer than 0.7 dx (the `close_fraction`
-of series.csv, bounded at 1 % by the clumping rule) and the closest pair over dx. With
---diagonal the start is the same density on the square lattice turned by 45 degrees
-(N = m^2/2 particles, m even), whose neighbours do not lie along the strain axes.
+of series.csv, bounded at 1 % by the clumping rule) and the closest pair over dx. The
+start is the axis-aligned lattice (`taylor-green-aligned`), or with --turned the lattice
+turned by atan(3/4) that `taylor-green` starts on (nx a multiple of 5), whose nearest
+neighbours lie 36.87 degrees off the strain axes.
 
 With --series it prints beside them the SPH run's own columns, read from that series.csv.
 
-    python3 scripts/lattice_strain.py [--nx 50] [--re 100] [--t-end 0.4] [--diagonal]
+    python3 scripts/lattice_strain.py [--nx 50] [--re 100] [--t-end 0.4] [--turned]
         [--series out/series.csv]
 
 Pure Python (no numpy): about a second at nx = 50.
@@ -58,11 +59,13 @@ def nearest(p, dx):
     return out
 
 
-def lattice(nx, diagonal):
-    if not diagonal:
+def lattice(nx, turned):
+    """The start of `taylor-green-aligned`, or of `taylor-green` (BoxGeometry::turned_fluid)."""
+    if not turned:
         return [((i + 0.5) / nx, (j + 0.5) / nx) for j in range(nx) for i in range(nx)]
-    m = 2 * round(math.sqrt(2) * nx / 2)
-    return [((i + 0.5) / m, (j + 0.5) / m) for j in range(m) for i in range(m) if (i + j) % 2 == 0]
+    n = 5 * nx
+    return [(((a + 2.5) % n) / n, ((b + 2.5) % n) / n)
+            for b in range(n) for a in range(n) if (4 * a + 3 * b) % 25 == 0]
 
 
 def sph_series(path):
@@ -77,13 +80,15 @@ def main():
     ap.add_argument("--re", type=float, default=100.0)
     ap.add_argument("--t-end", type=float, default=0.4)
     ap.add_argument("--every", type=float, default=0.02, help="sample interval")
-    ap.add_argument("--diagonal", action="store_true")
+    ap.add_argument("--turned", action="store_true", help="the lattice turned by atan(3/4)")
     ap.add_argument("--series", help="an SPH run's series.csv to print beside the flow map")
     a = ap.parse_args()
     if a.nx < 4 or a.t_end <= 0 or a.every <= 0:
         ap.error("--nx must be at least 4, --t-end and --every positive")
+    if a.turned and a.nx % 5:
+        ap.error("--turned: the turned lattice fits the periodic box only when nx is a multiple of 5")
     b = -8 * math.pi ** 2 / a.re
-    p = lattice(a.nx, a.diagonal)
+    p = lattice(a.nx, a.turned)
     dx = 1 / math.sqrt(len(p))
     try:
         sph = sph_series(a.series) if a.series else None
