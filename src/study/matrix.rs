@@ -672,6 +672,19 @@ mod tests {
         }
     }
 
+    /// Every planned run of both plans is a case its problem builds: a resolution the
+    /// problem takes (taylor-green's turned start needs nx a multiple of 5).
+    #[test]
+    fn every_planned_scene_takes_its_resolution() {
+        for size in [&FULL, &QUICK] {
+            for p in plan(size) {
+                let problem = crate::problem::lookup(p.scene).unwrap();
+                crate::problem::case(problem, p.nx, None)
+                    .unwrap_or_else(|e| panic!("{} at nx = {}: {e}", p.scene, p.nx));
+            }
+        }
+    }
+
     /// A focus member is planned in its family around the focus variant, beside the
     /// one-factor members, so the family table and its verdict see it.
     #[test]

@@ -85,7 +85,9 @@ const fn tg(spec: &'static str, nx: usize) -> Config {
 /// where the predictor–corrector takes two, at the price of first order in the viscous and
 /// continuity terms, which the race measures rather than assumes.
 /// On taylor-green: `recommended` from the peer's nx = 50 down (convergence.md has its
-/// errors there).
+/// errors there), and with more δ-SPH density diffusion (δ = 0.2 and 0.3 against its 0.1,
+/// both clean members of the δ sweep on cavity-re100), which lowers the error at a given nx
+/// on this problem (docs/performance.md, the race).
 pub const FULL: &[Config] = &[
     c("recommended", 30),
     c("recommended", 26),
@@ -112,6 +114,11 @@ pub const FULL: &[Config] = &[
     tg("recommended", 50),
     tg("recommended", 45),
     tg("recommended", 40),
+    tg("recommended+delta_sph=0.2", 40),
+    tg("recommended+delta_sph=0.2", 35),
+    tg("recommended+delta_sph=0.3", 40),
+    tg("recommended+delta_sph=0.3", 35),
+    tg("recommended+delta_sph=0.3", 30),
 ];
 
 /// Minutes: the same kinds of configuration, too coarse to reach the target.
@@ -528,13 +535,15 @@ mod tests {
     }
 
     #[test]
-    fn every_configuration_names_a_variant_that_loads() {
+    fn every_configuration_names_a_variant_that_loads_at_a_resolution_its_scene_takes() {
         std::env::set_var(
             "SPHBENCH_VARIANTS",
             concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
         );
         for cfg in FULL.iter().chain(QUICK) {
             crate::variant::load(cfg.spec).unwrap();
+            let problem = crate::problem::lookup(cfg.scene).unwrap();
+            crate::problem::case(problem, cfg.nx, None).unwrap();
         }
     }
 }
