@@ -83,9 +83,10 @@ impl BoxGeometry {
     }
 
     /// Fluid at rest with ρ = ρ₀ on the lattice turned by θ = atan(3/4): the points
-    /// (Δx/5)·(4i − 3j + 5/2, 3i + 4j + 5/2), wrapped into the box. Its spacing is Δx and it holds nx·ny
-    /// particles, since 3, 4, 5 is a Pythagorean triple; it is periodic only if 5 divides nx
-    /// and ny (`None` otherwise). Its nearest neighbours lie 36.87° off the x and y axes.
+    /// (Δx/5)·(4i − 3j + 5/2, 3i + 4j + 5/2), wrapped into the box. Its spacing is Δx and it
+    /// holds nx·ny particles, since 3, 4, 5 is a Pythagorean triple; it is periodic only if 5
+    /// divides nx and ny (`None` otherwise). Its nearest neighbours lie 36.87° off the x and
+    /// y axes.
     pub fn turned_fluid(&self, rho0: f64) -> Option<Fluid> {
         if !self.turns() {
             return None;

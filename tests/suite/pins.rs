@@ -2,9 +2,10 @@
 
 use super::common::*;
 
-/// Five problems at nx = 20 (taylor-green from both starts), with the paper's scheme and with `recommended-summation`,
-/// pinned to every printed digit: any change of any bit fails, and a deliberate change of
-/// the numerics updates the pins in the same commit, which says what moved and why.
+/// Five problems at nx = 20 (taylor-green from both starts), with the paper's scheme and
+/// with `recommended-summation`, pinned to every printed digit: any change of any bit fails,
+/// and a deliberate change of the numerics updates the pins in the same commit, which says
+/// what moved and why.
 #[test]
 fn paper_cases_are_pinned() {
     let pins: &[(&str, &str, u64, &str, [Option<f64>; 3])] = PINS;
