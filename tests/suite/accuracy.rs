@@ -225,7 +225,7 @@ fn recommended_taylor_green_is_within_2_percent_at_nx50() {
 #[test]
 fn every_registered_problem_runs_a_short_span() {
     for name in sphbench::problem::names() {
-        let mut req = RunRequest::new(name, variant("recommended"), 12).unwrap();
+        let mut req = RunRequest::new(name, variant("recommended"), 10).unwrap();
         req.options.t_end = Some(0.05);
         let r = run(&req, &mut |_| {}).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(r.steps > 0, "{name}: no step taken");
