@@ -12,7 +12,7 @@
 //! the run happened to stop.
 
 use crate::run::{run, RunOptions, RunRequest, RunResult, Status};
-use crate::study::analysis::verdicts::{long_time_change, long_time_threshold};
+use crate::study::analysis::verdicts::{larger_se, long_time_change, long_time_threshold};
 
 /// Target accuracy. On the cavity: RMS of U over Ghia's interior points against the FD
 /// reference, at a steady state. On taylor-green: the particle L2 over max|v_exact| at the
@@ -183,12 +183,7 @@ impl LongCheck {
     /// and steady and moved u and v by at most [`long_time_threshold`].
     pub fn of(first: &RunResult, long: &RunResult) -> LongCheck {
         let pair = |r: &RunResult| r.errors.u_rms.zip(r.errors.v_rms);
-        let se = |r: &RunResult| {
-            r.errors
-                .u_sem
-                .unwrap_or(0.0)
-                .max(r.errors.v_sem.unwrap_or(0.0))
-        };
+        let se = |r: &RunResult| larger_se(r.errors.u_sem, r.errors.v_sem);
         let usable = long.status == Status::Steady && long.clean;
         let errors = pair(long).filter(|_| usable);
         let change = pair(first).zip(errors).map(|(a, b)| long_time_change(a, b));

@@ -27,7 +27,12 @@ pub fn repeats(r: &Record) -> bool {
 
 /// The larger standard error of a record's u and v errors (zero if it has none).
 pub fn se(r: &Record) -> f64 {
-    r.u_sem.unwrap_or(0.0).max(r.v_sem.unwrap_or(0.0))
+    larger_se(r.u_sem, r.v_sem)
+}
+
+/// The larger of two standard errors, a missing one counting as zero.
+pub fn larger_se(u: Option<f64>, v: Option<f64>) -> f64 {
+    u.unwrap_or(0.0).max(v.unwrap_or(0.0))
 }
 
 /// The smallest change that marks a steady row drifting in the long-time check: 0.05 %
