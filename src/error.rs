@@ -189,9 +189,9 @@ pub enum Error {
     #[error("reference data {path}: {message}")]
     Reference { path: PathBuf, message: String },
     #[error("finite-difference solver: {0}")]
-    Fd(#[from] crate::reference::fd_cavity::FdError),
+    Fd(#[from] FdError),
     #[error(transparent)]
-    Output(#[from] crate::output::OutputError),
+    Output(#[from] OutputError),
     #[error(transparent)]
     Io(#[from] std::io::Error),
     #[error("table: {0}")]
@@ -203,6 +203,52 @@ pub enum Error {
     /// A deterministic run that gave different results when run again.
     #[error("not reproducible: {0}")]
     NotReproducible(String),
+}
+
+/// Why an output path was refused. Nothing has been changed when one of these is returned.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{path}: exists and is not a folder (nothing was changed; sphbench writes only into folders)")]
+    NotAFolder { path: PathBuf },
+    #[error("{path}: exists and was not written by sphbench (it has no .sphbench-output, the `output::MARKER`); nothing was changed; pass --force to replace it")]
+    NotOurs { path: PathBuf },
+    #[error("{path}: holds a sphbench study (reports and a result store), which a run never replaces; nothing was changed; choose another output folder")]
+    HoldsStudy { path: PathBuf },
+    #[error("{path}: holds a single run's output, not a study; nothing was changed; pass --force to write a study into it")]
+    HoldsRun { path: PathBuf },
+    #[error("{path}: is the working folder or one of its parents; choose another output folder")]
+    HoldsWorkingDir { path: PathBuf },
+    #[error("{path:?}: not a usable folder name")]
+    BadName { path: PathBuf },
+    #[error("{path:?}: a path with a control character (newline, tab, escape) is refused: it would end up in scripts and logs")]
+    ControlCharacter { path: PathBuf },
+    #[error("{path}: cannot write here: {source}")]
+    Unwritable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Errors of the finite-difference solver.
+#[derive(Debug, thiserror::Error)]
+pub enum FdError {
+    #[error("invalid argument {name} = {value}: {reason}")]
+    InvalidArgument {
+        name: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    #[error("Newton did not converge at Re = {re} on n = {n}: {iterations} iterations, residual {residual:.3e}")]
+    NotConverged {
+        re: f64,
+        n: usize,
+        iterations: usize,
+        residual: f64,
+    },
+    #[error("singular Jacobian at Re = {re} on n = {n}, Newton iteration {iteration}")]
+    Singular { re: f64, n: usize, iteration: usize },
+    #[error("sparse matrix assembly: {0}")]
+    Assembly(String),
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

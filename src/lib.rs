@@ -9,6 +9,7 @@ pub mod driver;
 pub mod error;
 pub mod executor;
 pub mod frame;
+pub mod hash;
 pub mod kernel;
 pub mod metrics;
 pub mod monitor;
@@ -25,6 +26,7 @@ pub mod score;
 pub mod simd;
 pub mod solver;
 pub mod study;
+pub mod suggest;
 pub mod table;
 pub mod variant;
 

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
 use crate::executor::Integrator;
+pub use crate::suggest::nearest;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Family {
@@ -103,7 +104,31 @@ macro_rules! component {
     };
 }
 
-/// The components besides the kernels, which `kernel::COMPONENTS` lists from their types.
+/// A kernel's entry, from its type's own constants.
+struct KernelEntry(KernelKind);
+
+impl crate::kernel::KernelVisitor for KernelEntry {
+    type Out = Component;
+    fn visit<K: crate::kernel::Kernel>(self) -> Component {
+        component!(
+            Kernel,
+            K::NAME,
+            Value::Kernel(self.0),
+            K::SUMMARY,
+            K::CITATION
+        )
+    }
+}
+
+/// The kernels' entries, in `KernelKind::ALL` order: a new kernel needs no line here.
+static KERNELS: std::sync::LazyLock<Vec<Component>> = std::sync::LazyLock::new(|| {
+    KernelKind::ALL
+        .iter()
+        .map(|&k| k.visit(KernelEntry(k)))
+        .collect()
+});
+
+/// The components besides the kernels, which [`KERNELS`] lists from their types.
 pub static COMPONENTS: &[Component] = &[
     component!(Density, "continuity", Value::Density(DensityKind::Continuity),
         "d rho/dt = sum m_b v_ab . grad W (paper eq. 9)", "Monaghan 1992; Morris et al. 1997"),
@@ -149,7 +174,7 @@ pub static COMPONENTS: &[Component] = &[
 
 /// Every component: the kernels, then the rest.
 pub fn all() -> impl Iterator<Item = &'static Component> {
-    crate::kernel::COMPONENTS.iter().chain(COMPONENTS)
+    KERNELS.iter().chain(COMPONENTS)
 }
 
 /// The components of a family, in registry order.
@@ -179,35 +204,6 @@ pub fn lookup(family: Family, name: &str) -> Result<&'static Component, Error> {
             allowed: allowed.join(", "),
         }
     })
-}
-
-/// The candidate closest to `name` by edit distance, if it is plausibly a misspelling.
-pub fn nearest(name: &str, candidates: &[&str]) -> Option<String> {
-    // A misspelling is short; a long input is not compared (edit distance is quadratic).
-    if name.len() > 100 {
-        return None;
-    }
-    candidates
-        .iter()
-        .map(|c| (levenshtein(name, c), *c))
-        .min()
-        .filter(|(d, c)| *d <= 3.max(c.len() / 3))
-        .map(|(_, c)| c.to_string())
-}
-
-fn levenshtein(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, &cb) in b.iter().enumerate() {
-            cur[j + 1] = (prev[j] + usize::from(ca != cb))
-                .min(prev[j + 1] + 1)
-                .min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
 }
 
 #[cfg(test)]

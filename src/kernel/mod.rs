@@ -10,8 +10,9 @@
 //! (and the padding sentinel) without a test: they add exact zeros.
 
 /// Every kernel: its file, its type and its registry variant, one line each. The line
-/// declares the module, names the kernel in [`KernelKind`] (parsing, `list`, the study
-/// plans) and gives [`KernelKind::visit`] its branch, so that a new kernel is its file plus
+/// declares the module, names the kernel in [`KernelKind`] (the registry lists
+/// [`KernelKind::ALL`] for parsing, `list` and the study plans) and gives
+/// [`KernelKind::visit`] its branch, so that a new kernel is its file plus
 /// its line here (docs/extending.md).
 macro_rules! kernels {
     ($($file:ident :: $ty:ident => $kind:ident,)*) => {
@@ -33,17 +34,6 @@ macro_rules! kernels {
                 }
             }
         }
-
-        /// The registry entries of the kernels, from each type's own constants.
-        pub(crate) const COMPONENTS: &[crate::registry::Component] = &[$(
-            crate::registry::Component {
-                family: crate::registry::Family::Kernel,
-                name: <$ty as Kernel>::NAME,
-                summary: <$ty as Kernel>::SUMMARY,
-                citation: <$ty as Kernel>::CITATION,
-                value: crate::registry::Value::Kernel(KernelKind::$kind),
-            },
-        )*];
     };
 }
 

@@ -63,7 +63,7 @@ pub fn lookup(name: &str) -> Result<&'static dyn Problem> {
             Error::UnknownComponent {
                 family: "scene",
                 name: name.to_string(),
-                suggestion: crate::registry::nearest(name, &names),
+                suggestion: crate::suggest::nearest(name, &names),
                 allowed: names.join(", "),
             }
         })

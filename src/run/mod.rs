@@ -14,8 +14,8 @@ use crate::error::Result;
 use crate::problem::{self, Case};
 use crate::variant::Variant;
 
-pub use request::{step_cap, RunOptions, RunRequest, MAX_STEPS, MAX_WORK};
-pub use result::{Level, Profiles, RunResult, Status, StepReport};
+pub use request::{step_cap, RunOptions, RunRequest, MAX_STEPS, MAX_THREADS, MAX_WORK};
+pub use result::{Level, Profiles, RunResult, Status, StepReport, VariantKey};
 pub use setup::{executor, initial_balance, sound_speed2, wall_ramp, InitialBalance, ResolvedRun};
 pub use warm::WarmState;
 

@@ -34,6 +34,9 @@ pub struct RunOptions {
 /// refused before it starts (Δt shrinks with ν, so an extreme Re would never end).
 pub const MAX_STEPS: u64 = 20_000_000;
 
+/// The most threads a pool may have (RAYON_NUM_THREADS, --threads, a stored record).
+pub const MAX_THREADS: usize = 1024;
+
 /// Nor more particle-steps than this (about a day on two cores at the measured
 /// 1.6e6 particle-steps per second of `recommended`), unless `--max-steps` says so: at
 /// nx = 1024 a million particles would otherwise be allowed twenty million steps.

@@ -13,6 +13,8 @@
 //! Length: some 600 lines of code and the unit tests of the pair loop, which check the
 //! passes against one another and so sit beside them.
 
+#[cfg(test)]
+mod adami_walls;
 pub mod lists;
 mod passes;
 

@@ -377,8 +377,9 @@ mod concurrency {
     use super::*;
     use crate::study::matrix::{plan, QUICK};
 
-    /// convergence.csv of `runs` executed on `jobs` workers into a fresh store, wall times
-    /// zeroed (they are the only column that may differ).
+    /// The records of `runs` executed on `jobs` workers into a fresh store, one JSON line
+    /// each in plan order (every column of convergence.csv comes from them), with the
+    /// wall times and thread counts zeroed (the only fields that may differ).
     fn csv_with(runs: &[&Resolved], jobs: usize, dir: &std::path::Path) -> String {
         let store = Store::new(dir.join(format!("store-{jobs}")));
         let how = Execution {
@@ -389,11 +390,15 @@ mod concurrency {
             shard: None,
         };
         let mut recs = execute(runs, &store, how, "test-revision", &|_, _, _| {}).unwrap();
-        recs.iter_mut().for_each(|r| r.wall_seconds = 0.0);
-        let path = dir.join(format!("convergence-{jobs}.csv"));
-        crate::table::write_csv(&crate::report::convergence_md::table(&recs).unwrap(), &path)
-            .unwrap();
-        std::fs::read_to_string(path).unwrap()
+        // Time and the pool size are how a run was made, not what it found.
+        recs.iter_mut().for_each(|r| {
+            (r.wall_seconds, r.climbed_seconds, r.threads) = (0.0, 0.0, 0);
+        });
+        let line = |r: &Record| serde_json::to_string(r).unwrap();
+        std::iter::once("records".to_string())
+            .chain(recs.iter().map(line))
+            .collect::<Vec<_>>()
+            .join("\n")
     }
 
     /// The speed issue's check: two concurrent workers (one thread each) and one serial

@@ -4,15 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-/// FNV-1a, 64 bit: a stable hash (std's `DefaultHasher` may change between releases).
-pub fn fnv1a(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
+pub use crate::hash::fnv1a;
 
 /// The code revision of the numbers: a hash of the source files that can change a result
 /// (everything under `src/` but the renderers, the command line and the study drivers) and

@@ -418,7 +418,7 @@ impl Record {
                 return Err(format!("{name} = {x} (must be finite and not negative)"));
             }
         }
-        if self.threads > crate::cli::MAX_THREADS || self.particles > 1 << 22 {
+        if self.threads > crate::run::MAX_THREADS || self.particles > 1 << 22 {
             return Err("threads or particles out of range".into());
         }
         if self.clean && !matches!(self.status.as_str(), "steady" | "completed") {

@@ -182,7 +182,7 @@ const CACHE_LIMIT: u64 = 1 << 20;
 
 /// The checksum a cache carries: FNV-1a of its solver version, Re, grids and value lines.
 fn checksum(re: f64, body: &str) -> String {
-    crate::study::store::fnv1a(&format!("{SOLVER_VERSION}|{re}|{CACHE_GRIDS:?}|{body}"))
+    crate::hash::fnv1a(&format!("{SOLVER_VERSION}|{re}|{CACHE_GRIDS:?}|{body}"))
 }
 
 /// Reads the cache for `re`; None when missing or written by another solver version or

@@ -16,27 +16,7 @@ use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Mat;
 
-/// Errors of the finite-difference solver.
-#[derive(Debug, thiserror::Error)]
-pub enum FdError {
-    #[error("invalid argument {name} = {value}: {reason}")]
-    InvalidArgument {
-        name: &'static str,
-        value: String,
-        reason: &'static str,
-    },
-    #[error("Newton did not converge at Re = {re} on n = {n}: {iterations} iterations, residual {residual:.3e}")]
-    NotConverged {
-        re: f64,
-        n: usize,
-        iterations: usize,
-        residual: f64,
-    },
-    #[error("singular Jacobian at Re = {re} on n = {n}, Newton iteration {iteration}")]
-    Singular { re: f64, n: usize, iteration: usize },
-    #[error("sparse matrix assembly: {0}")]
-    Assembly(String),
-}
+pub use crate::error::FdError;
 
 /// Solver settings.
 #[derive(Clone, Copy, Debug)]
