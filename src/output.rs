@@ -49,29 +49,7 @@ impl Owner {
     }
 }
 
-/// Why an output path was refused. Nothing has been changed when one of these is returned.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    #[error("{path}: exists and is not a folder (nothing was changed; sphbench writes only into folders)")]
-    NotAFolder { path: PathBuf },
-    #[error("{path}: exists and was not written by sphbench (it has no {MARKER}); nothing was changed; pass --force to replace it")]
-    NotOurs { path: PathBuf },
-    #[error("{path}: holds a sphbench study (reports and a result store), which a run never replaces; nothing was changed; choose another output folder")]
-    HoldsStudy { path: PathBuf },
-    #[error("{path}: holds a single run's output, not a study; nothing was changed; pass --force to write a study into it")]
-    HoldsRun { path: PathBuf },
-    #[error("{path}: is the working folder or one of its parents; choose another output folder")]
-    HoldsWorkingDir { path: PathBuf },
-    #[error("{path:?}: not a usable folder name")]
-    BadName { path: PathBuf },
-    #[error("{path:?}: a path with a control character (newline, tab, escape) is refused: it would end up in scripts and logs")]
-    ControlCharacter { path: PathBuf },
-    #[error("{path}: cannot write here: {source}")]
-    Unwritable {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-}
+pub use crate::error::OutputError;
 
 /// Refuses a path with a control character anywhere in it.
 pub fn check_path_text(path: &Path) -> Result<(), OutputError> {
@@ -230,6 +208,23 @@ pub fn check_replaceable(target: &Path, force: bool) -> Result<(), OutputError> 
     }
 }
 
+/// Creates `dir` and its missing parents. A part of the path that exists as a file is named
+/// as such, not reported as the operating system's "File exists".
+fn create_dirs(dir: &Path) -> Result<(), OutputError> {
+    if let Some(file) = dir
+        .ancestors()
+        .find(|a| std::fs::symlink_metadata(a).is_ok_and(|m| !m.is_dir() && !a.is_dir()))
+    {
+        return Err(OutputError::NotAFolder {
+            path: file.to_path_buf(),
+        });
+    }
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Unwritable {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
 /// Makes `dir` a folder a study may write files into: created and marked if missing; an
 /// existing one must be a marked study folder, or `force` lets the study write into it
 /// this once, without marking it (a run's output folder becomes a study folder).
@@ -241,7 +236,7 @@ pub fn claim_dir(dir: &Path, force: bool) -> Result<(), OutputError> {
     };
     match std::fs::symlink_metadata(dir) {
         Err(_) => {
-            std::fs::create_dir_all(dir).map_err(unwritable)?;
+            create_dirs(dir)?;
             mark(dir, Owner::Study).map_err(unwritable)
         }
         Ok(m) if !m.is_dir() => Err(OutputError::NotAFolder {
@@ -370,7 +365,7 @@ impl StagedDir {
             path: target.to_path_buf(),
             source,
         };
-        std::fs::create_dir_all(&parent).map_err(unwritable)?;
+        create_dirs(&parent)?;
         clean_orphans(&parent, &name, target);
         check_replaceable(target, force)?;
         let staging = sibling(target, "partial");

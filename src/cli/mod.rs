@@ -23,7 +23,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 #[command(
     name = "sphbench",
     version,
-    about = "Verification and benchmarking harness for weakly-compressible SPH"
+    about = "Verification and benchmarking harness for weakly-compressible SPH",
+    arg_required_else_help = true
 )]
 struct Cli {
     #[command(subcommand)]
@@ -111,8 +112,7 @@ pub(crate) fn shell_word(s: &str) -> String {
     }
 }
 
-/// The most threads a pool may have (RAYON_NUM_THREADS and --threads).
-pub const MAX_THREADS: usize = 1024;
+pub use crate::run::MAX_THREADS;
 
 /// A thread count from the environment variable `var`: 0 (the default, a thread per
 /// core) when unset, empty or 0, else an integer in 1..=MAX_THREADS.
@@ -241,16 +241,31 @@ where
         Ok(()) => 0,
         Err(e) if e.is::<Quiet>() => 0,
         Err(e) => {
-            // One line, however deep the chain: causes joined by ": ", newlines folded.
-            let msg = format!("{e:#}").replace('\n', " ");
-            warn(&format!("error: {msg}"));
+            warn(&format!("error: {}", one_line(&e)));
             1
         }
     }
 }
 
-/// Help and version go to standard output (exit 0, or 1 if it cannot be written, as on a
-/// full device; quietly 0 if its reader closed it); a usage error is one line on standard
+/// An error and its causes on one line, joined by ": ", newlines folded. A cause that the
+/// line already says (an error whose message quotes its source) is said once.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string().replace('\n', " ");
+        if !line.contains(&text) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&text);
+        }
+    }
+    line
+}
+
+/// Help and version go to standard output (exit 0, or 1 with the reason on standard error
+/// if it cannot be written, as on a full device; quietly 0 if its reader closed it); a bare
+/// `sphbench` gets the whole help on standard error, exit 2; a usage error is one line on standard
 /// error, everything clap says before its usage block, exit 2.
 fn clap_error(e: &clap::Error) -> i32 {
     let text = e.render().to_string();
@@ -258,8 +273,16 @@ fn clap_error(e: &clap::Error) -> i32 {
         return match Stdout.line(text.trim_end()) {
             Ok(()) => 0,
             Err(err) if err.is::<Quiet>() => 0,
-            Err(_) => 1,
+            Err(err) => {
+                warn(&format!("error: {}", one_line(&err)));
+                1
+            }
         };
+    }
+    // No command at all: the whole help, so a first try shows what there is.
+    if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        warn(text.trim_end());
+        return 2;
     }
     let said: Vec<&str> = text
         .lines()

@@ -102,11 +102,26 @@ impl Level {
     }
 }
 
+/// One resolved variant key of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VariantKey {
+    pub key: String,
+    pub value: String,
+    /// "FILE line N", "default" or "override 'k=v'".
+    pub from: String,
+}
+
 /// Everything a run produces (summary.json is this without the profiles and fields).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct RunResult {
     pub scene: String,
     pub variant: String,
+    /// The variant as resolved: every scheme key, its value and where it came from.
+    #[serde(default)]
+    pub variant_keys: Vec<VariantKey>,
+    /// The variant files read, the named one first, then its bases.
+    #[serde(default)]
+    pub variant_files: Vec<String>,
     pub nx: usize,
     pub n_fluid: usize,
     pub n_wall: usize,
@@ -302,6 +317,17 @@ pub(super) fn result(
     RunResult {
         scene: case.problem.to_string(),
         variant: v.name.clone(),
+        variant_keys: v
+            .settings
+            .iter()
+            .zip(v.origins.iter().chain(std::iter::repeat(&String::new())))
+            .map(|((key, value), from)| VariantKey {
+                key: key.clone(),
+                value: value.clone(),
+                from: from.clone(),
+            })
+            .collect(),
+        variant_files: v.files.iter().map(|f| f.display().to_string()).collect(),
         nx: case.nx,
         n_fluid: ex.fluid.len(),
         n_wall: ex.physics.walls().len(),

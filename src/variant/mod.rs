@@ -125,6 +125,12 @@ pub struct Variant {
     /// Every scheme key's resolved value as text, in key-table order (the study matrix, the
     /// result store and the tables read it).
     pub settings: Vec<(String, String)>,
+    /// Where each of `settings` came from: "FILE line N", "default" or "override 'k=v'".
+    #[serde(default)]
+    pub origins: Vec<String>,
+    /// The files read, the named one first, then its bases.
+    #[serde(default)]
+    pub files: Vec<PathBuf>,
 }
 
 impl Variant {
@@ -188,7 +194,19 @@ impl Variant {
             .map(|key| format!("+{}={}", key.name, map[key.name].0.text()))
             .collect();
         let name = format!("{}{suffix}", self.name);
-        build(&map, name, self.description.clone())
+        let mut v = build(&map, name, self.description.clone())?;
+        // A key the overrides leave keeps the file line it came from.
+        for ((k, _), (o, own)) in v
+            .settings
+            .iter()
+            .zip(v.origins.iter_mut().zip(&self.origins))
+        {
+            if !names.contains(&k.as_str()) {
+                o.clone_from(own);
+            }
+        }
+        v.files.clone_from(&self.files);
+        Ok(v)
     }
 }
 
@@ -266,9 +284,12 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         Value::Wall(WallName::MorrisFictitious) => WallKind::MorrisFictitious { layers },
         _ => unreachable!("the wall key holds a wall treatment"),
     };
-    let settings = keys::scheme_keys()
-        .filter_map(|k| map.get(k.name).map(|(v, _)| (k.name.to_string(), v.text())))
-        .collect();
+    let (settings, origins) = keys::scheme_keys()
+        .filter_map(|k| {
+            map.get(k.name)
+                .map(|(v, o)| ((k.name.to_string(), v.text()), o.to_string()))
+        })
+        .unzip();
     let v = Variant {
         name,
         description,
@@ -299,6 +320,8 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         fourier: num(map, "fourier"),
         force_cfl: num(map, "force_cfl").unwrap_or(0.25),
         settings,
+        origins,
+        files: Vec::new(),
     };
     if let Some(h) = v.h_over_dx {
         check_h_over_dx(&v, h)?;
@@ -398,6 +421,33 @@ pub fn resolve(name_or_path: &str) -> Result<PathBuf> {
     })
 }
 
+/// The file a `base` names, as its file means it: a path relative to the file's own
+/// folder, or a name looked up beside the file first, then in the search folders. The
+/// working folder plays no part, so a file means the same from wherever it is run.
+fn resolve_base(base: &str, file: &Path, origin: &Origin) -> Result<PathBuf> {
+    let dir = file.parent().unwrap_or(Path::new(""));
+    let beside = if base.ends_with(".toml") || base.contains('/') {
+        dir.join(base)
+    } else {
+        dir.join(format!("{base}.toml"))
+    };
+    let found = if beside.is_file() || base.ends_with(".toml") || base.contains('/') {
+        beside
+    } else {
+        resolve(base)?
+    };
+    if !found.is_file() {
+        return Err(Error::VariantParse {
+            path: file.to_path_buf(),
+            message: format!(
+                "{origin}: base {base:?} is {}, which is not a file",
+                found.display()
+            ),
+        });
+    }
+    Ok(found)
+}
+
 /// The defaults of every key that has one.
 fn defaults() -> Map {
     let mut map = Map::new();
@@ -422,22 +472,24 @@ const FILE_LIMIT: u64 = 256 * 1024;
 pub const MAX_BASE_DEPTH: usize = 16;
 
 /// Reads a variant file into its resolved map, following `base` (cycles and chains deeper
-/// than [`MAX_BASE_DEPTH`] refused). The name and description are the file's own: a file
-/// without `name` is named after the file (its stem), never after its base.
-fn read(path: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<(Map, String, String)> {
+/// than [`MAX_BASE_DEPTH`] refused); `chain` gathers the files read, canonical. The name and
+/// description are the file's own: a file without `name` is named after the file (its
+/// stem), never after its base.
+fn read(path: &Path, chain: &mut Vec<PathBuf>) -> Result<(Map, String, String)> {
     let canon = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
-    if seen.len() >= MAX_BASE_DEPTH {
+    if chain.len() >= MAX_BASE_DEPTH {
         return Err(Error::VariantParse {
             path: path.to_path_buf(),
             message: format!("its base chain is deeper than {MAX_BASE_DEPTH} files"),
         });
     }
-    if !seen.insert(canon) {
+    if chain.contains(&canon) {
         return Err(Error::VariantParse {
             path: path.to_path_buf(),
             message: "its base chain comes back to it".into(),
         });
     }
+    chain.push(canon);
     let source = crate::output::read_text(path, FILE_LIMIT).map_err(|source| Error::VariantIo {
         path: path.to_path_buf(),
         source,
@@ -448,7 +500,7 @@ fn read(path: &Path, seen: &mut BTreeSet<PathBuf>) -> Result<(Map, String, Strin
         .find(|(k, _, _)| k == "base")
         .map(|(_, v, o)| (v.clone(), o.clone()));
     let mut map = match &base {
-        Some((Val::Text(b), _)) => read(&resolve(b)?, seen)?.0,
+        Some((Val::Text(b), o)) => read(&resolve_base(b, path, o)?, chain)?.0,
         Some((v, o)) => {
             return Err(Error::InvalidValue {
                 key: format!("base ({o})"),
@@ -539,8 +591,10 @@ pub fn load(spec: &str) -> Result<Variant> {
         });
     }
     let path = resolve(&base)?;
-    let (map, name, description) = read(&path, &mut BTreeSet::new())?;
-    let v = build(&map, name, description)?;
+    let mut chain = Vec::new();
+    let (map, name, description) = read(&path, &mut chain)?;
+    let mut v = build(&map, name, description)?;
+    v.files = chain;
     if overrides.is_empty() {
         Ok(v)
     } else {

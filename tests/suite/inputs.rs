@@ -39,7 +39,10 @@ fn an_out_path_through_a_file_names_the_file() {
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(e.contains("afile: exists and is not a folder"), "{e}");
     assert!(!e.contains("os error"), "{e}");
-    assert_eq!(std::fs::read_to_string(tmp.path().join("afile")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join("afile")).unwrap(),
+        "mine"
+    );
 }
 
 #[test]
@@ -53,13 +56,19 @@ fn an_error_says_its_cause_once() {
     // A base that is not there: the file and line that name it, said once.
     std::fs::write(tmp.path().join("child.toml"), "base = \"gone.toml\"\n").unwrap();
     let e = tiny("child.toml", tmp.path(), &tmp.path().join("o3")).unwrap_err();
-    assert!(e.contains("child.toml line 1") && e.contains("gone.toml"), "{e}");
+    assert!(
+        e.contains("child.toml line 1") && e.contains("gone.toml"),
+        "{e}"
+    );
     assert!(e.matches("gone.toml").count() <= 2, "{e}");
 }
 
 #[test]
 fn help_that_cannot_be_written_says_why() {
-    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
     let o = Command::new(bin())
         .arg("--help")
         .stdout(full)
@@ -98,7 +107,12 @@ fn variant_tree(base: &str) -> tempfile::TempDir {
 
 #[test]
 fn a_relative_base_resolves_beside_its_file_from_any_folder() {
-    for base in ["sibling.toml", "./sibling.toml", "../dir/sibling.toml", "sibling"] {
+    for base in [
+        "sibling.toml",
+        "./sibling.toml",
+        "../dir/sibling.toml",
+        "sibling",
+    ] {
         let tmp = variant_tree(base);
         let a = tmp.path().join("a");
         let from = [
@@ -137,8 +151,14 @@ fn a_cycle_through_relative_names_is_called_a_cycle() {
 fn overrides_say_where_each_key_came_from() {
     let tmp = tempfile::tempdir().unwrap();
     let s = tiny("paper-adami+cfl=0.2", tmp.path(), &tmp.path().join("o")).unwrap();
-    assert_eq!(key_of(&s, "cfl"), ("0.2".into(), "override 'cfl=0.2'".into()));
+    assert_eq!(
+        key_of(&s, "cfl"),
+        ("0.2".into(), "override 'cfl=0.2'".into())
+    );
     let (_, kernel) = key_of(&s, "kernel");
-    assert!(kernel.contains("paper") && kernel.contains(".toml line"), "{kernel}");
+    assert!(
+        kernel.contains("paper") && kernel.contains(".toml line"),
+        "{kernel}"
+    );
     assert_eq!(s["variant"], "paper-adami+cfl=0.2");
 }

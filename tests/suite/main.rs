@@ -7,6 +7,8 @@ mod common;
 mod conservation;
 mod failures;
 mod fuzz;
+mod inputs;
+mod layers;
 mod pins;
 mod untrusted;
 mod vtk;
