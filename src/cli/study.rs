@@ -27,7 +27,9 @@ fn render(
     revision: &str,
 ) -> Result<()> {
     let mut records = records.to_vec();
+    let followups = crate::study::followups::plan(p.size(), &records);
     crate::study::analysis::verdicts::mark_drifting(&mut records);
+    crate::study::analysis::verdicts::mark_pending(&mut records, &followups);
     let long_time = crate::study::analysis::verdicts::long_time(&records);
     let sequences = crate::study::analysis::verdicts::sequences(&records);
     let cost = crate::study::analysis::cost::levels(&records);
@@ -127,26 +129,19 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
     if a.exec.shard.is_some() {
         pb.finish_and_clear();
         return Stdout.line(&format!(
-            "{} runs of this shard ({reused} reused) stored in {}; combine the shards with `sphbench merge`, then run `convergence` once more for the follow-up runs",
+            "{} runs of this shard ({reused} reused) stored in {}; `sphbench merge` combines the shards and runs the follow-ups (long-time checks, finer levels) that the whole matrix plans",
             records.len(),
             st.dir.display()
         ));
     }
-    // The follow-ups: planned from the matrix's records, run after it.
-    let next = crate::study::followups::plan(a.plan.size(), &records);
-    let next = resolve_with(&next, &revision, &earlier).context("resolving the follow-ups")?;
-    let next = shard(&next, None);
-    if !next.is_empty() {
-        let h = reusable(&next, &st);
-        Stdout.line(&format!(
-            "{} follow-up runs (long-time check, finer levels); {} reused, {} to run",
-            h.distinct,
-            if a.exec.fresh { 0 } else { h.held },
-            h.distinct - if a.exec.fresh { 0 } else { h.held }
-        ))?;
-        records
-            .extend(execute(&next, &st, how, &revision, &done).context("running the follow-ups")?);
-    }
+    records.extend(follow_ups(
+        a.plan.size(),
+        &records,
+        &st,
+        how,
+        &revision,
+        &done,
+    )?);
     pb.finish_and_clear();
     render(&a.plan, &a.command(), &dir, &records, &[], &revision)?;
     Stdout.line(&format!(
@@ -155,6 +150,33 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         holding.distinct - reused,
         dir.join("convergence.md").display()
     ))
+}
+
+/// The follow-ups (long-time checks, finer levels), planned from the matrix's `records`
+/// and run after it: their records, reused or run now.
+fn follow_ups(
+    size: &crate::study::matrix::Size,
+    records: &[Record],
+    st: &Store,
+    how: Execution,
+    revision: &str,
+    done: &(dyn Fn(usize, usize, &Record) + Sync),
+) -> Result<Vec<Record>> {
+    let next = crate::study::followups::plan(size, records);
+    let next = resolve_with(&next, revision, &st.equivalent(revision))
+        .context("resolving the follow-ups")?;
+    let next = shard(&next, None);
+    if next.is_empty() {
+        return Ok(Vec::new());
+    }
+    let h = reusable(&next, st);
+    let held = if how.fresh { 0 } else { h.held };
+    Stdout.line(&format!(
+        "{} follow-up runs (long-time check, finer levels); {held} reused, {} to run",
+        h.distinct,
+        h.distinct - held
+    ))?;
+    execute(&next, st, how, revision, done).context("running the follow-ups")
 }
 
 /// Re-renders the report from the store alone (with the plan the folder recorded).
@@ -320,5 +342,47 @@ pub fn merge(mut a: MergeArgs) -> Result<()> {
         conv_to.dir.display()
     ))?;
     write_plan(&dir, PLAN_FILE, a.plan.quick)?;
+    run_follow_ups(&a.plan, &dir)?;
     report(a.plan)
+}
+
+/// After a merge: the follow-ups that the merged matrix plans, which no shard could plan
+/// from its part alone, so that the merged folder ends as the unsharded study does. With
+/// part of the matrix still missing, nothing runs (the report marks what is pending).
+fn run_follow_ups(p: &PlanArgs, dir: &Path) -> Result<()> {
+    let revision = store::revision();
+    let st = store::in_folder(dir);
+    let all = resolve_with(&plan(p.size()), &revision, &st.equivalent(&revision))
+        .context("resolving the study plan")?;
+    let (records, missing) = stored_or_missing(&shard(&all, None), &st);
+    if !missing.is_empty() {
+        super::warn(&format!(
+            "{} planned runs are in no shard yet: the follow-ups wait for them",
+            missing.len()
+        ));
+        return Ok(());
+    }
+    let (cores, jobs) = super::cores_and_jobs(None)?;
+    let how = Execution {
+        plan_order: false,
+        jobs,
+        threads: cores,
+        fresh: false,
+        shard: None,
+    };
+    let pb = progress_bar("follow-ups".into());
+    let done = |k: usize, n: usize, r: &Record| {
+        pb.set_length(n as u64);
+        pb.set_position(k as u64);
+        super::say(
+            &pb,
+            format!(
+                "[{k}/{n}] {} {} nx={}: {}",
+                r.scene, r.variant, r.nx, r.status
+            ),
+        );
+    };
+    follow_ups(p.size(), &records, &st, how, &revision, &done)?;
+    pb.finish_and_clear();
+    Ok(())
 }

@@ -100,11 +100,7 @@ pub fn long_time(rows: &[Record]) -> Vec<LongTime> {
                 t_long: l.simulated_time,
                 first: (u0, v0),
                 long,
-                long_status: if usable(l) {
-                    l.status.clone()
-                } else {
-                    status_of(l)
-                },
+                long_status: rerun_outcome(l),
                 change,
                 threshold,
                 // A rerun that fails, flags or drifts leaves the first verdict unconfirmed.
@@ -112,6 +108,50 @@ pub fn long_time(rows: &[Record]) -> Vec<LongTime> {
             })
         })
         .collect()
+}
+
+/// How a long-time rerun ended, in words that cannot read as a pass: a rerun that ends
+/// steady but flags a soft failure says so.
+fn rerun_outcome(l: &Record) -> String {
+    match (&l.soft_failure, &l.drift) {
+        _ if usable(l) => l.status.clone(),
+        (_, Some(d)) => format!("{}: {d}", l.status),
+        (Some(f), None) => format!(
+            "{} but not clean: {f} at t = {:.3}",
+            l.status,
+            l.soft_failure_time.unwrap_or(f64::NAN)
+        ),
+        (None, None) => status_of(l),
+    }
+}
+
+/// Marks not clean every row whose planned long-time rerun (`planned`, the follow-ups of the
+/// records) has no record yet, as after merging shards that could not run it: a verdict
+/// the check has not confirmed is not final.
+pub fn mark_pending(rows: &mut [Record], planned: &[crate::study::matrix::Planned]) {
+    for p in planned.iter().filter(|p| p.family == "longtime") {
+        let ran = rows.iter().any(|l| {
+            l.family == "longtime" && l.spec == p.spec && l.scene == p.scene && l.nx == p.nx
+        });
+        if ran {
+            continue;
+        }
+        for r in rows.iter_mut().filter(|r| {
+            r.spec == p.spec
+                && r.scene == p.scene
+                && r.nx == p.nx
+                && r.family != "longtime"
+                && r.t_end.is_none()
+                && r.dt.is_none()
+                && r.clean
+        }) {
+            r.clean = false;
+            r.drift = Some(format!(
+                "long-time check pending: its rerun to t = {} has no record (`convergence` on this folder runs it)",
+                crate::error::short(p.t_end.unwrap_or(f64::NAN))
+            ));
+        }
+    }
 }
 
 /// A record's status with its flag or drift, for a table cell.
@@ -530,5 +570,53 @@ mod tests {
             )
         );
         assert_eq!(table[1].levels[1].2, "completed");
+    }
+
+    /// A row whose planned long-time rerun has no record (a merge of shards that could not
+    /// run it) is not clean until the rerun exists; with it, the row stands as it is.
+    #[test]
+    fn a_row_whose_long_time_check_is_pending_is_not_clean() {
+        let first = steady("a", 0.02, 1e-4);
+        let planned = crate::study::matrix::Planned {
+            scene: "cavity-re100",
+            spec: first.spec.clone(),
+            nx: first.nx,
+            base: first.base.clone(),
+            family: "longtime".into(),
+            member: first.spec.clone(),
+            dt: None,
+            t_end: Some(2.0 * first.simulated_time),
+            start: crate::study::matrix::Start::Default,
+        };
+        let mut rows = vec![first.clone()];
+        mark_pending(&mut rows, std::slice::from_ref(&planned));
+        assert!(!rows[0].clean && !usable(&rows[0]));
+        assert!(rows[0]
+            .drift
+            .as_deref()
+            .is_some_and(|d| d.contains("pending")));
+        let rerun = Record {
+            key: "b".into(),
+            family: "longtime".into(),
+            ..first.clone()
+        };
+        let mut rows = vec![first, rerun];
+        mark_pending(&mut rows, &[planned]);
+        assert!(rows[0].clean && rows[0].drift.is_none());
+    }
+
+    /// A rerun that ends steady but flags a soft failure is not described as a pass.
+    #[test]
+    fn a_flagged_rerun_says_it_is_not_clean() {
+        let l = Record {
+            soft_failure: Some("clumping".into()),
+            soft_failure_time: Some(1.381),
+            clean: false,
+            ..steady("l", 0.02, 1e-4)
+        };
+        assert_eq!(
+            rerun_outcome(&l),
+            "steady but not clean: clumping at t = 1.381"
+        );
     }
 }
