@@ -325,7 +325,7 @@ fn family_tables(out: &mut String, rows: &[Record], base: &str) {
             body.push(line);
         }
         md(out, &head, &body);
-        let _ = writeln!(out, "{}\n", verdict(&of_base, family, &cells, &base_row));
+        let _ = writeln!(out, "{}\n", verdict(&of_base, family));
     }
 }
 
@@ -334,45 +334,26 @@ fn counts(r: &Record) -> bool {
 }
 
 /// The verdict line of a family: at the finest nx of each scene, the member with the lowest
-/// error among those that finished, against the base, and the members that did not finish.
-fn verdict<'a>(
-    rows: &[&'a Record],
-    family: &str,
-    cells: &[(&str, usize)],
-    base_row: &dyn Fn(&str, usize) -> Option<&'a Record>,
-) -> String {
+/// error among those that finished (`answers::cells`), against the base, and the members
+/// that did not finish.
+fn verdict(rows: &[&Record], family: &str) -> String {
     let mut parts = Vec::new();
-    let mut scenes: Vec<&str> = cells.iter().map(|c| c.0).collect();
-    scenes.dedup();
-    for scene in scenes {
-        let Some(nx) = cells.iter().filter(|c| c.0 == scene).map(|c| c.1).max() else {
-            continue;
-        };
-        let here: Vec<&&Record> = rows
+    for c in crate::study::analysis::answers::cells(rows, family) {
+        let (scene, nx) = (c.scene, c.nx);
+        let failed: Vec<String> = rows
             .iter()
-            .filter(|r| r.family == family && r.scene == scene && r.nx == nx)
-            .collect();
-        let best = here.iter().filter(|r| counts(r)).min_by(|a, b| {
-            a.error()
-                .unwrap_or(f64::INFINITY)
-                .total_cmp(&b.error().unwrap_or(f64::INFINITY))
-        });
-        let failed: Vec<String> = here
-            .iter()
-            .filter(|r| !counts(r))
+            .filter(|r| r.family == family && r.scene == scene && r.nx == nx && !counts(r))
             .map(|r| match &r.soft_failure {
                 Some(kind) => format!("{} {}, {kind}", r.member, r.status),
                 None => format!("{} {}", r.member, r.status),
             })
             .collect();
-        let text = match (best, base_row(scene, nx)) {
-            (Some(b), Some(base)) if counts(base) => format!(
-                "{scene} nx={nx}: best `{}` at {:.2}× the base's error and {:.2}× its time",
-                b.member,
-                b.error().unwrap_or(f64::NAN) / base.error().unwrap_or(f64::NAN),
-                b.wall_seconds / base.wall_seconds.max(1e-9)
+        let text = match (c.best, c.ratios()) {
+            (Some(b), Some((e, t))) => format!(
+                "{scene} nx={nx}: best `{}` at {e:.2}× the base's error and {t:.2}× its time",
+                b.member
             ),
-            (Some(b), _) => format!(
+            (Some(b), None) => format!(
                 "{scene} nx={nx}: best `{}` ({}; the base did not finish)",
                 b.member,
                 pct(b.error())
@@ -657,22 +638,48 @@ pub fn write(
     ctx: &Context,
 ) -> Result<()> {
     crate::table::write_csv(&table(rows)?, &dir.join("convergence.csv"))?;
-    let rank = ranks(rows);
+    let rerun = format!("## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);
+    let mut pages = Vec::new();
+    let mut page = |name: String, title: String, body: String| -> Result<()> {
+        let text = format!("# {title}\n\nPart of [convergence.md](convergence.md) (code revision `{}`).\n\n{body}{rerun}", ctx.revision);
+        crate::output::write_atomic(&dir.join(&name), text.as_bytes())?;
+        pages.push((name, title));
+        Ok(())
+    };
+    page(
+        "convergence-rankings.md".into(),
+        "Rankings, and the bases against Ghia".into(),
+        rankings_page(rows, bases, scored),
+    )?;
+    let mut flagged = String::new();
+    super::verification_md::flagged_runs(&mut flagged, rows);
+    page(
+        "convergence-flagged.md".into(),
+        "Runs that finished but are not clean".into(),
+        flagged,
+    )?;
+    for base in bases {
+        let body = around_page(dir, rows, base, ctx)?;
+        page(
+            super::summary_md::around_page(base),
+            format!("One factor at a time around `{base}`"),
+            body,
+        )?;
+    }
     let mut out = String::new();
     let _ = writeln!(out, "# Convergence and variant matrix\n");
-    let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Rankings, \"best\" lines, family verdicts and orders use only clean rows that finished as intended: `steady` (or, for a problem scored in time, `completed`) with no soft failure after the wall ramp and no drift. Flagged rows (a soft failure, `drifting`), `not-steady` (time cap), `degenerate` (fluid at rest) and `failed` rows are listed with their reason and never ranked. Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; `±` is the batch-means standard error of the mean over the scored span (the last window of the steady rule; for the cavities at Re > 10, the 24 L/U that end the run after its steady verdict).\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing.is_empty() { String::new() } else { format!("; {} planned runs have no record yet and are absent (listed at the end)", ctx.missing.len()) });
-    let _ = writeln!(out, "## Statuses\n");
-    statuses(&mut out, rows);
-    let _ = writeln!(out, "## Rankings\n");
-    rankings(&mut out, rows, &rank);
-    let headline: Vec<&str> = bases.iter().take(1).chain(scored).copied().collect();
-    for base in &headline {
-        against_ghia(&mut out, rows, base);
+    let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Every verdict, ranking and ratio uses only clean rows that finished as intended: `steady` (or `completed` for a problem scored in time), no soft failure after the wall ramp, no drift. `±` is the batch-means standard error over the scored span.\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing.is_empty() { String::new() } else { format!("; {} planned runs have no record yet and are absent (listed at the end)", ctx.missing.len()) });
+    super::summary_md::answers(&mut out, rows, bases);
+    let named: Vec<&str> = bases.iter().chain(scored).copied().collect();
+    super::summary_md::verdicts(&mut out, ctx.sequences, &named, &|s| {
+        super::verification_md::verdict(&s.seq)
+    });
+    let _ = writeln!(out, "## The other pages\n");
+    for (name, title) in &pages {
+        let _ = writeln!(out, "- [{title}]({name})");
     }
-    let _ = writeln!(out, "## Runs that finished but are not clean\n");
-    super::verification_md::flagged_runs(&mut out, rows);
-    let _ = writeln!(out, "## Long-time check\n");
-    super::verification_md::long_time(&mut out, ctx.long_time);
+    let _ = writeln!(out, "\n## Statuses\n");
+    statuses(&mut out, rows);
     let _ = writeln!(
         out,
         "## Convergence over resolutions: three-grid statistics\n"
@@ -685,6 +692,8 @@ pub fn write(
         let scenes = crate::study::analysis::verdicts::unclean_sequences(rows, v);
         super::verification_md::unclean(&mut out, v, &scenes);
     }
+    let _ = writeln!(out, "## Long-time check\n");
+    super::verification_md::long_time(&mut out, ctx.long_time);
     let _ = writeln!(out, "## Warm starts against cold starts\n");
     super::verification_md::warm_starts(
         &mut out,
@@ -696,71 +705,10 @@ pub fn write(
     if let Some(f) = super::cost_md::figure(dir, variant, growth)? {
         let _ = writeln!(out, "![cost of `{variant}` against nx]({f})\n");
     }
-    let _ = writeln!(out, "## One factor at a time\n");
-    if let Some(s) = &ctx.pace_spread {
-        let _ = writeln!(out, "The runs were made at different times, two at once on a shared machine. Between the stored runs of one variant on one problem and resolution, the core time per particle-step spreads up to {:.1}× (`{}` on {} at nx = {}), so a wall-time ratio inside that is noise.\n", s.ratio, s.spec, s.scene, s.nx);
-    }
-    for base in bases {
-        let _ = writeln!(out, "### Around `{base}`\n");
-        family_tables(&mut out, rows, base);
-        let mut scenes: Vec<&str> = rows
-            .iter()
-            .filter(|r| r.base == *base)
-            .map(|r| r.scene.as_str())
-            .collect();
-        scenes.sort();
-        scenes.dedup();
-        for scene in scenes {
-            if let Some(f) = work_precision(dir, rows, scene, base, ctx.peers)? {
-                let _ = writeln!(out, "![{scene}]({f})\n");
-            }
-        }
-    }
-    let fact: Vec<Record> = rows
-        .iter()
-        .filter(|r| r.family == "factorial")
-        .cloned()
-        .collect();
-    if !fact.is_empty() {
-        let _ = writeln!(out, "## Full factorial at the coarsest nx (cavity-re100)\n");
-        let head = [
-            "kernel/density/viscosity/wall",
-            "status",
-            "u error",
-            "v error",
-        ]
-        .map(String::from);
-        let body: Vec<Vec<String>> = fact
-            .iter()
-            .map(|r| {
-                vec![
-                    format!("`{}`", r.member),
-                    r.status.clone(),
-                    pct(r.u_rms),
-                    pct(r.v_rms),
-                ]
-            })
-            .collect();
-        md(&mut out, &head, &body);
-        let _ = writeln!(out, "{}\n", interactions(&fact));
-    }
+    factorial(&mut out, rows);
     let _ = writeln!(out, "## The smallest departure from the paper\n");
     departures(&mut out, rows);
-    let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended-summation` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
-    temporal(
-        &mut out,
-        rows,
-        "temporal",
-        "`recommended-summation` (with the transport velocity)",
-        false,
-    );
-    temporal(
-        &mut out,
-        rows,
-        "temporal-no-tvf",
-        "`recommended-summation+density=summation` (without the transport velocity)",
-        true,
-    );
+    temporal_section(&mut out, rows);
     if !ctx.missing.is_empty() {
         let _ = writeln!(out, "## Planned runs not in the store\n\nThe same command runs them (the store resumes); nothing in this report stands in for them.\n");
         for m in ctx.missing {
@@ -768,9 +716,95 @@ pub fn write(
         }
         out.push('\n');
     }
-    let _ = writeln!(out, "## How to rerun\n\n```\n{}\n```\n\nRe-render without running: `sphbench report` with the same flags. Machine: {}.", ctx.command, ctx.environment);
+    out.push_str(&rerun);
     crate::output::write_atomic(&dir.join("convergence.md"), out.as_bytes())?;
     Ok(())
+}
+
+/// The rankings per problem and the headline bases against the FD reference and Ghia.
+fn rankings_page(rows: &[Record], bases: &[&str], scored: &[&str]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "Errors are RMS over the reference's interior points of the centreline velocities, in % of U, against the FD reference for the cavities and the exact solution otherwise; for the cavities at Re > 10 the scored span is the 24 L/U that end the run after its steady verdict.\n");
+    let _ = writeln!(out, "## Rankings\n");
+    rankings(&mut out, rows, &ranks(rows));
+    for base in bases.iter().take(1).chain(scored) {
+        against_ghia(&mut out, rows, base);
+    }
+    out
+}
+
+/// The family tables around one base and its work-precision figures.
+fn around_page(dir: &Path, rows: &[Record], base: &str, ctx: &Context) -> Result<String> {
+    let mut out = String::new();
+    if let Some(s) = &ctx.pace_spread {
+        let _ = writeln!(out, "The runs were made at different times, two at once on a shared machine. Between the stored runs of one variant on one problem and resolution, the core time per particle-step spreads up to {:.1}× (`{}` on {} at nx = {}), so a wall-time ratio inside that is noise.\n", s.ratio, s.spec, s.scene, s.nx);
+    }
+    family_tables(&mut out, rows, base);
+    let mut scenes: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.base == base)
+        .map(|r| r.scene.as_str())
+        .collect();
+    scenes.sort();
+    scenes.dedup();
+    for scene in scenes {
+        if let Some(f) = work_precision(dir, rows, scene, base, ctx.peers)? {
+            let _ = writeln!(out, "![{scene}]({f})\n");
+        }
+    }
+    Ok(out)
+}
+
+/// The full factorial at the coarsest nx, with its interactions.
+fn factorial(out: &mut String, rows: &[Record]) {
+    let fact: Vec<Record> = rows
+        .iter()
+        .filter(|r| r.family == "factorial")
+        .cloned()
+        .collect();
+    if fact.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "## Full factorial at the coarsest nx (cavity-re100)\n");
+    let head = [
+        "kernel/density/viscosity/wall",
+        "status",
+        "u error",
+        "v error",
+    ]
+    .map(String::from);
+    let body: Vec<Vec<String>> = fact
+        .iter()
+        .map(|r| {
+            vec![
+                format!("`{}`", r.member),
+                r.status.clone(),
+                pct(r.u_rms),
+                pct(r.v_rms),
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+    let _ = writeln!(out, "{}\n", interactions(&fact));
+}
+
+/// The temporal-order section: with and without the transport velocity.
+fn temporal_section(out: &mut String, rows: &[Record]) {
+    let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended-summation` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
+    temporal(
+        out,
+        rows,
+        "temporal",
+        "`recommended-summation` (with the transport velocity)",
+        false,
+    );
+    temporal(
+        out,
+        rows,
+        "temporal-no-tvf",
+        "`recommended-summation+density=summation` (without the transport velocity)",
+        true,
+    );
 }
 
 #[cfg(test)]

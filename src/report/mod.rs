@@ -9,6 +9,7 @@ pub mod reference_md;
 pub mod run_output;
 pub mod stability_maps;
 pub mod stability_md;
+pub mod summary_md;
 pub mod svg;
 pub mod verification_md;
 pub mod vtk;

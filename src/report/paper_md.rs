@@ -306,8 +306,6 @@ fn open_search(out: &mut String, rows: &[SetRow], f: &Findings, quick: bool) {
         })
         .collect();
     table(out, &head, &body);
-    let _ = writeln!(out, "Every set tried (error: mean of the u and v centreline RMS, % of U; the field RMS on stokes-mms is in the figure's section):\n");
-    search_table(out, rows, "open choices");
 }
 
 fn departure_search(out: &mut String, rows: &[SetRow], f: &Findings) {
@@ -324,7 +322,38 @@ fn departure_search(out: &mut String, rows: &[SetRow], f: &Findings) {
     out.push_str(&set_line("runs all three", f.departure_ran));
     out.push_str(&set_line("finishes all three", f.departure_finished));
     out.push('\n');
-    search_table(out, rows, "departures");
+}
+
+/// The sets a page lists at most, so that every page stays short enough to read.
+const SETS_PER_PAGE: usize = 150;
+
+/// Every set of a search, `SETS_PER_PAGE` to a page named `stem-N.md`, with links from `out`.
+fn set_pages(
+    out: &mut String,
+    dir: &Path,
+    stem: &str,
+    rows: &[SetRow],
+    first: &str,
+    footer: &str,
+) -> Result<()> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let _ = writeln!(out, "Every set tried, {SETS_PER_PAGE} to a page (error: mean of the u and v centreline RMS, % of U; the field RMS on stokes-mms is in the figure's section):\n");
+    for (i, chunk) in rows.chunks(SETS_PER_PAGE).enumerate() {
+        let name = format!("{stem}-{}.md", i + 1);
+        let (from, to) = (i * SETS_PER_PAGE + 1, i * SETS_PER_PAGE + chunk.len());
+        let _ = writeln!(out, "- [sets {from}–{to}]({name})");
+        let mut page = format!(
+            "# The paper: {first}, sets {from}–{to} of {}\n\nPart of [paper.md](paper.md).\n\n",
+            rows.len()
+        );
+        search_table(&mut page, chunk, first);
+        page.push_str(footer);
+        crate::output::write_atomic(&dir.join(&name), page.as_bytes())?;
+    }
+    out.push('\n');
+    Ok(())
 }
 
 /// Writes paper.md and its figures into `dir` (a staging folder).
@@ -344,8 +373,28 @@ pub fn write(
     );
     figures(&mut out, figs, dir)?;
     closing(&mut out, open, figs);
+    let footer = format!(
+        "\n## How to rerun\n\n```\n{}\n```\n\nCode revision `{}`.\n",
+        ctx.command, ctx.revision
+    );
     open_search(&mut out, open, f, ctx.quick);
+    set_pages(
+        &mut out,
+        dir,
+        "paper-open-sets",
+        open,
+        "open choices",
+        &footer,
+    )?;
     departure_search(&mut out, departures, f);
+    set_pages(
+        &mut out,
+        dir,
+        "paper-departure-sets",
+        departures,
+        "departures",
+        &footer,
+    )?;
     if !ctx.missing.is_empty() {
         let _ = writeln!(out, "## Planned runs not in the store\n");
         for m in ctx.missing {

@@ -106,7 +106,9 @@ pub fn long_time(out: &mut String, checks: &[LongTime]) {
     md(out, &head, &body);
 }
 
-fn verdict(s: &Sequence) -> String {
+/// A sequence's verdict in words: converging, approaching a floor, saturated, or why no
+/// order is fitted.
+pub fn verdict(s: &Sequence) -> String {
     let mut parts = Vec::new();
     if let Some(nx) = s.saturated_from {
         parts.push(format!("saturated from nx = {nx}"));
