@@ -404,6 +404,14 @@ pub fn all_paths() -> Vec<PathBuf> {
 pub fn resolve(name_or_path: &str) -> Result<PathBuf> {
     let p = Path::new(name_or_path);
     if name_or_path.ends_with(".toml") || name_or_path.contains('/') {
+        let with_toml = PathBuf::from(format!("{name_or_path}.toml"));
+        if !p.exists() && !name_or_path.ends_with(".toml") && with_toml.is_file() {
+            return Err(Error::InvalidValue {
+                key: "variant".into(),
+                value: name_or_path.to_string(),
+                reason: format!("no such file; did you mean '{}'?", with_toml.display()),
+            });
+        }
         return Ok(p.to_path_buf());
     }
     for dir in search_dirs() {

@@ -223,6 +223,18 @@ pub fn parse_file(text: &str, path: &Path) -> Result<Vec<(String, Val, Origin)>>
 /// Splits `name+key=value+key=value` into the base and the overrides. A `+` inside a
 /// number (1e+5) stays with its value.
 pub fn split_spec(spec: &str) -> Result<(String, Vec<(String, Val)>)> {
+    // A file's name may hold a '+': the base is then the longest prefix ending in ".toml"
+    // that is a file, and only what follows it is read as overrides.
+    let file_end = spec
+        .match_indices(".toml")
+        .map(|(i, _)| i + ".toml".len())
+        .filter(|&e| spec[e..].is_empty() || spec[e..].starts_with('+'))
+        .filter(|&e| std::path::Path::new(&spec[..e]).is_file())
+        .last();
+    if let Some(e) = file_end.filter(|&e| spec[..e].contains('+')) {
+        let (_, overrides) = split_spec(&format!("file{}", &spec[e..]))?;
+        return Ok((spec[..e].to_string(), overrides));
+    }
     let mut parts: Vec<String> = Vec::new();
     for p in spec.split('+') {
         match parts.last_mut() {

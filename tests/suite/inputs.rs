@@ -162,3 +162,25 @@ fn overrides_say_where_each_key_came_from() {
     );
     assert_eq!(s["variant"], "paper-adami+cfl=0.2");
 }
+
+/// A file whose name holds a '+' is the file, not a name and an override; overrides after
+/// it still apply. A path without its ".toml" is pointed at the file it means.
+#[test]
+fn a_plus_in_a_file_name_is_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("a+b.toml"),
+        "base = \"paper-adami\"\ncfl = 0.2\n",
+    )
+    .unwrap();
+    let s = tiny("a+b.toml", tmp.path(), &tmp.path().join("o1")).unwrap();
+    assert_eq!(key_of(&s, "cfl").0, "0.2");
+    let s = tiny("a+b.toml+cfl=0.15", tmp.path(), &tmp.path().join("o2")).unwrap();
+    assert_eq!(
+        key_of(&s, "cfl"),
+        ("0.15".into(), "override 'cfl=0.15'".into())
+    );
+    std::fs::copy(tmp.path().join("a+b.toml"), tmp.path().join("x.toml")).unwrap();
+    let e = tiny("./x", tmp.path(), &tmp.path().join("o3")).unwrap_err();
+    assert!(e.contains("did you mean './x.toml'"), "{e}");
+}
