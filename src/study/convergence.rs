@@ -425,6 +425,54 @@ mod concurrency {
         assert_eq!(serial, concurrent);
     }
 
+    /// Two shards run into their own stores and merged give every row of the unsharded
+    /// study, in plan order, equal in every field but the time and the pool size.
+    #[test]
+    fn two_shards_merged_give_the_unsharded_records() {
+        std::env::set_var(
+            "SPHBENCH_VARIANTS",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
+        );
+        let all: Vec<Resolved> = resolve(&plan(&QUICK), "test-revision")
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.planned.scene == "stokes-mms" && r.planned.nx == 20)
+            .take(6)
+            .collect();
+        let tmp = tempfile::tempdir().unwrap();
+        let how = |shard| Execution {
+            plan_order: false,
+            jobs: 1,
+            threads: 1,
+            fresh: true,
+            shard,
+        };
+        let merged = Store::new(tmp.path().join("merged"));
+        for k in 1..=2 {
+            let st = Store::<Record>::new(tmp.path().join(format!("s{k}")));
+            let part = shard(&all, Some((k, 2)));
+            let recs = execute(
+                &part,
+                &st,
+                how(Some((k, 2))),
+                "test-revision",
+                &|_, _, _| {},
+            );
+            recs.unwrap().iter().for_each(|r| merged.put(r).unwrap());
+        }
+        let (mut got, missing) = stored_or_missing(&shard(&all, None), &merged);
+        assert!(missing.is_empty(), "{missing:?}");
+        let whole = csv_with(&shard(&all, None), 1, tmp.path());
+        got.iter_mut().for_each(|r| {
+            (r.wall_seconds, r.climbed_seconds, r.threads) = (0.0, 0.0, 0);
+        });
+        let line = |r: &Record| serde_json::to_string(r).unwrap();
+        let got: Vec<String> = std::iter::once("records".to_string())
+            .chain(got.iter().map(line))
+            .collect();
+        assert_eq!(got.join("\n"), whole);
+    }
+
     /// A record whose scene (or components, or revision) was edited is not its planned
     /// run's record: it is rejected with the reason and counted for rerunning.
     #[test]
