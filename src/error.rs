@@ -210,7 +210,7 @@ pub enum Error {
 pub enum OutputError {
     #[error("{path}: exists and is not a folder (nothing was changed; sphbench writes only into folders)")]
     NotAFolder { path: PathBuf },
-    #[error("{path}: exists and was not written by sphbench (it has no .sphbench-output, the `output::MARKER`); nothing was changed; pass --force to replace it")]
+    #[error("{path}: exists and was not written by sphbench (it has no .sphbench-output); nothing was changed; pass --force to replace it")]
     NotOurs { path: PathBuf },
     #[error("{path}: holds a sphbench study (reports and a result store), which a run never replaces; nothing was changed; choose another output folder")]
     HoldsStudy { path: PathBuf },

@@ -477,6 +477,13 @@ pub fn environment() -> String {
 mod tests {
     use super::*;
 
+    /// The refusal of a folder without the marker names the marker file itself.
+    #[test]
+    fn not_ours_names_the_marker() {
+        let e = OutputError::NotOurs { path: "x".into() };
+        assert!(e.to_string().contains(&format!("no {MARKER})")), "{e}");
+    }
+
     fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         let mut out = Vec::new();
         for e in std::fs::read_dir(dir).unwrap().flatten() {

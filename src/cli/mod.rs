@@ -186,6 +186,16 @@ pub(crate) fn say(pb: &ProgressBar, line: String) {
     }
 }
 
+/// The bar's line for the k-th of n finished runs of a study: its problem, variant,
+/// resolution, status and wall time.
+pub(crate) fn run_done(pb: &ProgressBar, k: usize, n: usize, r: &crate::study::store::Record) {
+    pb.set_length(n as u64);
+    pb.set_position(k as u64);
+    let line = format!("{} {} nx={}: {}", r.scene, r.variant, r.nx, r.status);
+    pb.set_message(line.clone());
+    say(pb, format!("[{k}/{n}] {line} ({:.1} s)", r.wall_seconds));
+}
+
 pub(crate) fn progress_bar(label: String) -> ProgressBar {
     let pb = ProgressBar::new(1000);
     pb.set_style(

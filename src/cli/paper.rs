@@ -53,17 +53,7 @@ pub fn run(a: PaperArgs) -> Result<()> {
         shard: None,
     };
     let pb = progress_bar("paper".into());
-    let done = |k: usize, n: usize, r: &Record| {
-        pb.set_length(n as u64);
-        pb.set_position(k as u64);
-        super::say(
-            &pb,
-            format!(
-                "[{k}/{n}] {} {} nx={}: {} ({:.1} s)",
-                r.scene, r.variant, r.nx, r.status, r.wall_seconds
-            ),
-        );
-    };
+    let done = |k: usize, n: usize, r: &Record| super::run_done(&pb, k, n, r);
     // Runs what the store lacks of a plan (nothing with --stored); its records and the
     // planned runs without one.
     let phase =

@@ -118,13 +118,7 @@ pub fn convergence(a: StudyArgs) -> Result<()> {
         shard: a.exec.shard,
     };
     let pb = progress_bar("convergence".into());
-    let done = |k: usize, n: usize, r: &Record| {
-        pb.set_length(n as u64);
-        pb.set_position(k as u64);
-        let line = format!("{} {} nx={}: {}", r.scene, r.variant, r.nx, r.status);
-        pb.set_message(line.clone());
-        super::say(&pb, format!("[{k}/{n}] {line} ({:.1} s)", r.wall_seconds));
-    };
+    let done = |k: usize, n: usize, r: &Record| super::run_done(&pb, k, n, r);
     let mut records = execute(&runs, &st, how, &revision, &done).context("running the study")?;
     if a.exec.shard.is_some() {
         pb.finish_and_clear();
@@ -371,17 +365,7 @@ fn run_follow_ups(p: &PlanArgs, dir: &Path) -> Result<()> {
         shard: None,
     };
     let pb = progress_bar("follow-ups".into());
-    let done = |k: usize, n: usize, r: &Record| {
-        pb.set_length(n as u64);
-        pb.set_position(k as u64);
-        super::say(
-            &pb,
-            format!(
-                "[{k}/{n}] {} {} nx={}: {}",
-                r.scene, r.variant, r.nx, r.status
-            ),
-        );
-    };
+    let done = |k: usize, n: usize, r: &Record| super::run_done(&pb, k, n, r);
     follow_ups(p.size(), &records, &st, how, &revision, &done)?;
     pb.finish_and_clear();
     Ok(())

@@ -117,7 +117,8 @@ pub fn table(rows: &[Record]) -> Result<DataFrame> {
     Ok(DataFrame::new(rows.len(), cols)?)
 }
 
-fn pct(x: Option<f64>) -> String {
+/// A share of U as a percentage cell.
+pub(super) fn pct(x: Option<f64>) -> String {
     x.map(|v| format!("{:.3} %", 100.0 * v))
         .unwrap_or_else(|| "–".into())
 }
@@ -671,9 +672,7 @@ pub fn write(
     let _ = writeln!(out, "{} runs (code revision `{}`{}){}. Every verdict, ranking and ratio uses only clean rows that finished as intended: `steady` (or `completed` for a problem scored in time), no soft failure after the wall ramp, no drift. `±` is the batch-means standard error over the scored span.\n", rows.len(), ctx.revision, provenance(rows, ctx.revision), if ctx.missing.is_empty() { String::new() } else { format!("; {} planned runs have no record yet and are absent (listed at the end)", ctx.missing.len()) });
     super::summary_md::answers(&mut out, rows, bases);
     let named: Vec<&str> = bases.iter().chain(scored).copied().collect();
-    super::summary_md::verdicts(&mut out, ctx.sequences, &named, &|s| {
-        super::verification_md::verdict(&s.seq)
-    });
+    super::summary_md::verdicts(&mut out, ctx.sequences, &named);
     let _ = writeln!(out, "## The other pages\n");
     for (name, title) in &pages {
         let _ = writeln!(out, "- [{title}]({name})");

@@ -3,7 +3,9 @@
 
 use std::fmt::Write as _;
 
+use super::convergence_md::pct;
 use super::markdown::table as md;
+use super::verification_md::verdict;
 use crate::study::analysis::answers::{base_value, cells, Cell, QUESTIONS, SAME_WITHIN};
 use crate::study::analysis::verdicts::SequenceRow;
 use crate::study::store::Record;
@@ -19,10 +21,6 @@ fn anchor(family: &str, base: &str) -> String {
         .chars()
         .filter(|c| c.is_alphanumeric() || *c == '-' || *c == '_')
         .collect()
-}
-
-fn pct(x: Option<f64>) -> String {
-    x.map_or("–".into(), |x| format!("{:.3} %", 100.0 * x))
 }
 
 /// One problem of one family: which choice is better, by how much and at what cost; `None`
@@ -81,15 +79,14 @@ pub fn answers(out: &mut String, rows: &[Record], bases: &[&str]) {
             } else {
                 format!("; no clean alternative on {}", none.join(", "))
             };
+            let said = [said.join("; "), none]
+                .join("")
+                .trim_start_matches("; ")
+                .to_string();
             lines.push(format!(
-                "- around [`{base}`]({}#{}) ({clean} of {all} clean): {}{none}.",
+                "- around [`{base}`]({}#{}) ({clean} of {all} clean): {said}.",
                 around_page(base),
                 anchor(family, base),
-                if said.is_empty() {
-                    "–".into()
-                } else {
-                    said.join("; ")
-                }
             ));
         }
         if !lines.is_empty() {
@@ -100,12 +97,7 @@ pub fn answers(out: &mut String, rows: &[Record], bases: &[&str]) {
 
 /// Per problem, the three-grid verdict of each base and scored variant named in `variants`,
 /// and its error at the finest clean level.
-pub fn verdicts(
-    out: &mut String,
-    seqs: &[SequenceRow],
-    variants: &[&str],
-    verdict: &dyn Fn(&SequenceRow) -> String,
-) {
+pub fn verdicts(out: &mut String, seqs: &[SequenceRow], variants: &[&str]) {
     let _ = writeln!(
         out,
         "## Does it converge? The three-grid verdict per problem\n"
@@ -130,7 +122,7 @@ pub fn verdicts(
                 if finest.is_none() {
                     "not clean".into()
                 } else {
-                    verdict(s)
+                    verdict(&s.seq)
                 },
                 finest.map_or("–".into(), |l| {
                     format!("{}: {}", l.nx, pct(Some(l.error)))

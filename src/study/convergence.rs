@@ -380,7 +380,7 @@ mod concurrency {
     /// The records of `runs` executed on `jobs` workers into a fresh store, one JSON line
     /// each in plan order (every column of convergence.csv comes from them), with the
     /// wall times and thread counts zeroed (the only fields that may differ).
-    fn csv_with(runs: &[&Resolved], jobs: usize, dir: &std::path::Path) -> String {
+    fn records_with(runs: &[&Resolved], jobs: usize, dir: &std::path::Path) -> String {
         let store = Store::new(dir.join(format!("store-{jobs}")));
         let how = Execution {
             plan_order: false,
@@ -406,7 +406,7 @@ mod concurrency {
     /// The runs are the quick plan's stokes-mms ones at nx = 20 (a fraction of a second
     /// each), steady and failed ones alike.
     #[test]
-    fn concurrent_and_serial_studies_write_the_same_csv() {
+    fn concurrent_and_serial_studies_give_the_same_records() {
         std::env::set_var(
             "SPHBENCH_VARIANTS",
             concat!(env!("CARGO_MANIFEST_DIR"), "/variants"),
@@ -419,8 +419,8 @@ mod concurrency {
             .collect();
         assert!(runs.len() >= 4, "only {} runs picked", runs.len());
         let tmp = tempfile::tempdir().unwrap();
-        let serial = csv_with(&runs, 1, tmp.path());
-        let concurrent = csv_with(&runs, 2, tmp.path());
+        let serial = records_with(&runs, 1, tmp.path());
+        let concurrent = records_with(&runs, 2, tmp.path());
         assert_eq!(serial.lines().count(), runs.len() + 1);
         assert_eq!(serial, concurrent);
     }
@@ -462,7 +462,7 @@ mod concurrency {
         }
         let (mut got, missing) = stored_or_missing(&shard(&all, None), &merged);
         assert!(missing.is_empty(), "{missing:?}");
-        let whole = csv_with(&shard(&all, None), 1, tmp.path());
+        let whole = records_with(&shard(&all, None), 1, tmp.path());
         got.iter_mut().for_each(|r| {
             (r.wall_seconds, r.climbed_seconds, r.threads) = (0.0, 0.0, 0);
         });
