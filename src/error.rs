@@ -68,6 +68,15 @@ pub enum Failure {
     },
     #[error("step cap of {cap} steps reached at t = {time:.4e} s")]
     StepCap { cap: u64, time: f64 },
+    /// The implicit viscous solve stopped at its iteration cap above its tolerance.
+    #[error("implicit viscous solve did not converge at step {step} (t = {time:.4e} s): relative residual {residual:.3e} after {iterations} iterations, above the tolerance {tolerance:.1e} (viscous_tolerance, viscous_max_iterations)")]
+    ViscousSolve {
+        step: u64,
+        time: f64,
+        iterations: usize,
+        residual: f64,
+        tolerance: f64,
+    },
 }
 
 impl Failure {
@@ -81,6 +90,7 @@ impl Failure {
             Failure::EnergyBlowup { .. } => "energy-blowup",
             Failure::StepCollapse { .. } => "step-collapse",
             Failure::StepCap { .. } => "step-cap",
+            Failure::ViscousSolve { .. } => "viscous-solve",
         }
     }
 
@@ -92,7 +102,8 @@ impl Failure {
             | Failure::Density { step, time, .. }
             | Failure::Velocity { step, time, .. }
             | Failure::EnergyBlowup { step, time, .. }
-            | Failure::StepCollapse { step, time, .. } => (step, time),
+            | Failure::StepCollapse { step, time, .. }
+            | Failure::ViscousSolve { step, time, .. } => (step, time),
             Failure::StepCap { cap, time } => (cap, time),
         }
     }

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::Failure;
 use crate::particles::{Fluid, Span};
 use crate::problem::BodyForce;
+use crate::solver::viscous::SolveRequest;
 use crate::solver::{Physics, PAR_MIN};
 
 /// The explicit time integrator.
@@ -59,15 +60,20 @@ pub struct StepRule {
     pub h: f64,
     pub c: f64,
     pub nu: f64,
+    /// The viscous term is stepped implicitly: no viscous limit.
+    pub implicit: bool,
 }
 
 impl StepRule {
     /// The three limits at a largest speed `vmax` and acceleration `amax`: acoustic,
-    /// viscous, force (infinite without an acceleration).
+    /// viscous (infinite with the implicit step), force (infinite without an acceleration).
     pub fn limits(&self, vmax: f64, amax: f64) -> [f64; 3] {
         [
             self.cfl * self.h / (self.c + vmax),
-            self.fourier * self.h * self.h / self.nu,
+            match self.implicit {
+                true => f64::INFINITY,
+                false => self.fourier * self.h * self.h / self.nu,
+            },
             if amax > 0.0 {
                 self.force * (self.h / amax).sqrt()
             } else {
@@ -102,6 +108,25 @@ pub struct StepStats {
     pub acoustic: u64,
     pub viscous: u64,
     pub force: u64,
+    /// Krylov iterations of the implicit viscous step: in all, and at most in one step.
+    pub viscous_iterations: u64,
+    pub viscous_max_iterations: u64,
+}
+
+/// The implicit viscous step: v^{n+1} = v_E + θΔt (L v^{n+1} − L vⁿ), where v_E is the
+/// explicit step with the viscous acceleration held at L vⁿ, i.e. the θ-method on the viscous
+/// term beside the explicit integrator (an IMEX step; Ascher, Ruuth & Wetton 1995). θ = 1 is
+/// backward Euler, θ = ½ Crank–Nicolson. A steady state satisfies a + L v = 0 for any θ and
+/// Δt, so steady results do not depend on the step.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct ImplicitViscosity {
+    pub theta: f64,
+    /// Relative residual ‖r‖/‖b‖ at which the solve stops, and its iteration cap.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+    /// Only where the Fourier limit would bind at rest (`viscous_step = "auto"`).
+    #[serde(default)]
+    pub only_where_binding: bool,
 }
 
 /// Everything the executor needs besides the physics and the state.
@@ -139,6 +164,8 @@ pub struct Settings {
     pub volume: Option<f64>,
     /// The run began from a coarser run's end state (`run::WarmState`).
     pub warm: bool,
+    /// The implicit viscous step (None: the viscous term is in the explicit rates).
+    pub viscous: Option<ImplicitViscosity>,
 }
 
 /// The smallest step, as a fraction of the acoustic and viscous limits at rest.
@@ -287,6 +314,7 @@ impl Executor {
         // evaluation may have wrapped y½ by a period; yⁿ⁺¹ keeps that wrap, so that the
         // lists (built at the wrapped y½) still hold each particle's neighbours.
         let (tvf, summation) = (self.settings.transport, self.settings.summation);
+        let implicit = self.settings.viscous.is_some();
         let s = &self.settings;
         let period = |c: usize| s.periodic[c].then(|| s.hi[c] - s.lo[c]);
         let wrap = |now: f64, before: f64, c: usize| {
@@ -303,8 +331,13 @@ impl Executor {
             let (sx, sy) = (wrap(f.x[k], y0[0][id], 0), wrap(f.y[k], y0[1][id], 1));
             f.x[k] = y0[0][id] + dt * tu + sx;
             f.y[k] = y0[1][id] + dt * tv + sy;
-            f.u[k] = y0[2][id] + dt * r[0];
-            f.v[k] = y0[3][id] + dt * r[1];
+            if implicit {
+                f.u[k] = y0[2][id] + dt * (r[0] + f.visc_u[k]);
+                f.v[k] = y0[3][id] + dt * (r[1] + f.visc_v[k]);
+            } else {
+                f.u[k] = y0[2][id] + dt * r[0];
+                f.v[k] = y0[3][id] + dt * r[1];
+            }
             if !summation {
                 f.rho[k] = y0[4][id] + dt * r[2];
             }
@@ -314,6 +347,10 @@ impl Executor {
 
     /// Advances one step of size `dt` and checks the state.
     pub fn advance_by(&mut self, dt: f64) -> Result<(), Failure> {
+        if self.settings.viscous.is_some() && self.fluid.visc_u.len() != self.fluid.len() {
+            // L v⁰, held through the first step.
+            let _ = self.physics.viscous(&mut self.fluid, None);
+        }
         match self.settings.integrator {
             Integrator::KdkLagged => {
                 if !self.rates_fresh {
@@ -339,7 +376,13 @@ impl Executor {
             Integrator::KdkLagged => Some(0.5 * dt),
             _ => None,
         };
-        let pass = self.kick_check(last_kick);
+        let pass = match self.settings.viscous {
+            None => self.kick_check(last_kick),
+            Some(step) => {
+                self.implicit_viscous(dt, last_kick, step)?;
+                self.kick_check(None)
+            }
+        };
         self.step += 1;
         self.time += dt;
         let s = &mut self.stats;
@@ -348,6 +391,47 @@ impl Executor {
             Ok(())
         } else {
             self.first_failure()
+        }
+    }
+
+    /// The implicit viscous step at the end of a step of size `dt` (see
+    /// [`ImplicitViscosity`]): the explicit step's last kick `k`, if any, then v_E − θΔt L vⁿ
+    /// as the right-hand side and the guess of the solve.
+    fn implicit_viscous(
+        &mut self,
+        dt: f64,
+        k: Option<f64>,
+        step: ImplicitViscosity,
+    ) -> Result<(), Failure> {
+        let (summation, s) = (self.settings.summation, step.theta * dt);
+        over_spans(&mut self.fluid, |mut span| {
+            if let Some(k) = k {
+                kick(&mut span, k, summation);
+            }
+            for i in 0..span.u.len() {
+                span.u[i] -= s * span.visc_u[i];
+                span.v[i] -= s * span.visc_v[i];
+            }
+        });
+        let request = SolveRequest {
+            s,
+            tolerance: step.tolerance,
+            max_iterations: step.max_iterations,
+        };
+        match self.physics.viscous(&mut self.fluid, Some(request)) {
+            Ok(info) => {
+                let st = &mut self.stats;
+                st.viscous_iterations += info.iterations as u64;
+                st.viscous_max_iterations = st.viscous_max_iterations.max(info.iterations as u64);
+                Ok(())
+            }
+            Err(e) => Err(Failure::ViscousSolve {
+                step: self.step + 1,
+                time: self.time + dt,
+                iterations: e.iterations,
+                residual: e.residual,
+                tolerance: step.tolerance,
+            }),
         }
     }
 
@@ -518,11 +602,19 @@ fn all_spans(f: &mut Fluid, each: impl Fn(Span) -> bool + Sync + Send) -> bool {
     }
 }
 
-/// v += k a, and ρ += k ρ̇ without summation.
+/// v += k a, and ρ += k ρ̇ without summation; a includes the implicit step's L v where
+/// the rates leave the viscous term out.
 fn kick(s: &mut Span, k: f64, summation: bool) {
-    for ((u, v), r) in s.u.iter_mut().zip(s.v.iter_mut()).zip(s.rate.iter()) {
-        *u += k * r[0];
-        *v += k * r[1];
+    if s.visc_u.is_empty() {
+        for ((u, v), r) in s.u.iter_mut().zip(s.v.iter_mut()).zip(s.rate.iter()) {
+            *u += k * r[0];
+            *v += k * r[1];
+        }
+    } else {
+        for i in 0..s.u.len() {
+            s.u[i] += k * (s.rate[i][0] + s.visc_u[i]);
+            s.v[i] += k * (s.rate[i][1] + s.visc_v[i]);
+        }
     }
     if !summation {
         for (rho, r) in s.rho.iter_mut().zip(s.rate.iter()) {

@@ -28,6 +28,9 @@ pub struct Sample {
     pub density_spread: f64,
     /// The largest particle speed, in units of the velocity scale.
     pub max_speed: f64,
+    /// Krylov iterations of the implicit viscous step so far (0 with the explicit step).
+    #[serde(default)]
+    pub viscous_iterations: u64,
 }
 
 /// The soft-failure bounds of a run.
@@ -139,6 +142,7 @@ impl Monitor {
             density_rms: (sq / f.len().max(1) as f64).sqrt(),
             density_spread: hi - lo,
             max_speed: v2.sqrt() / self.u0,
+            viscous_iterations: ex.stats.viscous_iterations,
         }
     }
 
@@ -240,6 +244,7 @@ mod tests {
             density_rms: 0.0,
             density_spread: 0.0,
             max_speed: 1.0,
+            viscous_iterations: 0,
         }
     }
 

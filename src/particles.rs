@@ -19,6 +19,10 @@ pub struct Fluid {
     /// Transport (advection) velocity ṽ of Adami 2013; empty without TVF.
     pub ut: Vec<f64>,
     pub vt: Vec<f64>,
+    /// The viscous acceleration L(v) at the last implicit viscous step (`solver::viscous`);
+    /// empty with the explicit step, whose rates hold it.
+    pub visc_u: Vec<f64>,
+    pub visc_v: Vec<f64>,
     /// Stable identity of each particle, permuted with it (for failure reports).
     pub id: Vec<u32>,
     pub mass: f64,
@@ -45,6 +49,8 @@ impl Fluid {
             &mut self.p,
             &mut self.ut,
             &mut self.vt,
+            &mut self.visc_u,
+            &mut self.visc_v,
         ] {
             // Optional arrays (TVF's ṽ, or p and rates before the first step) may be empty.
             if !a.is_empty() {
@@ -72,6 +78,8 @@ pub struct Span<'a> {
     pub ut: &'a mut [f64],
     pub vt: &'a mut [f64],
     pub rate: &'a mut [[f64; 5]],
+    pub visc_u: &'a mut [f64],
+    pub visc_v: &'a mut [f64],
 }
 
 impl Fluid {
@@ -86,6 +94,8 @@ impl Fluid {
             ut: &mut self.ut,
             vt: &mut self.vt,
             rate: &mut self.rate,
+            visc_u: &mut self.visc_u,
+            visc_v: &mut self.visc_v,
         };
         let mut out = Vec::with_capacity(rest.x.len().div_ceil(size.max(1)));
         while rest.x.len() > size {
@@ -113,6 +123,8 @@ impl<'a> Span<'a> {
         let (ut, ut2) = cut(self.ut, k);
         let (vt, vt2) = cut(self.vt, k);
         let (rate, rate2) = cut(self.rate, k);
+        let (visc_u, visc_u2) = cut(self.visc_u, k);
+        let (visc_v, visc_v2) = cut(self.visc_v, k);
         let head = Span {
             x,
             y,
@@ -122,6 +134,8 @@ impl<'a> Span<'a> {
             ut,
             vt,
             rate,
+            visc_u,
+            visc_v,
         };
         let tail = Span {
             x: x2,
@@ -132,6 +146,8 @@ impl<'a> Span<'a> {
             ut: ut2,
             vt: vt2,
             rate: rate2,
+            visc_u: visc_u2,
+            visc_v: visc_v2,
         };
         (head, tail)
     }

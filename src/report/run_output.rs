@@ -164,12 +164,17 @@ pub fn field_csv(fields: &[(f64, Vec<[f64; 6]>)]) -> String {
 /// `time_unit`), the kinetic energy per unit mass in U², speeds in U.
 pub fn series_csv(series: &[crate::driver::Sample], time_unit: f64, u0: f64) -> String {
     let mut out = String::from(
-        "t,step,kinetic_energy,min_pair_over_dx,mean_nn_over_dx,close_fraction,kernel_sum_dev,density_dev,density_rms,density_spread,max_speed\n",
+        "t,step,kinetic_energy,min_pair_over_dx,mean_nn_over_dx,close_fraction,kernel_sum_dev,density_dev,density_rms,density_spread,max_speed,viscous_iterations_per_step\n",
     );
+    let mut last = (0u64, 0u64);
     for s in series {
+        // Krylov iterations per step since the previous sample (0 with the explicit step).
+        let (di, ds) = (s.viscous_iterations - last.0, s.step.saturating_sub(last.1));
+        last = (s.viscous_iterations, s.step);
+        let per_step = if ds > 0 { di as f64 / ds as f64 } else { 0.0 };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
             s.t / time_unit,
             s.step,
             s.ke / (u0 * u0),
@@ -180,7 +185,8 @@ pub fn series_csv(series: &[crate::driver::Sample], time_unit: f64, u0: f64) -> 
             s.density_dev,
             s.density_rms,
             s.density_spread,
-            s.max_speed
+            s.max_speed,
+            per_step
         );
     }
     out

@@ -62,6 +62,21 @@ pub struct StepReport {
     pub fourier: f64,
     pub force_cfl: f64,
     pub fixed: Option<f64>,
+    /// The limit that set most steps: acoustic, viscous, force, or fixed.
+    #[serde(default)]
+    pub binding: String,
+    /// "explicit" or "implicit" (`viscous_step`), the implicit step's θ, and its Krylov
+    /// iterations: in all, per step, and at most in one step.
+    #[serde(default)]
+    pub viscous_step: String,
+    #[serde(default)]
+    pub viscous_theta: Option<f64>,
+    #[serde(default)]
+    pub viscous_iterations: u64,
+    #[serde(default)]
+    pub viscous_iterations_per_step: f64,
+    #[serde(default)]
+    pub viscous_max_iterations: u64,
 }
 
 /// Centreline profiles: at the scored points (with the reference) and densely (for figures).
@@ -363,7 +378,7 @@ pub(super) fn result(
             .window
             .as_ref()
             .map(|w| [w.start / case.time_unit, ex.time / case.time_unit]),
-        step_report: step_report(&st, ex.step, &r),
+        step_report: step_report(&st, ex.step, &r, ex.settings.viscous),
         reference: case.reference.source.clone(),
         reference_label: case.reference.label.clone(),
         errors,
@@ -407,7 +422,14 @@ fn steady_tol(case: &Case) -> Option<f64> {
     }
 }
 
-fn step_report(st: &StepStats, steps: u64, r: &StepRule) -> StepReport {
+fn step_report(
+    st: &StepStats,
+    steps: u64,
+    r: &StepRule,
+    viscous: Option<crate::executor::ImplicitViscosity>,
+) -> StepReport {
+    let counts = [st.acoustic, st.viscous, st.force];
+    let most = (0..3).max_by_key(|&k| (counts[k], 3 - k)).unwrap_or(0);
     StepReport {
         min: st.min,
         max: st.max,
@@ -419,6 +441,20 @@ fn step_report(st: &StepStats, steps: u64, r: &StepRule) -> StepReport {
         fourier: r.fourier,
         force_cfl: r.force,
         fixed: r.fixed,
+        binding: match r.fixed {
+            Some(_) => "fixed".into(),
+            None => ["acoustic", "viscous", "force"][most].into(),
+        },
+        viscous_step: if viscous.is_some() {
+            "implicit"
+        } else {
+            "explicit"
+        }
+        .into(),
+        viscous_theta: viscous.map(|v| v.theta),
+        viscous_iterations: st.viscous_iterations,
+        viscous_iterations_per_step: st.viscous_iterations as f64 / steps.max(1) as f64,
+        viscous_max_iterations: st.viscous_max_iterations,
     }
 }
 

@@ -29,6 +29,8 @@ pub struct ResolvedRun {
     pub transport: bool,
     /// The moving walls' ramp (0: impulsive, or nothing moves).
     pub wall_ramp: f64,
+    /// The implicit viscous step, where the variant takes it (`viscous_step`).
+    pub viscous: Option<crate::executor::ImplicitViscosity>,
 }
 
 /// c² by Morris' rule (paper eq. 4 with its missing squares restored, erratum 6):
@@ -71,7 +73,7 @@ impl ResolvedRun {
                 0.125 * morris / own
             }
         };
-        let rule = StepRule {
+        let mut rule = StepRule {
             cfl: v.cfl,
             fourier,
             force: v.force_cfl,
@@ -79,7 +81,14 @@ impl ResolvedRun {
             h,
             c: c2.sqrt(),
             nu: case.nu,
+            implicit: false,
         };
+        // `viscous_step = "auto"`: implicit only where the Fourier limit would bind at rest.
+        let [acoustic, viscous, _] = rule.limits(case.velocity_scale, 0.0);
+        let viscous = v
+            .viscous
+            .filter(|s| !s.only_where_binding || viscous < acoustic);
+        rule.implicit = viscous.is_some();
         let (summation, transport) = crate::dispatch::density_flags(v);
         Ok(ResolvedRun {
             hdx,
@@ -89,6 +98,7 @@ impl ResolvedRun {
             rule,
             summation,
             transport,
+            viscous,
             // A warm start begins from a flow that is already moving.
             wall_ramp: match options.warm {
                 Some(_) => 0.0,
@@ -202,6 +212,7 @@ impl ResolvedRun {
             hi,
             periodic: case.geometry.periodic,
             skin: crate::solver::skin(h, case.velocity_scale, self.dt0),
+            implicit_viscosity: self.viscous.is_some(),
         };
         let (mut walls, model) = walls(case, v, self.hdx, c2);
         walls.in_continuity = v.wall_continuity != crate::variant::WallContinuity::Excluded;
@@ -233,6 +244,7 @@ impl ResolvedRun {
             max_steps: step_cap(options, fluid.len()),
             volume: v.volume_correction.then_some(hi[0] * hi[1]),
             warm: options.warm.is_some(),
+            viscous: self.viscous,
         };
         let (eos, rho0) = (v.eos, case.rho0);
         let physics = crate::dispatch::physics(v, params, walls, model);

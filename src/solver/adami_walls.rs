@@ -37,6 +37,7 @@ fn params(g: &BoxGeometry, c2: f64, eos: Eos, gravity: [f64; 2]) -> Params {
         hi: g.hi(),
         periodic: [false, false],
         skin: 0.1 * g.dx,
+        implicit_viscosity: false,
     }
 }
 

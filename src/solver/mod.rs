@@ -17,6 +17,7 @@
 mod adami_walls;
 pub mod lists;
 mod passes;
+pub mod viscous;
 
 use rayon::prelude::*;
 
@@ -50,6 +51,19 @@ pub struct Params {
     pub periodic: [bool; 2],
     /// Verlet skin (see [`skin`]).
     pub skin: f64,
+    /// The viscous term is left out of the rates, for the implicit step ([`viscous`]).
+    pub implicit_viscosity: bool,
+}
+
+impl Params {
+    /// The ν the rate pass sees: none where the viscous term is stepped implicitly.
+    fn rate_nu(&self) -> f64 {
+        if self.implicit_viscosity {
+            0.0
+        } else {
+            self.nu
+        }
+    }
 }
 
 /// The Verlet skin for a flow of velocity scale `u` stepped at `dt`: wide enough that the
@@ -95,6 +109,14 @@ pub trait Physics: Send {
     fn lanes(&self) -> u64;
     /// Disorder and kernel consistency of the fluid at the current state.
     fn diagnostics(&self, fluid: &Fluid, dx: f64) -> Diagnostics;
+    /// The implicit viscous step ([`viscous`]) at the current positions: with `solve`,
+    /// solves (I − θΔt J) v = v + θΔt g₀ in place from the fluid's velocities; then, with or
+    /// without it, writes L(v) into `fluid.visc_u`, `fluid.visc_v`.
+    fn viscous(
+        &mut self,
+        fluid: &mut Fluid,
+        solve: Option<viscous::SolveRequest>,
+    ) -> Result<viscous::SolveInfo, viscous::NoConvergence>;
 }
 
 /// Disorder and consistency of the particle distribution.
@@ -173,6 +195,8 @@ pub struct PairLoop<K: Kernel, D: DensityForm, V: Viscosity> {
     /// The rate pass's geometry scratch, one per chunk (reused).
     shapes: Vec<passes::Shapes>,
     scratch: Vec<f64>,
+    /// The implicit viscous operator (unused with the explicit step).
+    viscous: viscous::ViscousOp,
     _p: std::marker::PhantomData<(D, V)>,
 }
 
@@ -256,6 +280,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             bufs: Vec::new(),
             shapes: Vec::new(),
             scratch: Vec::new(),
+            viscous: Default::default(),
             _p: std::marker::PhantomData,
         }
     }
@@ -355,7 +380,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
 
     /// The density-dependent ext fields, from `f.rho` and `f.p`.
     fn refresh_state(&mut self, f: &Fluid) {
-        let (l, m, nu) = (&self.lists, f.mass, self.params.nu);
+        let (l, m, nu) = (&self.lists, f.mass, self.params.rate_nu());
         let e = &mut self.ext;
         let state = |a: usize| {
             let (r, p) = (f.rho[a], f.p[a]);
@@ -382,7 +407,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
 
     /// The wall ext fields, from the wall state.
     fn refresh_walls(&mut self) {
-        let (w, nu, m) = (&self.walls, self.params.nu, self.walls.mass);
+        let (w, nu, m) = (&self.walls, self.params.rate_nu(), self.walls.mass);
         let e = &mut self.wext;
         let col = |out: &mut Vec<f64>, f: &dyn Fn(usize) -> f64, s: f64| {
             out.clear();
@@ -596,6 +621,47 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> Physics for PairLoop<K, D, V> {
         let l = &self.lists;
         (l.half.idx.len() + l.images.idx.len() + l.walls.idx.len()) as u64
     }
+
+    fn viscous(
+        &mut self,
+        fluid: &mut Fluid,
+        solve: Option<viscous::SolveRequest>,
+    ) -> Result<viscous::SolveInfo, viscous::NoConvergence> {
+        if self.lists.stale(&fluid.x, &fluid.y, self.reach.skin) {
+            self.rebuild(fluid);
+        }
+        let we = &self.wext;
+        // Morris 1997: v_ab = β (v_a − v_w), β from a's distance to the wall line.
+        let beta = |xa: f64, ya: f64, k: usize| {
+            let da = (xa - we.cx[k]) * we.nx[k] + (ya - we.cy[k]) * we.ny[k];
+            crate::scheme::wall::morris1997::beta(da, we.depth[k])
+        };
+        let one = |_: f64, _: f64, _: usize| 1.0;
+        let coupling = match self.wall {
+            WallModel::Adami => viscous::WallCoupling::Adami,
+            WallModel::MorrisGhost => viscous::WallCoupling::Fixed(&beta),
+            WallModel::LennardJones(_) => viscous::WallCoupling::Fixed(&one),
+        };
+        let op = &mut self.viscous;
+        let (l, w) = (&self.lists, &self.walls);
+        let (k, nu) = (&self.kernel, self.params.nu);
+        op.assemble::<K, V>(
+            l,
+            fluid,
+            w,
+            self.n_real_walls,
+            &self.wall_src,
+            &coupling,
+            k,
+            nu,
+        );
+        let info = match solve {
+            Some(r) => op.solve(fluid, r)?,
+            None => Default::default(),
+        };
+        op.evaluate(fluid);
+        Ok(info)
+    }
 }
 
 #[cfg(test)]
@@ -620,6 +686,7 @@ mod tests {
             hi,
             periodic,
             skin,
+            implicit_viscosity: false,
         }
     }
 

@@ -280,7 +280,7 @@ fn particle_of(f: &crate::error::Failure) -> Option<u32> {
         | LeftDomain { particle, .. }
         | Density { particle, .. }
         | Velocity { particle, .. } => Some(*particle),
-        EnergyBlowup { .. } | StepCollapse { .. } | StepCap { .. } => None,
+        EnergyBlowup { .. } | StepCollapse { .. } | StepCap { .. } | ViscousSolve { .. } => None,
     }
 }
 

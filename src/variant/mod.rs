@@ -122,6 +122,9 @@ pub struct Variant {
     pub cfl: f64,
     pub fourier: Option<f64>,
     pub force_cfl: f64,
+    /// The implicit viscous step (None: the viscous term is explicit).
+    #[serde(default)]
+    pub viscous: Option<crate::executor::ImplicitViscosity>,
     /// Every scheme key's resolved value as text, in key-table order (the study matrix, the
     /// result store and the tables read it).
     pub settings: Vec<(String, String)>,
@@ -319,6 +322,7 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         cfl: num(map, "cfl").unwrap_or(0.25),
         fourier: num(map, "fourier"),
         force_cfl: num(map, "force_cfl").unwrap_or(0.25),
+        viscous: viscous_step(map)?,
         settings,
         origins,
         files: Vec::new(),
@@ -327,6 +331,35 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         check_h_over_dx(&v, h)?;
     }
     Ok(v)
+}
+
+/// The implicit viscous step's keys. Its tolerance is tied to the error budget: the solve's
+/// relative error per step adds up over the 1/(λ_min Δt) steps in which the slowest mode
+/// decays (about 10³ on cavity-re1 at nx = 160), so 10⁻⁸ keeps the sum near 10⁻⁵ U, a
+/// hundredth of the 0.1 % of U the reports resolve.
+fn viscous_step(map: &Map) -> Result<Option<crate::executor::ImplicitViscosity>> {
+    let step = text(map, "viscous_step");
+    if matches!(step, Some("implicit" | "auto")) {
+        return Ok(Some(crate::executor::ImplicitViscosity {
+            theta: num(map, "viscous_theta").unwrap_or(1.0),
+            tolerance: num(map, "viscous_tolerance").unwrap_or(1e-8),
+            max_iterations: num(map, "viscous_max_iterations").unwrap_or(200.0) as usize,
+            only_where_binding: step == Some("auto"),
+        }));
+    }
+    let stray = [
+        "viscous_theta",
+        "viscous_tolerance",
+        "viscous_max_iterations",
+    ];
+    match stray.into_iter().find(|k| map.contains_key(*k)) {
+        Some(k) => Err(Error::InvalidValue {
+            key: k.into(),
+            value: map[k].0.text(),
+            reason: "applies to the implicit viscous step only; set viscous_step = \"implicit\" or \"auto\"".into(),
+        }),
+        None => Ok(None),
+    }
 }
 
 /// Checks the smoothing length a run will use (the variant's, or the problem's default)

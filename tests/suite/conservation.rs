@@ -38,10 +38,17 @@ fn results_do_not_depend_on_the_thread_count() {
             .unwrap();
         pool.install(|| {
             let mut ex = executor_of("cavity-re100", "recommended-summation", 24);
+            // The implicit viscous step: its operator's rows and faer's sequential
+            // reductions.
+            let mut im = executor_of("cavity-re1", "recommended+viscous_step=implicit", 24);
             for _ in 0..300 {
                 ex.advance().unwrap();
+                im.advance().unwrap();
             }
-            (ex.fluid.x.clone(), ex.fluid.u.clone(), ex.fluid.rho.clone())
+            let state = |e: &sphbench::executor::Executor| {
+                (e.fluid.x.clone(), e.fluid.u.clone(), e.fluid.rho.clone())
+            };
+            (state(&ex), state(&im))
         })
     };
     assert!(on(1) == on(2), "one and two threads differ");

@@ -172,3 +172,46 @@ fn an_acoustic_transient_is_not_a_hard_failure() {
         fast.value
     );
 }
+
+/// An implicit viscous solve held to one iteration at tolerance 0 cannot converge: the run
+/// ends `failed` in summary.json with the solver's reason and outcome, and the command
+/// says why and exits 1, as for any unstable run; never a panic. The
+/// same run with the default tolerance and cap finishes (the failure is the solve's).
+#[test]
+fn an_implicit_solve_that_does_not_converge_is_a_typed_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = "recommended+viscous_step=implicit+viscous_tolerance=0+viscous_max_iterations=1";
+    let out = dir.path().join("held");
+    let o = sphbench(
+        &[
+            "run",
+            "--scene",
+            "poiseuille",
+            "--nx",
+            "10",
+            "--variant",
+            spec,
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("implicit viscous solve did not converge"),
+        "{err}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["outcome"], "viscous-solve");
+    let reason = s["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("implicit viscous solve did not converge at step 1"),
+        "{reason}"
+    );
+    let r = go("poiseuille", "recommended+viscous_step=implicit", 10);
+    assert_eq!(r.status, Status::Steady, "{}", r.reason);
+    assert!(r.step_report.viscous_iterations > 0);
+}
