@@ -704,6 +704,9 @@ pub fn write(
     if let Some(f) = super::cost_md::figure(dir, variant, growth)? {
         let _ = writeln!(out, "![cost of `{variant}` against nx]({f})\n");
     }
+    let (explicit, implicit) = ("recommended", crate::study::matrix::LOW_RE);
+    let pairs = crate::study::analysis::cost::viscous_pairs(rows, explicit, implicit);
+    super::cost_md::viscous_table(&mut out, explicit, implicit, &pairs);
     factorial(&mut out, rows);
     let _ = writeln!(out, "## The smallest departure from the paper\n");
     departures(&mut out, rows);
@@ -802,6 +805,13 @@ fn temporal_section(out: &mut String, rows: &[Record]) {
         rows,
         "temporal-no-tvf",
         "`recommended-summation+density=summation` (without the transport velocity)",
+        true,
+    );
+    temporal(
+        out,
+        rows,
+        "temporal-implicit",
+        "`recommended-summation+density=summation+viscous_step=implicit` (the implicit viscous step, θ = 1 and ½, beside the predictor–corrector)",
         true,
     );
 }

@@ -78,3 +78,56 @@ pub fn figure(
     svg::line_chart(&dir.join(&name), &axes, &series)?;
     Ok(Some(name))
 }
+
+/// The explicit and the implicit viscous step side by side, per level: steps, core-seconds,
+/// the speed-up, and the errors with their difference against two standard errors.
+pub fn viscous_table(
+    out: &mut String,
+    explicit: &str,
+    implicit: &str,
+    pairs: &[crate::study::analysis::cost::ViscousPair],
+) {
+    if pairs.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "### The viscous step: explicit against implicit\n\n`{explicit}` steps the viscous term explicitly, within the Fourier limit; `{implicit}` steps it implicitly where that limit would bind at rest (docs/physics.md §8), so only the acoustic and force limits set its step. Core-seconds as above (study runs, one thread each, two side by side). The errors are each problem's scored error; \"same\" means their difference is within two standard errors of it (the larger SE of the two runs, or 0.05 % of U where none is given).\n");
+    let head = [
+        "level",
+        "steps explicit / implicit",
+        "core-s explicit / implicit",
+        "speed-up",
+        "error explicit / implicit",
+        "same error",
+    ]
+    .map(String::from);
+    let pct = |e: Option<f64>, status: &str| {
+        e.map_or(status.to_string(), |e| format!("{:.3} %", 100.0 * e))
+    };
+    let body: Vec<Vec<String>> = pairs
+        .iter()
+        .map(|p| {
+            let (e, i) = (&p.explicit, &p.implicit);
+            let same = match (e.error, i.error) {
+                (Some(a), Some(b)) => {
+                    let bound = 2.0 * e.se.hypot(i.se).max(5e-4);
+                    let verdict = if (a - b).abs() <= bound { "yes" } else { "no" };
+                    format!(
+                        "{verdict} (|Δ| {:.3} %, 2 SE {:.3} %)",
+                        100.0 * (a - b).abs(),
+                        100.0 * bound
+                    )
+                }
+                _ => "–".into(),
+            };
+            vec![
+                format!("{} {}", p.scene, p.nx),
+                format!("{} / {}", e.steps, i.steps),
+                format!("{:.0} / {:.0}", e.core_seconds, i.core_seconds),
+                format!("{:.1}×", e.core_seconds / i.core_seconds),
+                format!("{} / {}", pct(e.error, &e.status), pct(i.error, &i.status)),
+                same,
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+}

@@ -1,6 +1,6 @@
-//! The runs a study plans from its own results: the long-time check (each base, and the
-//! three best clean variants of each steady problem, run again to twice the end of their
-//! steady run) and the three best clean variants of each problem one level finer. They
+//! The runs a study plans from its own results: the long-time check (each base, the three
+//! best clean variants of each steady problem and the plan's `deep_longtime` rows, run again
+//! to twice the end of their steady run) and the three best clean variants of each problem one level finer. They
 //! depend on the matrix's records, so they run after it (a sharded study leaves them to the
 //! unsharded `convergence` that follows the merge).
 
@@ -9,6 +9,22 @@ use super::store::Record;
 
 /// How many ranked variants of each problem are followed up.
 pub const BEST: usize = 3;
+
+/// The long-time check of a record: the same run to twice the end of its steady run, to the
+/// digit the record holds.
+fn longtime(scene: &'static str, r: &Record) -> Planned {
+    Planned {
+        scene,
+        spec: r.spec.clone(),
+        nx: r.nx,
+        base: r.base.clone(),
+        family: "longtime".into(),
+        member: r.spec.clone(),
+        dt: None,
+        t_end: Some(2.0 * r.simulated_time),
+        start: Start::Default,
+    }
+}
 
 /// The follow-up runs of `size` given the records of its plan.
 pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
@@ -33,20 +49,15 @@ pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
                 chosen.push(r);
             }
         }
-        for r in chosen.iter().filter(|r| r.simulated_time.is_finite()) {
-            out.push(Planned {
-                scene,
-                spec: r.spec.clone(),
-                nx: r.nx,
-                base: r.base.clone(),
-                family: "longtime".into(),
-                member: r.spec.clone(),
-                dt: None,
-                // Twice the end of the steady run, to the digit the record holds.
-                t_end: Some(2.0 * r.simulated_time),
-                start: Start::Default,
-            });
-        }
+        let timed = chosen.iter().filter(|r| r.simulated_time.is_finite());
+        out.extend(timed.map(|r| longtime(scene, r)));
+    }
+    for &(spec, scene, nx) in size.deep_longtime {
+        let deep = records.iter().find(|r| {
+            (r.spec == spec && r.scene == scene && r.nx == nx && r.family == "base")
+                && (r.dt.is_none() && r.t_end.is_none() && r.simulated_time.is_finite())
+        });
+        out.extend(deep.map(|r| longtime(scene, r)));
     }
     let Some(finer) = size.finer_nx else {
         return out;

@@ -76,6 +76,8 @@ pub struct Size {
     /// The deep levels, where users run: (variant, problem, resolutions) beyond the matrix,
     /// for the three-grid statistics (`study::analysis::gci`).
     pub deep: &'static [(&'static str, &'static str, &'static [usize])],
+    /// Deep rows that the long-time check follows up as well: (variant, problem, nx).
+    pub deep_longtime: &'static [(&'static str, &'static str, usize)],
     /// Ladders that may converge: (problem, resolutions) on which the focus variant runs with
     /// h/Δx ∝ nx^{1/3} and, apart, with c/U ∝ nx^{1/2}, both from their values at nx = 40.
     pub ladders: &'static [(&'static str, &'static [usize])],
@@ -120,6 +122,9 @@ pub type Sweep = (
 /// report shows what the choice of 14 rests on (docs/physics.md, failure rules).
 pub const ALTERNATIVES: [&str; 2] = ["recommended-pb16", "recommended+tvf_background=12"];
 
+/// `recommended` with the implicit viscous step where the Fourier limit would bind.
+pub const LOW_RE: &str = "recommended-lowre";
+
 /// The variant the families, sweeps and ladders vary: `recommended`'s predecessor, whose
 /// families are in the store (their records are keyed by resolved settings).
 const FOCUS: &str = ALTERNATIVES[0];
@@ -163,7 +168,13 @@ pub const FULL: Size = Size {
         (ALTERNATIVES[1], "cavity-re100", &[80, 160]),
         (ALTERNATIVES[1], "cavity-re1", &[80]),
         (ALTERNATIVES[1], "cavity-re1000", &[100]),
+        // The implicit viscous step where the Fourier limit binds, beside `recommended`.
+        (LOW_RE, "stokes-mms", &[20, 30, 40, 80, 160]),
+        (LOW_RE, "poiseuille", &[20, 40, 80, 160]),
+        (LOW_RE, "couette", &[20, 40, 80, 160]),
+        (LOW_RE, "cavity-re1", &[20, 30, 40, 80, 160]),
     ],
+    deep_longtime: &[(LOW_RE, "cavity-re1", 160)],
     ladders: &[
         ("taylor-green", &[40, 80, 160]),
         ("cavity-re100", &[40, 80]),
@@ -253,7 +264,11 @@ pub const QUICK: Size = Size {
     high_re: &[],
     family_fine: &[("density", "taylor-green", 30)],
     scored: &["recommended"],
-    deep: &[("recommended", "stokes-mms", &[48])],
+    deep: &[
+        ("recommended", "stokes-mms", &[48]),
+        (LOW_RE, "stokes-mms", &[48]),
+    ],
+    deep_longtime: &[],
     ladders: &[],
     warm_check: &[],
     finer_nx: None,
@@ -453,28 +468,41 @@ pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
 /// The temporal-order runs: taylor-green at `nx` to t = 0.2 L/U with a fixed Δt₀, Δt₀/2,
 /// Δt₀/4, where Δt₀ = 0.2 h/(c + U) at h = Δx, c = 10U: inside every integrator's acoustic
 /// limit (0.25 h/(c + U) is the adaptive rule's). Once with `recommended-summation` (family
-/// `temporal`) and once without its transport velocity (`temporal-no-tvf`): the transport
+/// `temporal`), once without its transport velocity (`temporal-no-tvf`): the transport
 /// velocity moves particles with ṽ = v + ½Δt â, a correction that itself shrinks with Δt, so
-/// with it the halving changes the scheme as well as its time error.
+/// with it the halving changes the scheme as well as its time error; and with the implicit
+/// viscous step (`temporal-implicit`). Members are `label@dt/k`.
 pub fn temporal(nx: usize) -> Vec<Planned> {
     let dt0 = 0.2 / (nx as f64 * 11.0);
     let mut out = Vec::new();
+    let mut add = |spec: String, family: &str, label: &str| {
+        for k in 0..3 {
+            let member = format!("{label}@dt/{}", 1u32 << k);
+            let base = "recommended-summation";
+            let mut p = planned("taylor-green", spec.clone(), nx, base, family, &member);
+            p.dt = Some(dt0 / f64::from(1u32 << k));
+            p.t_end = Some(0.2);
+            out.push(p);
+        }
+    };
     for (family, extra) in [("temporal", ""), ("temporal-no-tvf", "+density=summation")] {
         for integ in registry::names(Family::Integrator) {
-            for k in 0..3 {
-                let mut p = planned(
-                    "taylor-green",
-                    format!("recommended-summation{extra}+integrator={integ}"),
-                    nx,
-                    "recommended-summation",
-                    family,
-                    &format!("{integ}@dt/{}", 1u32 << k),
-                );
-                p.dt = Some(dt0 / f64::from(1u32 << k));
-                p.t_end = Some(0.2);
-                out.push(p);
-            }
+            add(
+                format!("recommended-summation{extra}+integrator={integ}"),
+                family,
+                integ,
+            );
         }
+    }
+    // The implicit viscous step beside the predictor–corrector, without the transport
+    // velocity: θ = 1 and θ = ½.
+    for theta in ["1", "0.5"] {
+        let spec = format!("recommended-summation+density=summation+integrator=predictor-corrector+viscous_step=implicit+viscous_theta={theta}");
+        add(
+            spec,
+            "temporal-implicit",
+            &format!("predictor-corrector, implicit θ = {theta}"),
+        );
     }
     out
 }

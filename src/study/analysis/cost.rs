@@ -168,3 +168,53 @@ mod tests {
         assert!((s.ratio - 2.5).abs() < 1e-12 && s.nx == 20, "{s:?}");
     }
 }
+
+/// One run of a level in a form of the viscous step.
+#[derive(Clone, Debug)]
+pub struct Side {
+    pub steps: u64,
+    pub core_seconds: f64,
+    /// The scored error (`Record::error`) and its standard error, where the run is usable.
+    pub error: Option<f64>,
+    pub se: f64,
+    pub status: String,
+}
+
+/// A level run by both forms: `explicit` (the viscous term in the rates) and `implicit`.
+#[derive(Clone, Debug)]
+pub struct ViscousPair {
+    pub scene: String,
+    pub nx: usize,
+    pub explicit: Side,
+    pub implicit: Side,
+}
+
+/// The levels where `explicit` and `implicit` (a variant that differs in `viscous_step`)
+/// both have a run of their own (family `base`), by problem then nx.
+pub fn viscous_pairs(rows: &[Record], explicit: &str, implicit: &str) -> Vec<ViscousPair> {
+    use super::verdicts::{repeats, se, status_of, usable};
+    let side = |r: &Record| Side {
+        steps: r.steps,
+        core_seconds: r.wall_seconds * r.threads.max(1) as f64,
+        error: r.error().filter(|_| usable(r)),
+        se: se(r),
+        status: status_of(r),
+    };
+    let own = |spec: &str| -> BTreeMap<(String, usize), &Record> {
+        rows.iter()
+            .filter(|r| r.spec == spec && r.family == "base" && !repeats(r))
+            .map(|r| ((r.scene.clone(), r.nx), r))
+            .collect()
+    };
+    let (e, i) = (own(explicit), own(implicit));
+    e.iter()
+        .filter_map(|(level, re)| {
+            i.get(level).map(|ri| ViscousPair {
+                scene: level.0.clone(),
+                nx: level.1,
+                explicit: side(re),
+                implicit: side(ri),
+            })
+        })
+        .collect()
+}

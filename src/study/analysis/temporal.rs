@@ -22,19 +22,26 @@ pub struct TemporalRow {
     pub order: Option<f64>,
 }
 
-/// The rows of one temporal family (`temporal`, `temporal-no-tvf`), integrators in plan order.
+/// The label of a temporal member `label@dt/k`: the integrator, and the viscous step where
+/// it is implicit.
+fn label(r: &Record) -> &str {
+    r.member.split('@').next().unwrap_or(&r.integrator)
+}
+
+/// The rows of one temporal family (`temporal`, `temporal-no-tvf`, `temporal-implicit`),
+/// one per member label (`study::matrix::temporal`), in plan order.
 pub fn temporal(rows: &[Record], family: &str) -> Vec<TemporalRow> {
     let runs: Vec<&Record> = rows.iter().filter(|r| r.family == family).collect();
     let mut integrators: Vec<&str> = Vec::new();
     for r in &runs {
-        if !integrators.contains(&r.integrator.as_str()) {
-            integrators.push(&r.integrator);
+        if !integrators.contains(&label(r)) {
+            integrators.push(label(r));
         }
     }
     integrators
         .into_iter()
         .map(|i| {
-            let mut these: Vec<&&Record> = runs.iter().filter(|r| r.integrator == i).collect();
+            let mut these: Vec<&&Record> = runs.iter().filter(|r| label(r) == i).collect();
             these.sort_by(|a, b| b.dt.unwrap_or(0.0).total_cmp(&a.dt.unwrap_or(0.0)));
             let errors: Vec<Result<f64, String>> = these
                 .iter()

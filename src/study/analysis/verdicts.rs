@@ -20,9 +20,14 @@ pub fn flagged(r: &Record) -> bool {
 /// Runs that repeat another planned run in another form (the long-time check, the warm
 /// start) or that vary Δt: none of them takes a rank of its own.
 pub fn repeats(r: &Record) -> bool {
-    ["longtime", "warm-start", "temporal", "temporal-no-tvf"].contains(&r.family.as_str())
-        || r.dt.is_some()
-        || r.t_end.is_some()
+    let repeated = [
+        "longtime",
+        "warm-start",
+        "temporal",
+        "temporal-no-tvf",
+        "temporal-implicit",
+    ];
+    repeated.contains(&r.family.as_str()) || r.dt.is_some() || r.t_end.is_some()
 }
 
 /// The larger standard error of a record's u and v errors (zero if it has none).
