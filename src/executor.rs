@@ -396,7 +396,7 @@ impl Executor {
 
     /// The implicit viscous step at the end of a step of size `dt` (see
     /// [`ImplicitViscosity`]): the explicit step's last kick `k`, if any, then v_E − θΔt L vⁿ
-    /// as the right-hand side and the guess of the solve.
+    /// as the right-hand side (the solve starts from v_E).
     fn implicit_viscous(
         &mut self,
         dt: f64,

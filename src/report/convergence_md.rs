@@ -450,12 +450,23 @@ fn departures(out: &mut String, rows: &[Record]) {
 /// Temporal order per integrator from the Δt-halving runs of one family:
 /// p = log2((E₁ − E₂)/(E₂ − E₃)).
 fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consistent: bool) {
-    let t = crate::study::analysis::temporal::temporal(rows, family);
+    use crate::study::analysis::temporal::{departure_orders, temporal as rows_of};
+    let t = rows_of(rows, family);
     if t.is_empty() {
         return;
     }
+    // The implicit rows beside the explicit predictor–corrector at the same steps.
+    let explicit = rows_of(rows, "temporal-no-tvf")
+        .into_iter()
+        .find(|r| r.integrator == "predictor-corrector");
+    let departures = family == "temporal-implicit" && explicit.is_some();
     let _ = writeln!(out, "### {scheme}\n");
-    let head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"].map(String::from);
+    let mut head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"]
+        .map(String::from)
+        .to_vec();
+    if departures {
+        head.push("order of the departure from the explicit step".into());
+    }
     let body: Vec<Vec<String>> = t
         .iter()
         .map(|r| {
@@ -469,7 +480,14 @@ fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consi
                 .collect::<Vec<_>>()
                 .join(", ");
             let order = r.raw_order.map_or("–".into(), |p| format!("{p:.2}"));
-            vec![format!("`{}`", r.integrator), r.nx.to_string(), list, order]
+            let mut cells = vec![format!("`{}`", r.integrator), r.nx.to_string(), list, order];
+            if let Some(e) = explicit.as_ref().filter(|_| departures) {
+                cells.push(
+                    departure_orders(r, e)
+                        .map_or("–".into(), |p| format!("{:.2}, {:.2}", p[0], p[1])),
+                );
+            }
+            cells
         })
         .collect();
     md(out, &head, &body);
@@ -492,6 +510,9 @@ fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consi
     if consistent && !not.is_empty() {
         let list: Vec<&str> = not.iter().map(|r| r.integrator.as_str()).collect();
         say.push(format!("For {} the differences do not shrink by at least {}× per halving (or change sign): the error is set by something that accumulates per step or per unit time, not by the time-integration error, so those numbers are not a temporal order.", list.join(", "), crate::study::analysis::temporal::SHRINK));
+    }
+    if departures {
+        say.push("The last column isolates the implicit viscous step: the differences from the explicit predictor–corrector at the same Δt (the same scheme but for the viscous step, so both tend to the same limit), p = log₂(D₁/D₂), log₂(D₂/D₃), where the differences keep one sign. The θ-method is first order at θ = 1 (backward Euler) and second at θ = ½ (Crank–Nicolson); the observed order of the whole scheme is that of its larger time error, which at Re = 100, where the viscous term is mild, can be the predictor–corrector's.".into());
     }
     let _ = writeln!(out, "{}\n", say.join(" "));
 }

@@ -109,7 +109,7 @@ pub fn viscous_table(
             let (e, i) = (&p.explicit, &p.implicit);
             let same = match (e.error, i.error) {
                 (Some(a), Some(b)) => {
-                    let bound = 2.0 * e.se.hypot(i.se).max(5e-4);
+                    let bound = crate::study::analysis::verdicts::long_time_threshold(e.se, i.se);
                     let verdict = if (a - b).abs() <= bound { "yes" } else { "no" };
                     format!(
                         "{verdict} (|Δ| {:.3} %, 2 SE {:.3} %)",

@@ -62,6 +62,28 @@ pub fn temporal(rows: &[Record], family: &str) -> Vec<TemporalRow> {
         .collect()
 }
 
+/// The order of a scheme's departure from a reference scheme at the same steps: from the
+/// differences D_k = E_k − E_ref,k at Δt, Δt/2, Δt/4, p = log₂(D₁/D₂) and log₂(D₂/D₃), where
+/// the D have one sign. Both schemes tend to the same limit, so D is the departure's own time
+/// error (the implicit viscous step against the explicit one, with the rest of the step the
+/// same), however small it is beside the reference's.
+pub fn departure_orders(row: &TemporalRow, reference: &TemporalRow) -> Option<[f64; 2]> {
+    let pairs: Vec<f64> = row
+        .errors
+        .iter()
+        .zip(&reference.errors)
+        .map(|(a, b)| match (a, b) {
+            (Ok(a), Ok(b)) => Some(a - b),
+            _ => None,
+        })
+        .collect::<Option<Vec<f64>>>()?;
+    let [d1, d2, d3] = pairs.as_slice() else {
+        return None;
+    };
+    let one_sign = (d1 * d2 > 0.0) && (d2 * d3 > 0.0);
+    one_sign.then(|| [(d1 / d2).log2(), (d2 / d3).log2()])
+}
+
 /// (raw order, order) from three errors at Δt, Δt/2, Δt/4.
 pub fn orders(a: f64, b: f64, c: f64) -> (Option<f64>, Option<f64>) {
     let (d1, d2) = (a - b, b - c);
@@ -88,5 +110,25 @@ mod tests {
         assert_eq!(orders(0.30, 0.35, 0.40).1, None);
         assert_eq!(orders(0.30, 0.20, 0.25).1, None);
         assert_eq!(orders(0.3, 0.3, 0.3), (None, None));
+    }
+
+    /// A departure that halves with Δt is first order, whatever the reference's own error;
+    /// one that changes sign has no order.
+    #[test]
+    fn departure_orders_read_the_difference_of_two_schemes() {
+        let row = |e: [f64; 3]| TemporalRow {
+            integrator: "x".into(),
+            nx: 30,
+            errors: e.iter().map(|&x| Ok(x)).collect(),
+            raw_order: None,
+            order: None,
+        };
+        let reference = row([0.50, 0.53, 0.54]);
+        let p = departure_orders(&row([0.54, 0.55, 0.545]), &reference).unwrap();
+        assert!(
+            (p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert!(departure_orders(&row([0.54, 0.52, 0.545]), &reference).is_none());
     }
 }
