@@ -449,18 +449,24 @@ fn departures(out: &mut String, rows: &[Record]) {
 
 /// Temporal order per integrator from the Δt-halving runs of one family:
 /// p = log2((E₁ − E₂)/(E₂ − E₃)).
-fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consistent: bool) {
+fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, intro: &str) {
     use crate::study::analysis::temporal::{departure_orders, temporal as rows_of};
     let t = rows_of(rows, family);
     if t.is_empty() {
         return;
     }
-    // The implicit rows beside the explicit predictor–corrector at the same steps.
-    let explicit = rows_of(rows, "temporal-no-tvf")
-        .into_iter()
-        .find(|r| r.integrator == "predictor-corrector");
-    let departures = family == "temporal-implicit" && explicit.is_some();
+    // A family with an explicit row: the others' departures from it at the same steps.
+    let explicit = t
+        .iter()
+        .find(|r| r.integrator.ends_with("explicit"))
+        .cloned();
+    let departures = explicit.is_some();
     let _ = writeln!(out, "### {scheme}\n");
+    if !intro.is_empty() {
+        let _ = writeln!(out, "{intro}\n");
+    }
+    // Only the transport velocity's family changes its scheme with Δt.
+    let consistent = family != "temporal";
     let mut head = ["integrator", "nx", "L2 at Δt, Δt/2, Δt/4", "observed order"]
         .map(String::from)
         .to_vec();
@@ -481,11 +487,12 @@ fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consi
                 .join(", ");
             let order = r.raw_order.map_or("–".into(), |p| format!("{p:.2}"));
             let mut cells = vec![format!("`{}`", r.integrator), r.nx.to_string(), list, order];
-            if let Some(e) = explicit.as_ref().filter(|_| departures) {
-                cells.push(
-                    departure_orders(r, e)
+            if let Some(e) = &explicit {
+                cells.push(match r.integrator == e.integrator {
+                    true => "(the reference)".into(),
+                    false => departure_orders(r, e)
                         .map_or("–".into(), |p| format!("{:.2}, {:.2}", p[0], p[1])),
-                );
+                });
             }
             cells
         })
@@ -512,7 +519,7 @@ fn temporal(out: &mut String, rows: &[Record], family: &str, scheme: &str, consi
         say.push(format!("For {} the differences do not shrink by at least {}× per halving (or change sign): the error is set by something that accumulates per step or per unit time, not by the time-integration error, so those numbers are not a temporal order.", list.join(", "), crate::study::analysis::temporal::SHRINK));
     }
     if departures {
-        say.push("The last column isolates the implicit viscous step: the differences from the explicit predictor–corrector at the same Δt (the same scheme but for the viscous step, so both tend to the same limit), p = log₂(D₁/D₂), log₂(D₂/D₃), where the differences keep one sign. The θ-method is first order at θ = 1 (backward Euler) and second at θ = ½ (Crank–Nicolson); the observed order of the whole scheme is that of its larger time error, which at Re = 100, where the viscous term is mild, can be the predictor–corrector's.".into());
+        say.push("The last column isolates the implicit viscous step: the differences from the explicit row at the same Δt (the same scheme but for the viscous step, so both tend to the same limit), p = log₂(D₁/D₂), log₂(D₂/D₃), where the differences keep one sign. The θ-method is first order at θ = 1 (backward Euler) and second at θ = ½ (Crank–Nicolson).".into());
     }
     let _ = writeln!(out, "{}\n", say.join(" "));
 }
@@ -811,7 +818,8 @@ fn factorial(out: &mut String, rows: &[Record]) {
     let _ = writeln!(out, "{}\n", interactions(&fact));
 }
 
-/// The temporal-order section: with and without the transport velocity.
+/// The temporal-order section: with and without the transport velocity, and the implicit
+/// viscous step.
 fn temporal_section(out: &mut String, rows: &[Record]) {
     let _ = writeln!(out, "## Temporal order\n\ntaylor-green (Re = 100) to t = 0.2 L/U with a fixed step Δt₀ = 0.2 h/(c + U), halved twice. The order is read from the differences of the L2 errors, p = log2((E₁ − E₂)/(E₂ − E₃)), so it means something only where the time error dominates those differences (the spatial error cancels in them) and the errors fall as Δt falls. Twice: with `recommended-summation` as it is, and without its transport velocity (summation density alone). The transport velocity moves the particles with ṽ = v + ½Δt â, a correction that shrinks with Δt, so halving Δt there changes the scheme as well as its time error (symplectic Euler moves them with v + Δt â).\n");
     temporal(
@@ -819,21 +827,21 @@ fn temporal_section(out: &mut String, rows: &[Record]) {
         rows,
         "temporal",
         "`recommended-summation` (with the transport velocity)",
-        false,
+        "",
     );
     temporal(
         out,
         rows,
         "temporal-no-tvf",
         "`recommended-summation+density=summation` (without the transport velocity)",
-        true,
+        "",
     );
     temporal(
         out,
         rows,
         "temporal-implicit",
-        "`recommended-summation+density=summation+viscous_step=implicit` (the implicit viscous step, θ = 1 and ½, beside the predictor–corrector)",
-        true,
+        "The implicit viscous step: `recommended-no-tvf+integrator=predictor-corrector`, explicit and with `viscous_step=implicit`",
+        "poiseuille (Re = 0.0125, where the viscous term sets the flow) at nx = 20 to t = 0.1 L²/ν with a fixed step Δt₀ = 5 × 10⁻⁴ L²/ν, halved twice, scored against the exact start-up series at t = 0.1 L²/ν. Δt₀ is inside the explicit step's Fourier limit (5.3 × 10⁻⁴ L²/ν at h = 1.3Δx), so the explicit step runs beside the implicit one at every Δt. No transport velocity here: its shift changes with Δt.",
     );
 }
 

@@ -470,8 +470,8 @@ pub fn departure_sets(k: usize) -> Vec<Vec<&'static str>> {
 /// limit (0.25 h/(c + U) is the adaptive rule's). Once with `recommended-summation` (family
 /// `temporal`), once without its transport velocity (`temporal-no-tvf`): the transport
 /// velocity moves particles with ṽ = v + ½Δt â, a correction that itself shrinks with Δt, so
-/// with it the halving changes the scheme as well as its time error; and with the implicit
-/// viscous step (`temporal-implicit`). Members are `label@dt/k`.
+/// with it the halving changes the scheme as well as its time error. Members are
+/// `label@dt/k`.
 pub fn temporal(nx: usize) -> Vec<Planned> {
     let dt0 = 0.2 / (nx as f64 * 11.0);
     let mut out = Vec::new();
@@ -494,15 +494,43 @@ pub fn temporal(nx: usize) -> Vec<Planned> {
             );
         }
     }
-    // The implicit viscous step beside the predictor–corrector, without the transport
-    // velocity: θ = 1 and θ = ½.
-    for theta in ["1", "0.5"] {
-        let spec = format!("recommended-summation+density=summation+integrator=predictor-corrector+viscous_step=implicit+viscous_theta={theta}");
-        add(
-            spec,
-            "temporal-implicit",
-            &format!("predictor-corrector, implicit θ = {theta}"),
-        );
+    out
+}
+
+/// The implicit viscous step's temporal order (family `temporal-implicit`): poiseuille
+/// (Re = 0.0125, where the viscous term sets the flow) at nx = 20 to t = 0.1 L²/ν with a
+/// fixed Δt₀ = 5 × 10⁻⁴ L²/ν, Δt₀/2, Δt₀/4, without the transport velocity (whose shift
+/// changes with Δt) and with the predictor–corrector: the explicit step (Δt₀ is inside its
+/// Fourier limit, 5.3 × 10⁻⁴ L²/ν at h = 1.3Δx) and the implicit one at θ = 1 and ½.
+pub fn temporal_implicit() -> Vec<Planned> {
+    let base = "recommended-no-tvf";
+    let mut out = Vec::new();
+    for (label, extra) in [
+        ("predictor-corrector, explicit", ""),
+        (
+            "predictor-corrector, implicit θ = 1",
+            "+viscous_step=implicit+viscous_theta=1",
+        ),
+        (
+            "predictor-corrector, implicit θ = 0.5",
+            "+viscous_step=implicit+viscous_theta=0.5",
+        ),
+    ] {
+        let spec = format!("{base}+integrator=predictor-corrector{extra}");
+        for k in 0..3 {
+            let member = format!("{label}@dt/{}", 1u32 << k);
+            let mut p = planned(
+                "poiseuille",
+                spec.clone(),
+                20,
+                base,
+                "temporal-implicit",
+                &member,
+            );
+            p.dt = Some(5e-4 / f64::from(1u32 << k));
+            p.t_end = Some(0.1);
+            out.push(p);
+        }
     }
     out
 }
@@ -592,6 +620,7 @@ pub fn plan(size: &Size) -> Vec<Planned> {
     }
     out.extend(departures(size));
     out.extend(temporal(if size.factorial { 30 } else { 15 }));
+    out.extend(temporal_implicit());
     for spec in size.bases.iter().take(1).chain(size.scored) {
         for &(scene, nx) in size.high_re {
             out.push(planned(scene, spec.to_string(), nx, spec, "base", "base"));
