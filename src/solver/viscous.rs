@@ -124,6 +124,36 @@ impl Coefs {
     }
 }
 
+/// The block of a pair at offset r with c = m ν (1/ρ_a + 1/ρ_b): its columns are the
+/// accelerations `Viscosity::accel` gives unit velocity differences along x and along y.
+#[inline(always)]
+fn pair_block<K: Kernel, V: Viscosity>(k: &Scaled<K>, c: f64, rx: f64, ry: f64) -> Block {
+    let r2 = rx * rx + ry * ry;
+    if !(r2 < k.support2 && r2 > 0.0) {
+        return [0.0; 3];
+    }
+    let eta2 = 0.01 * k.h * k.h;
+    let fr = k.f(r2.sqrt());
+    let (fvis, d) = (fr * r2 / (r2 + eta2), fr / (r2 + eta2));
+    let (xx, yx) = V::accel(c, 1.0, 0.0, rx, ry, fvis, d);
+    let (_, yy) = V::accel(c, 0.0, 1.0, rx, ry, fvis, d);
+    [xx, yx, yy]
+}
+
+/// Sets entry j of every row a of `coefs` (rows by `start`) to `each(a, j)`, in parallel
+/// over pieces of rows.
+fn fill_rows(coefs: &mut Coefs, start: &[usize], each: impl Fn(usize, usize) -> Block + Sync) {
+    let pieces = coefs.by_rows(start, PAR_MIN);
+    pieces.into_par_iter().for_each(|(rows, mut out)| {
+        let base = start[rows.start];
+        for a in rows {
+            for j in start[a]..start[a + 1] {
+                put(&mut out, j - base, each(a, j));
+            }
+        }
+    });
+}
+
 /// Writes block `b` at index `j` of a row piece (see [`Coefs::by_rows`]).
 #[inline(always)]
 fn put(piece: &mut [&mut [f64]; 3], j: usize, b: Block) {
@@ -266,7 +296,6 @@ impl ViscousOp {
             self.pattern(l, w.len(), n_real_walls, wall_src);
         }
         let n = self.n;
-        let eta2 = 0.01 * k.h * k.h;
         let pos = |b: usize| match b.checked_sub(n) {
             None => (f.x[b], f.y[b]),
             Some(i) => {
@@ -274,53 +303,25 @@ impl ViscousOp {
                 (f.x[s] + sh[0], f.y[s] + sh[1])
             }
         };
-        // The block of a pair at offset r with c = m ν (1/ρ_a + 1/ρ_b): its columns are
-        // the accelerations of unit velocity differences along x and along y.
-        let block = |c: f64, rx: f64, ry: f64| -> Block {
-            let r2 = rx * rx + ry * ry;
-            if !(r2 < k.support2 && r2 > 0.0) {
-                return [0.0; 3];
-            }
-            let fr = k.f(r2.sqrt());
-            let (fvis, d) = (fr * r2 / (r2 + eta2), fr / (r2 + eta2));
-            let (xx, yx) = V::accel(c, 1.0, 0.0, rx, ry, fvis, d);
-            let (_, yy) = V::accel(c, 0.0, 1.0, rx, ry, fvis, d);
-            [xx, yx, yy]
-        };
+        let block = |c: f64, rx: f64, ry: f64| pair_block::<K, V>(k, c, rx, ry);
         let mn: Vec<f64> = f.rho.iter().map(|&r| f.mass * nu / r).collect();
         let mw = |iw: usize| w.mass * nu / w.rho[iw];
         let iso = !V::PROJECTED;
         self.coef.resize(self.ext.len(), iso);
         self.wcoef.resize(self.wcol.len(), iso);
-        let (start, ext, col) = (&self.start, &self.ext, &self.col);
-        let pieces = self.coef.by_rows(start, PAR_MIN);
-        pieces.into_par_iter().for_each(|(rows, mut out)| {
-            let base = start[rows.start];
-            for a in rows {
-                let (xa, ya) = (f.x[a], f.y[a]);
-                for j in start[a]..start[a + 1] {
-                    let (xb, yb) = pos(ext[j] as usize);
-                    let c = mn[a] + mn[col[j] as usize];
-                    put(&mut out, j - base, block(c, xa - xb, ya - yb));
-                }
-            }
+        let (ext, col, wcol) = (&self.ext, &self.col, &self.wcol);
+        fill_rows(&mut self.coef, &self.start, |a, j| {
+            let (xb, yb) = pos(ext[j] as usize);
+            block(mn[a] + mn[col[j] as usize], f.x[a] - xb, f.y[a] - yb)
         });
-        let (wstart, wcol) = (&self.wstart, &self.wcol);
         let scale = |xa: f64, ya: f64, iw: usize| match coupling {
             WallCoupling::Fixed(beta) => beta(xa, ya, iw),
             WallCoupling::Adami => 1.0,
         };
-        let pieces = self.wcoef.by_rows(wstart, PAR_MIN);
-        pieces.into_par_iter().for_each(|(rows, mut out)| {
-            let base = wstart[rows.start];
-            for a in rows {
-                let (xa, ya) = (f.x[a], f.y[a]);
-                for j in wstart[a]..wstart[a + 1] {
-                    let iw = wcol[j] as usize;
-                    let b = block(mn[a] + mw(iw), xa - w.x[iw], ya - w.y[iw]);
-                    put(&mut out, j - base, b.map(|e| e * scale(xa, ya, iw)));
-                }
-            }
+        fill_rows(&mut self.wcoef, &self.wstart, |a, j| {
+            let (iw, xa, ya) = (wcol[j] as usize, f.x[a], f.y[a]);
+            let b = block(mn[a] + mw(iw), xa - w.x[iw], ya - w.y[iw]);
+            b.map(|e| e * scale(xa, ya, iw))
         });
         self.coupled = matches!(coupling, WallCoupling::Adami);
         if self.coupled {

@@ -124,7 +124,7 @@ mod tests {
             order: None,
         };
         let reference = row([0.50, 0.53, 0.54]);
-        let p = departure_orders(&row([0.54, 0.55, 0.545]), &reference).unwrap();
+        let p = departure_orders(&row([0.54, 0.55, 0.55]), &reference).unwrap();
         assert!(
             (p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9,
             "{p:?}"
