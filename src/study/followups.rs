@@ -26,8 +26,24 @@ fn longtime(scene: &'static str, r: &Record) -> Planned {
     }
 }
 
+/// Variants the plan holds only as deep levels (the low-Re companion): they repeat a scored
+/// variant in another form, so they take none of the follow-up slots of the matrix (a
+/// `deep_longtime` row is checked on its own).
+fn deep_only<'a>(size: &'a Size) -> Vec<&'a str> {
+    let matrix: Vec<&str> = size.bases.iter().chain(size.scored).copied().collect();
+    let deep = size.deep.iter().map(|d| d.0);
+    deep.filter(|s| !matrix.contains(s)).collect()
+}
+
 /// The follow-up runs of `size` given the records of its plan.
-pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
+pub fn plan(size: &Size, all: &[Record]) -> Vec<Planned> {
+    let skip = deep_only(size);
+    let matrix: Vec<Record> = all
+        .iter()
+        .filter(|r| !skip.contains(&r.spec.as_str()))
+        .cloned()
+        .collect();
+    let records = matrix.as_slice();
     let mut out = Vec::new();
     let finest = size.nx.iter().copied().max().unwrap_or(0);
     let bases: Vec<&str> = size.bases.iter().chain(size.scored).copied().collect();
@@ -53,7 +69,7 @@ pub fn plan(size: &Size, records: &[Record]) -> Vec<Planned> {
         out.extend(timed.map(|r| longtime(scene, r)));
     }
     for &(spec, scene, nx) in size.deep_longtime {
-        let deep = records.iter().find(|r| {
+        let deep = all.iter().find(|r| {
             (r.spec == spec && r.scene == scene && r.nx == nx && r.family == "base")
                 && (r.dt.is_none() && r.t_end.is_none() && r.simulated_time.is_finite())
         });
