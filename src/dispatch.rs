@@ -10,7 +10,7 @@ use crate::registry::{DensityKind, ViscosityKind};
 use crate::scheme::density::{
     Continuity, ContinuityDeltaSph, ContinuityTvf, DensityForm, Summation, SummationTvf,
 };
-use crate::scheme::viscosity::{MonaghanLaminar, Morris};
+use crate::scheme::viscosity::{LeastSquares, MonaghanLaminar, Morris};
 use crate::solver::{PairLoop, Params, Physics, WallModel};
 use crate::variant::Variant;
 
@@ -66,6 +66,9 @@ fn with_density<K: Kernel, D: DensityForm>(
         ViscosityKind::Monaghan => {
             Box::new(PairLoop::<K, D, MonaghanLaminar>::new(params, walls, wall))
         }
+        ViscosityKind::LeastSquares => {
+            Box::new(PairLoop::<K, D, LeastSquares>::new(params, walls, wall))
+        }
     }
 }
 
@@ -73,20 +76,21 @@ fn with_density<K: Kernel, D: DensityForm>(
 /// (see `scheme::viscosity::lattice_rate`).
 pub fn lattice_rates(v: &Variant, hdx: f64) -> (f64, f64) {
     use crate::scheme::viscosity::lattice_rate;
-    struct Rates(ViscosityKind, f64);
+    struct Rates(ViscosityKind, f64, f64);
     impl KernelVisitor for Rates {
         type Out = (f64, f64);
         fn visit<K: Kernel>(self) -> (f64, f64) {
-            let Rates(op, hdx) = self;
-            let morris = lattice_rate::<K, Morris>(hdx);
+            let Rates(op, hdx, eta) = self;
+            let morris = lattice_rate::<K, Morris>(hdx, eta);
             let own = match op {
-                ViscosityKind::Morris => morris,
-                ViscosityKind::Monaghan => lattice_rate::<K, MonaghanLaminar>(hdx),
+                // The least-squares operator runs implicitly: no Fourier limit to fit.
+                ViscosityKind::Morris | ViscosityKind::LeastSquares => morris,
+                ViscosityKind::Monaghan => lattice_rate::<K, MonaghanLaminar>(hdx, eta),
             };
             (own, morris)
         }
     }
-    v.kernel.visit(Rates(v.viscosity, hdx))
+    v.kernel.visit(Rates(v.viscosity, hdx, v.viscosity_eta))
 }
 
 /// Whether the variant's density form sums ρ (else integrates it) and moves particles with

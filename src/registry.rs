@@ -56,6 +56,7 @@ pub enum DensityKind {
 pub enum ViscosityKind {
     Morris,
     Monaghan,
+    LeastSquares,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -148,6 +149,9 @@ pub static COMPONENTS: &[Component] = &[
         "Morris, Fox & Zhu 1997"),
     component!(Viscosity, "monaghan", Value::Viscosity(ViscosityKind::Monaghan),
         "laminar projected operator, 2(d+2) nu (v.r)/(r^2+eta^2) grad W", "Monaghan 2005; Sun et al. 2017"),
+    component!(Viscosity, "least-squares", Value::Viscosity(ViscosityKind::LeastSquares),
+        "kernel-weighted least-squares Laplacian, exact for quadratic fields on any arrangement (implicit viscous step only)",
+        "Tamai & Koshizuka 2014"),
     component!(Wall, "lennard-jones", Value::Wall(WallName::LennardJones),
         "one row of wall particles on the wall line in every sum, LJ repulsion for r < r0",
         "Monaghan 1994; Liu & Liu 2003"),

@@ -14,6 +14,13 @@ use crate::reference::ghia::RefPoint;
 pub struct Errors {
     /// RMS over all fluid particles of |v − v_exact| / U, where an exact field exists.
     pub field_rms: Option<f64>,
+    /// The field norms a convergence verdict rests on, over every fluid particle at the
+    /// problem's last scored time (the steady state, or the last checkpoint): RMS and max of
+    /// |v − v_exact|, divided by the exact field's scale.
+    #[serde(default)]
+    pub field_l2: Option<f64>,
+    #[serde(default)]
+    pub field_linf: Option<f64>,
     /// RMS of (u − u_ref) on x = ½L and (v − v_ref) on y = ½L over the reference's interior
     /// points, from the window mean of the probes, against the primary reference.
     pub u_rms: Option<f64>,
@@ -142,7 +149,10 @@ pub fn steady(
         e.v_rms_ghia = profile_rms(&gv);
     }
     if case.reference.exact.is_some() {
-        e.field_rms = Some(field_errors(case, snap).0 / u0);
+        let (l2, linf) = field_errors(case, snap);
+        let scale = field_scale(case, snap.t);
+        e.field_rms = Some(l2 / u0);
+        (e.field_l2, e.field_linf) = (Some(l2 / scale), Some(linf / scale));
     }
     (e, u_line, v_line)
 }

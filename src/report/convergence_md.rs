@@ -96,6 +96,8 @@ pub fn table(rows: &[Record]) -> Result<DataFrame> {
             rows.iter().map(|r| r.simulated_time).collect::<Vec<_>>(),
         ),
         Column::new("field_rms".into(), o(|r| r.field_rms)),
+        Column::new("field_l2".into(), o(|r| r.field_l2())),
+        Column::new("field_linf".into(), o(|r| r.field_linf())),
         Column::new("u_rms".into(), o(|r| r.u_rms)),
         Column::new("v_rms".into(), o(|r| r.v_rms)),
         Column::new("u_rms_ghia".into(), o(|r| r.u_rms_ghia)),

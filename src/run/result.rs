@@ -285,6 +285,9 @@ pub(super) fn result(
             }
         }
     }
+    if let (Some(c), Some(_)) = (checkpoints.last(), &case.reference.exact) {
+        (errors.field_l2, errors.field_linf) = (Some(c.l2), Some(c.linf));
+    }
     let tu = case.time_unit;
     let in_units = |f: &SoftFailure| SoftFailure {
         time: f.time / tu,

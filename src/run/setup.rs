@@ -204,6 +204,7 @@ impl ResolvedRun {
             rho0: case.rho0,
             c2,
             nu: case.nu,
+            eta2: (v.viscosity_eta * h).powi(2),
             eos: v.eos,
             delta_sph: v.delta_sph,
             background_pressure: v.tvf_background * c2 * case.rho0,

@@ -4,5 +4,6 @@
 
 pub mod density;
 pub mod eos;
+pub mod least_squares;
 pub mod viscosity;
 pub mod wall;

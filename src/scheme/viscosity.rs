@@ -11,8 +11,11 @@ pub trait Viscosity: Copy + Send + Sync + 'static {
     const NAME: &'static str;
     /// The force lies along r_ab (v_ab·r_ab r_ab) rather than along v_ab.
     const PROJECTED: bool;
+    /// The operator's weights belong to each particle's row, not to the pair: it has no
+    /// pair form and is assembled as a matrix only (`solver::viscous`).
+    const ROW_WEIGHTS: bool = false;
     /// `c` = m ν (1/ρ_a + 1/ρ_b); `v` = v_ab; `r` = r_ab; `fvis` = F r²/(r² + η²) and
-    /// `d` = F/(r² + η²), with F = (1/r) dW/dr and η² = 0.01 h².
+    /// `d` = F/(r² + η²), with F = (1/r) dW/dr and η the variant's regularisation (0.1h).
     fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, fvis: T, d: T) -> (T, T);
 }
 
@@ -28,6 +31,23 @@ impl Viscosity for Morris {
     fn accel<T: Real>(c: T, vx: T, vy: T, _rx: T, _ry: T, fvis: T, _d: T) -> (T, T) {
         let k = c * fvis;
         (k * vx, k * vy)
+    }
+}
+
+/// The least-squares Laplacian ν∇²v (`scheme::least_squares`; Tamai & Koshizuka 2014),
+/// exact for quadratic velocity fields on any arrangement. Its weights are per row, so it
+/// runs with the implicit viscous step, which assembles it; the pair loop, which then
+/// leaves the viscous term out, sees Morris' form.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LeastSquares;
+
+impl Viscosity for LeastSquares {
+    const NAME: &'static str = "least-squares";
+    const PROJECTED: bool = false;
+    const ROW_WEIGHTS: bool = true;
+    #[inline(always)]
+    fn accel<T: Real>(c: T, vx: T, vy: T, rx: T, ry: T, fvis: T, d: T) -> (T, T) {
+        Morris::accel(c, vx, vy, rx, ry, fvis, d)
     }
 }
 
@@ -48,7 +68,7 @@ impl Viscosity for MonaghanLaminar {
 }
 
 /// Λ = λ_max h²/ν: the fastest decay rate of an operator's lattice modes, on the square
-/// lattice at h/Δx, in units of ν/h².
+/// lattice at h/Δx with η = `eta_over_h`·h, in units of ν/h².
 ///
 /// Derivation. For a velocity mode v_b = v̂ e^{ik·x_b} on a lattice of spacing Δx (V_b = Δx²)
 /// both operators are linear in v, and with F_ab ≤ 0
@@ -61,11 +81,11 @@ impl Viscosity for MonaghanLaminar {
 /// Measured with this function: Morris 5.67 and Monaghan 15.8 for the cubic at h = 1.3Δx, so
 /// Morris' Δt = 0.125h²/ν puts the Morris operator at λΔt = 0.71 and the Monaghan one at
 /// 1.97, at the stability edge; for the quintic at h = Δx, 3.81 and 10.4.
-pub fn lattice_rate<K: Kernel, V: Viscosity>(h_over_dx: f64) -> f64 {
+pub fn lattice_rate<K: Kernel, V: Viscosity>(h_over_dx: f64, eta_over_h: f64) -> f64 {
     let (dx, h) = (1.0, h_over_dx);
     let k = Scaled::<K>::new(h);
     let reach = (K::SUPPORT * h).ceil() as i32 + 1;
-    let eta2 = 0.01 * h * h;
+    let eta2 = (eta_over_h * h).powi(2);
     let mut offsets = Vec::new();
     for i in -reach..=reach {
         for j in -reach..=reach {
@@ -106,8 +126,13 @@ mod tests {
     use crate::kernel::{CubicSpline, Kernel, QuinticSpline, Scaled};
 
     /// Σ over a lattice of the operator applied to the quadratic solenoidal field
-    /// v = (y², x²) — ∇²v = (2, 2) — at an interior point; returns the ratio to ν∇²v.
+    /// v = (y², x²) — ∇²v = (2, 2) — at an interior point, with η = 0.1h; returns the ratio
+    /// to ν∇²v.
     fn lattice_ratio<K: Kernel, V: Viscosity>(h_over_dx: f64) -> [f64; 2] {
+        lattice_ratio_eta::<K, V>(h_over_dx, 0.1)
+    }
+
+    fn lattice_ratio_eta<K: Kernel, V: Viscosity>(h_over_dx: f64, eta: f64) -> [f64; 2] {
         let dx = 0.01;
         let h = h_over_dx * dx;
         let k = Scaled::<K>::new(h);
@@ -131,7 +156,7 @@ mod tests {
                 }
                 let vb = [yb * yb, xb * xb];
                 let vab = [va[0] - vb[0], va[1] - vb[1]];
-                let (f, eta2) = (k.f(r2.sqrt()), 0.01 * h * h);
+                let (f, eta2) = (k.f(r2.sqrt()), (eta * h).powi(2));
                 let c = m * nu * (1.0 / rho + 1.0 / rho);
                 let (d, fvis) = (f / (r2 + eta2), f * r2 / (r2 + eta2));
                 let p = V::accel(c, vab[0], vab[1], rab[0], rab[1], fvis, d);
@@ -147,15 +172,15 @@ mod tests {
     #[test]
     fn lattice_rates_of_the_operators() {
         let (m, p) = (
-            lattice_rate::<CubicSpline, Morris>(1.3),
-            lattice_rate::<CubicSpline, MonaghanLaminar>(1.3),
+            lattice_rate::<CubicSpline, Morris>(1.3, 0.1),
+            lattice_rate::<CubicSpline, MonaghanLaminar>(1.3, 0.1),
         );
         assert!(
             (m - 5.67).abs() < 0.01 && (p - 15.76).abs() < 0.02,
             "{m} {p}"
         );
         assert!(0.125 * m < 1.0 && 0.125 * p > 1.9);
-        let q = lattice_rate::<QuinticSpline, Morris>(1.0);
+        let q = lattice_rate::<QuinticSpline, Morris>(1.0, 0.1);
         assert!((q - 3.81).abs() < 0.01, "{q}");
     }
 
@@ -169,6 +194,19 @@ mod tests {
                 assert!((r - 1.0).abs() < 0.03, "quintic h/dx={hdx}: ratio {r}");
             }
         }
+    }
+
+    /// η biases the Laplacian by about −(η/r)² on the nearest neighbours at every
+    /// resolution: the quintic at h = Δx is 0.6 % weak with η = 0.1h and within 0.1 % with
+    /// η = 0.001h, where only the lattice sum's own error is left.
+    #[test]
+    fn the_regularisation_sets_a_resolution_free_bias() {
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, 0.1);
+        assert!((r - 0.99396).abs() < 1e-4, "{r}");
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, 1e-3);
+        assert!((r - 1.0008).abs() < 1e-4, "{r}");
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(2.0, 1e-3);
+        assert!((r - 1.0).abs() < 1e-4, "{r}");
     }
 
     #[test]

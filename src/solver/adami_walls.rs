@@ -29,6 +29,7 @@ fn params(g: &BoxGeometry, c2: f64, eos: Eos, gravity: [f64; 2]) -> Params {
         rho0: RHO0,
         c2,
         nu: 1e-7,
+        eta2: 0.01 * g.dx * g.dx,
         eos,
         delta_sph: 0.1,
         background_pressure: 0.0,

@@ -38,6 +38,8 @@ pub struct Params {
     /// Squared sound speed.
     pub c2: f64,
     pub nu: f64,
+    /// η² of the viscous operators' r² + η².
+    pub eta2: f64,
     pub eos: Eos,
     /// δ of the δ-SPH density diffusion (`ContinuityDeltaSph` and `ContinuityTvf`).
     pub delta_sph: f64,
@@ -644,7 +646,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> Physics for PairLoop<K, D, V> {
         };
         let op = &mut self.viscous;
         let (l, w) = (&self.lists, &self.walls);
-        let (k, nu) = (&self.kernel, self.params.nu);
+        let (k, nu, eta2) = (&self.kernel, self.params.nu, self.params.eta2);
         op.assemble::<K, V>(
             l,
             fluid,
@@ -654,6 +656,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> Physics for PairLoop<K, D, V> {
             &coupling,
             k,
             nu,
+            eta2,
         );
         let info = match solve {
             Some(r) => op.solve(fluid, r)?,
@@ -678,6 +681,7 @@ mod tests {
             rho0: 1000.0,
             c2: 1.0,
             nu: 1e-3,
+            eta2: 0.01 * h * h,
             eos: Eos::Linear { background: 0.0 },
             delta_sph: 0.1,
             background_pressure: 0.0,

@@ -690,7 +690,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         let c = C {
             inv_h: self.kernel.inv_h(),
             f_scale: self.kernel.f_scale(),
-            eta2: 0.01 * prm.h * prm.h,
+            eta2: prm.eta2,
             m: fluid.mass,
             m_wall: if self.walls.in_continuity {
                 self.walls.mass

@@ -11,6 +11,10 @@
 //! gradients where J is symmetric (no dummy coupling), BiCGSTAB where the dummy velocities
 //! make it not, both with a block-Jacobi preconditioner.
 //!
+//! The least-squares Laplacian (`scheme::least_squares`) has weights of its own per row, so
+//! its J is not symmetric: its transposed entries carry their own coefficients, and BiCGSTAB
+//! solves it.
+//!
 //! Rows are full (each pair once per side, the same bits both ways: r_ba = −r_ab exactly),
 //! so the product is a gather per row, in parallel over rows, the same bits on any number of
 //! threads; faer's reductions run sequentially (`Par::Seq`).
@@ -127,12 +131,17 @@ impl Coefs {
 /// The block of a pair at offset r with c = m ν (1/ρ_a + 1/ρ_b): its columns are the
 /// accelerations `Viscosity::accel` gives unit velocity differences along x and along y.
 #[inline(always)]
-fn pair_block<K: Kernel, V: Viscosity>(k: &Scaled<K>, c: f64, rx: f64, ry: f64) -> Block {
+fn pair_block<K: Kernel, V: Viscosity>(
+    k: &Scaled<K>,
+    eta2: f64,
+    c: f64,
+    rx: f64,
+    ry: f64,
+) -> Block {
     let r2 = rx * rx + ry * ry;
     if !(r2 < k.support2 && r2 > 0.0) {
         return [0.0; 3];
     }
-    let eta2 = 0.01 * k.h * k.h;
     let fr = k.f(r2.sqrt());
     let (fvis, d) = (fr * r2 / (r2 + eta2), fr / (r2 + eta2));
     let (xx, yx) = V::accel(c, 1.0, 0.0, rx, ry, fvis, d);
@@ -181,6 +190,9 @@ pub struct ViscousOp {
     rstart: Vec<usize>,
     rpair: Vec<u32>,
     rcol: Vec<u32>,
+    /// The transposed entries' own coefficients, where rows have weights of their own
+    /// (else the pair's `coef`).
+    tcoef: Option<Vec<f64>>,
     /// Wall rows: wall index of each neighbour, and B.
     wstart: Vec<usize>,
     wcol: Vec<u32>,
@@ -291,6 +303,7 @@ impl ViscousOp {
         coupling: &WallCoupling,
         k: &Scaled<K>,
         nu: f64,
+        eta2: f64,
     ) {
         if self.pattern_of != l.rebuilds || self.n != l.n {
             self.pattern(l, w.len(), n_real_walls, wall_src);
@@ -303,31 +316,104 @@ impl ViscousOp {
                 (f.x[s] + sh[0], f.y[s] + sh[1])
             }
         };
-        let block = |c: f64, rx: f64, ry: f64| pair_block::<K, V>(k, c, rx, ry);
+        let block = |c: f64, rx: f64, ry: f64| pair_block::<K, V>(k, eta2, c, rx, ry);
         let mn: Vec<f64> = f.rho.iter().map(|&r| f.mass * nu / r).collect();
         let mw = |iw: usize| w.mass * nu / w.rho[iw];
         let iso = !V::PROJECTED;
         self.coef.resize(self.ext.len(), iso);
         self.wcoef.resize(self.wcol.len(), iso);
-        let (ext, col, wcol) = (&self.ext, &self.col, &self.wcol);
-        fill_rows(&mut self.coef, &self.start, |a, j| {
-            let (xb, yb) = pos(ext[j] as usize);
-            block(mn[a] + mn[col[j] as usize], f.x[a] - xb, f.y[a] - yb)
-        });
         let scale = |xa: f64, ya: f64, iw: usize| match coupling {
             WallCoupling::Fixed(beta) => beta(xa, ya, iw),
             WallCoupling::Adami => 1.0,
         };
-        fill_rows(&mut self.wcoef, &self.wstart, |a, j| {
-            let (iw, xa, ya) = (wcol[j] as usize, f.x[a], f.y[a]);
-            let b = block(mn[a] + mw(iw), xa - w.x[iw], ya - w.y[iw]);
-            b.map(|e| e * scale(xa, ya, iw))
-        });
+        if V::ROW_WEIGHTS {
+            self.least_squares(f, w, &pos, k, nu, &|a, iw| scale(f.x[a], f.y[a], iw), eta2);
+        } else {
+            self.tcoef = None;
+            let (ext, col, wcol) = (&self.ext, &self.col, &self.wcol);
+            fill_rows(&mut self.coef, &self.start, |a, j| {
+                let (xb, yb) = pos(ext[j] as usize);
+                block(mn[a] + mn[col[j] as usize], f.x[a] - xb, f.y[a] - yb)
+            });
+            fill_rows(&mut self.wcoef, &self.wstart, |a, j| {
+                let (iw, xa, ya) = (wcol[j] as usize, f.x[a], f.y[a]);
+                let b = block(mn[a] + mw(iw), xa - w.x[iw], ya - w.y[iw]);
+                b.map(|e| e * scale(xa, ya, iw))
+            });
+        }
         self.coupled = matches!(coupling, WallCoupling::Adami);
         if self.coupled {
             self.shepard(&pos, w, k);
         }
         self.diagonal_and_constant(w);
+    }
+
+    /// Row coefficients of ν∇² by `scheme::least_squares` over each row's fluid and wall
+    /// neighbours (weights ω = V W): B = −ν w on every entry, the transposed ones included.
+    /// A row whose support is near-singular keeps Morris' pair form.
+    #[allow(clippy::too_many_arguments)]
+    fn least_squares<K: Kernel>(
+        &mut self,
+        f: &Fluid,
+        w: &Walls,
+        pos: &(dyn Fn(usize) -> (f64, f64) + Sync),
+        k: &Scaled<K>,
+        nu: f64,
+        scale: &(dyn Fn(usize, usize) -> f64 + Sync),
+        eta2: f64,
+    ) {
+        let vol = |b: usize| f.mass / f.rho[b];
+        let morris = |a: usize, vb: f64, rx: f64, ry: f64| {
+            let c = f.mass * nu / f.rho[a] + vb * nu;
+            pair_block::<K, crate::scheme::viscosity::Morris>(k, eta2, c, rx, ry)[0]
+        };
+        let rows: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..self.n)
+            .into_par_iter()
+            .with_min_len(PAR_MIN)
+            .map(|a| {
+                let (xa, ya) = (f.x[a], f.y[a]);
+                let own = self.start[a]..self.start[a + 1];
+                let earlier = self.rstart[a]..self.rstart[a + 1];
+                let walls = self.wstart[a]..self.wstart[a + 1];
+                let mut r = Vec::with_capacity(own.len() + earlier.len() + walls.len());
+                let mut vb = Vec::with_capacity(r.capacity());
+                for j in own.clone() {
+                    let (x, y) = pos(self.ext[j] as usize);
+                    (r.push((x - xa, y - ya)), vb.push(vol(self.col[j] as usize)));
+                }
+                for q in earlier.clone() {
+                    let b = self.rcol[q] as usize;
+                    (r.push((f.x[b] - xa, f.y[b] - ya)), vb.push(vol(b)));
+                }
+                for j in walls.clone() {
+                    let iw = self.wcol[j] as usize;
+                    (r.push((w.x[iw] - xa, w.y[iw] - ya)), vb.push(w.mass / w.rho[iw]));
+                }
+                let omega: Vec<f64> = r
+                    .iter()
+                    .zip(&vb)
+                    .map(|(&(x, y), v)| v * k.w(x.hypot(y)))
+                    .collect();
+                let b: Vec<f64> = match crate::scheme::least_squares::weights(&r, &omega, k.h) {
+                    Some(wts) => wts.iter().map(|x| -nu * x).collect(),
+                    None => r
+                        .iter()
+                        .zip(&vb)
+                        .map(|(&(x, y), &v)| morris(a, v, -x, -y))
+                        .collect(),
+                };
+                let (o, rest) = b.split_at(own.len());
+                let (e, wl) = rest.split_at(earlier.len());
+                let wl = walls.zip(wl).map(|(j, x)| x * scale(a, self.wcol[j] as usize));
+                (o.to_vec(), e.to_vec(), wl.collect())
+            })
+            .collect();
+        let (mut own, mut earlier, mut walls) = (Vec::new(), Vec::new(), Vec::new());
+        for (o, e, wl) in rows {
+            (own.extend(o), earlier.extend(e), walls.extend(wl));
+        }
+        (self.coef.xx, self.wcoef.xx) = (own, walls);
+        self.tcoef = Some(earlier);
     }
 
     /// Adami's Shepard weights s_wf = W_wf / Σ W per real wall particle (all zero where no
@@ -391,8 +477,9 @@ impl ViscousOp {
             .map(|a| {
                 let mut d = [0.0; 3];
                 (start[a]..start[a + 1]).for_each(|j| add(&mut d, &coef.get(j)));
-                let earlier = rpair[rstart[a]..rstart[a + 1]].iter();
-                earlier.for_each(|&j| add(&mut d, &coef.get(j as usize)));
+                for r in rstart[a]..rstart[a + 1] {
+                    add(&mut d, &self.transposed(r, rpair));
+                }
                 let mut g = [0.0; 2];
                 for j in wstart[a]..wstart[a + 1] {
                     let b = wcoef.get(j);
@@ -405,6 +492,15 @@ impl ViscousOp {
             })
             .collect();
         (self.diag, self.g0) = rows.into_iter().unzip();
+    }
+
+    /// The block of transposed entry r (its row's own coefficient, or the pair's).
+    #[inline(always)]
+    fn transposed(&self, r: usize, rpair: &[u32]) -> Block {
+        match &self.tcoef {
+            Some(t) => [t[r], 0.0, t[r]],
+            None => self.coef.get(rpair[r] as usize),
+        }
     }
 
     /// out = J x, for x and out laid out as [u₀ … u_{n−1}, v₀ … v_{n−1}].
@@ -444,15 +540,15 @@ impl ViscousOp {
                     (pu += k * xu[b], pv += k * xv[b]);
                 }
                 for r in earlier {
-                    let (k, b) = (c.xx[self.rpair[r] as usize], self.rcol[r] as usize);
+                    let (k, b) = (self.transposed(r, &self.rpair)[0], self.rcol[r] as usize);
                     (pu += k * xu[b], pv += k * xv[b]);
                 }
                 (su -= pu, sv -= pv);
             } else {
-                let pairs = own.map(|j| (j, self.col[j]));
-                let earlier = earlier.map(|r| (self.rpair[r] as usize, self.rcol[r]));
-                for (j, b) in pairs.chain(earlier) {
-                    let (pu, pv) = mul(&c.get(j), xu[b as usize], xv[b as usize]);
+                let pairs = own.map(|j| (c.get(j), self.col[j]));
+                let earlier = earlier.map(|r| (self.transposed(r, &self.rpair), self.rcol[r]));
+                for (k, b) in pairs.chain(earlier) {
+                    let (pu, pv) = mul(&k, xu[b as usize], xv[b as usize]);
                     (su -= pu, sv -= pv);
                 }
             }
@@ -512,7 +608,7 @@ impl ViscousOp {
             MatMut::from_column_major_slice_mut(&mut x, 2 * n, 1),
         );
         let (tol, cap) = (req.tolerance, req.max_iterations);
-        let result = if self.coupled {
+        let result = if self.coupled || self.tcoef.is_some() {
             let params = BicgParams {
                 initial_guess: InitialGuessStatus::MaybeNonZero,
                 abs_tolerance: 0.0,
@@ -726,6 +822,7 @@ mod tests {
             rho0: RHO0,
             c2: 1.0,
             nu: 1e-3,
+            eta2: 0.01 * (1.3 * g.dx).powi(2),
             eos: Eos::Linear { background: 0.0 },
             delta_sph: 0.1,
             background_pressure: 0.0,

@@ -125,6 +125,11 @@ pub const ALTERNATIVES: [&str; 2] = ["recommended-pb16", "recommended+tvf_backgr
 /// `recommended` with the implicit viscous step where the Fourier limit would bind.
 pub const LOW_RE: &str = "recommended-lowre";
 
+/// The variants that remove the viscous operator's resolution-free bias (docs/physics.md
+/// §4): Morris' form with η = 0.001h, and the least-squares Laplacian.
+pub const SMALL_ETA: &str = "recommended-small-eta";
+pub const LEAST_SQUARES: &str = "recommended-least-squares";
+
 /// The variant the families, sweeps and ladders vary: `recommended`'s predecessor, whose
 /// families are in the store (their records are keyed by resolved settings).
 const FOCUS: &str = ALTERNATIVES[0];
@@ -173,6 +178,19 @@ pub const FULL: Size = Size {
         (LOW_RE, "poiseuille", &[20, 40, 80, 160]),
         (LOW_RE, "couette", &[20, 40, 80, 160]),
         (LOW_RE, "cavity-re1", &[20, 30, 40, 80, 160]),
+        // Which change removes the floor of the problems with an exact solution.
+        (SMALL_ETA, "stokes-mms", &[20, 40, 80, 160]),
+        (SMALL_ETA, "poiseuille", &[20, 40, 80, 160]),
+        (SMALL_ETA, "couette", &[20, 40, 80, 160]),
+        (SMALL_ETA, "taylor-green", &[20, 40, 80, 160]),
+        (SMALL_ETA, "cavity-re100", &[20, 40, 80]),
+        (SMALL_ETA, "cavity-re1", &[20, 40]),
+        (LEAST_SQUARES, "stokes-mms", &[20, 40, 80, 160]),
+        (LEAST_SQUARES, "poiseuille", &[20, 40, 80, 160]),
+        (LEAST_SQUARES, "couette", &[20, 40, 80, 160]),
+        (LEAST_SQUARES, "taylor-green", &[20, 40, 80, 160]),
+        (LEAST_SQUARES, "cavity-re100", &[20, 40]),
+        (LEAST_SQUARES, "cavity-re1", &[20, 40]),
     ],
     deep_longtime: &[(LOW_RE, "cavity-re1", 160)],
     ladders: &[
@@ -267,6 +285,8 @@ pub const QUICK: Size = Size {
     deep: &[
         ("recommended", "stokes-mms", &[48]),
         (LOW_RE, "stokes-mms", &[48]),
+        (SMALL_ETA, "stokes-mms", &[48]),
+        (LEAST_SQUARES, "stokes-mms", &[48]),
     ],
     deep_longtime: &[],
     ladders: &[],

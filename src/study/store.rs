@@ -127,6 +127,13 @@ pub struct Record {
     pub linf: Option<f64>,
     #[serde(deserialize_with = "present")]
     pub decay_rate_error: Option<f64>,
+    /// The field norms over every fluid particle at the last scored time (`score::Errors`).
+    /// A record written before they existed has none: [`Record::field_l2`] reads its
+    /// `field_rms` or `l2`, which are the same norm.
+    #[serde(default)]
+    pub field_l2: Option<f64>,
+    #[serde(default)]
+    pub field_linf: Option<f64>,
 }
 
 /// An optional field that must be present (as null when empty): a record missing a field
@@ -213,6 +220,8 @@ impl Record {
             l2: last.map(|c| c.l2),
             linf: last.map(|c| c.linf),
             decay_rate_error: last.and_then(|c| c.decay_rate_error),
+            field_l2: r.errors.field_l2,
+            field_linf: r.errors.field_linf,
         }
     }
 
@@ -237,16 +246,26 @@ impl Record {
         self.status == "steady" && self.clean
     }
 
-    /// The figure of merit: for a problem scored in time (taylor-green, the channels) the
-    /// particle L2 error at its last scored time (the steady state of a channel); otherwise
-    /// the mean of the centreline RMS errors against the primary reference (the FD solution
-    /// for the cavities, the exact one for stokes-mms).
+    /// The figure of merit: where the problem has an exact solution, the field L2 error over
+    /// every fluid particle at its last scored time; otherwise (the cavities) the mean of the
+    /// centreline RMS errors against the FD reference.
     pub fn error(&self) -> Option<f64> {
-        match (self.l2, self.u_rms, self.v_rms) {
+        match (self.field_l2(), self.u_rms, self.v_rms) {
             (Some(l2), _, _) => Some(l2),
             (None, Some(u), Some(v)) => Some(0.5 * (u + v)),
             _ => None,
         }
+    }
+
+    /// The field L2 error against the exact solution; from `field_rms` (steady) or `l2` (the
+    /// last checkpoint) on a record older than the field norms.
+    pub fn field_l2(&self) -> Option<f64> {
+        self.field_l2.or(self.field_rms).or(self.l2)
+    }
+
+    /// The field L∞ error; from `linf` on an older record of a problem scored in time.
+    pub fn field_linf(&self) -> Option<f64> {
+        self.field_linf.or(self.linf)
     }
 }
 
@@ -392,6 +411,8 @@ impl Record {
             ("steady_resolution", self.steady_resolution),
             ("l2", self.l2),
             ("linf", self.linf),
+            ("field_l2", self.field_l2),
+            ("field_linf", self.field_linf),
         ] {
             if let Some(x) = x {
                 if !(x.is_finite() && x >= 0.0) {
@@ -490,6 +511,8 @@ impl Record {
             l2: None,
             linf: None,
             decay_rate_error: None,
+            field_l2: None,
+            field_linf: None,
         }
     }
 }

@@ -68,6 +68,7 @@ pub static KEYS: &[Key] = &[
     key!("delta", Kind::Float { lo: 1e-4, hi: 0.1, open_lo: false }, Some("0.01"), "target density variation of Morris' sound-speed rule c² = max(U²/δ, νU/(ℓδ), FL/δ)"),
     key!("sound_speed", Kind::Choice(&["morris", "morris-local"]), Some("morris"), "length ℓ in the viscous term of the sound-speed rule: the box side (paper) or h"),
     key!("c_over_u", f(2.0, 1000.0), None, "sound speed as c/U, replacing the rule"),
+    key!("viscosity_eta", f(1e-3, 0.5), None, "η/h of the viscous operators' regularisation r² + η² (absent: 0.1, η² = 0.01h², Morris et al. 1997); η sets a bias of the Laplacian of order (η/Δx)², which no resolution removes"),
     key!("delta_sph", f(0.0, 1.0), Some("0.1"), "δ of the δ-SPH density diffusion (continuity-delta and continuity-tvf)"),
     key!("background", f(0.0, 10.0), Some("0"), "background pressure of the linear and Tait EOS, in c²ρ₀"),
     key!("tvf_background", f_pos(100.0), Some("1"), "background pressure p_b of the transport velocity, in c²ρ₀ (summation-tvf and continuity-tvf)"),

@@ -111,6 +111,8 @@ pub struct Variant {
     /// Viscous length of the sound-speed rule is h (else L).
     pub local_sound_speed: bool,
     pub c_over_u: Option<f64>,
+    /// η/h of the viscous regularisation r² + η².
+    pub viscosity_eta: f64,
     pub delta_sph: f64,
     /// Background pressure of the transport velocity, in c²ρ₀.
     pub tvf_background: f64,
@@ -306,6 +308,7 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         delta: num(map, "delta").unwrap_or(0.01),
         local_sound_speed: text(map, "sound_speed") == Some("morris-local"),
         c_over_u: num(map, "c_over_u"),
+        viscosity_eta: num(map, "viscosity_eta").unwrap_or(0.1),
         delta_sph: num(map, "delta_sph").unwrap_or(0.1),
         tvf_background: num(map, "tvf_background").unwrap_or(1.0),
         density_bound: num(map, "density_bound").unwrap_or(1.0),
@@ -329,6 +332,14 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
     };
     if let Some(h) = v.h_over_dx {
         check_h_over_dx(&v, h)?;
+    }
+    let implicit = v.viscous.is_some_and(|s| !s.only_where_binding);
+    if v.viscosity == ViscosityKind::LeastSquares && !implicit {
+        return Err(Error::InvalidValue {
+            key: "viscosity".into(),
+            value: "least-squares".into(),
+            reason: "its weights belong to each particle's row, so it is assembled for the implicit viscous step only; set viscous_step = \"implicit\"".into(),
+        });
     }
     Ok(v)
 }

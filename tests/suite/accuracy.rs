@@ -71,6 +71,22 @@ fn stokes_run_csvs_reproduce_the_reported_error() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
+    // The field norms over every particle, from field.csv (velocities in units of max |u|).
+    let text = std::fs::read_to_string(out.join("field.csv")).unwrap();
+    let (mut sq, mut max, mut n) = (0.0f64, 0.0f64, 0);
+    for l in text.lines().skip(1) {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let e2 = (f[3] - f[5]).powi(2) + (f[4] - f[6]).powi(2);
+        (sq, max, n) = (sq + e2, max.max(e2.sqrt()), n + 1);
+    }
+    assert_eq!(n, summary["n_fluid"].as_u64().unwrap() as usize);
+    for (key, recomputed) in [("field_l2", (sq / n as f64).sqrt()), ("field_linf", max)] {
+        let reported = summary["errors"][key].as_f64().unwrap();
+        assert!(
+            (recomputed - reported).abs() <= 1e-9 * reported,
+            "{key}: {recomputed} vs {reported}"
+        );
+    }
 }
 
 /// The paper variant's stokes-mms error falls with resolution (measured order ≈ 1).
@@ -188,6 +204,11 @@ fn transient_csv_agrees_and_is_within(
             "t {t}: {max} vs {want_max}"
         );
         assert!(l2 < bound, "{scene} t {t}: L2 {l2} above {bound}");
+    }
+    // The field norms of the run are those of its last scored time.
+    let last = cps.last().unwrap();
+    for (key, cp) in [("field_l2", "l2"), ("field_linf", "linf")] {
+        assert_eq!(summary["errors"][key], last[cp], "{key}");
     }
     summary
 }
