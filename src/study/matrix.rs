@@ -405,7 +405,11 @@ pub fn one_factor(base: &str, h_over_dx: &[f64]) -> Vec<(String, String, String)
     let mut out = vec![("base".to_string(), "base".to_string(), base.to_string())];
     for family in Family::ALL {
         for name in registry::names(family) {
-            let spec = format!("{base}+{}={name}", family.key());
+            let mut spec = format!("{base}+{}={name}", family.key());
+            if (family, name) == (Family::Viscosity, "least-squares") {
+                // It is assembled for the implicit viscous step only.
+                spec.push_str("+viscous_step=implicit");
+            }
             out.push((family.key().into(), name.into(), spec.clone()));
             for &(_, _, with) in COMPANIONS
                 .iter()
