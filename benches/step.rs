@@ -1,5 +1,6 @@
 //! One full step and one rate evaluation of paper-adami at nx = 40 and 160, on the
-//! stokes-mms case, and of recommended on cavity-re100. Throughput is in pair
+//! stokes-mms case, and of recommended and recommended-least-squares (the implicit step
+//! with the least-squares Laplacian, assembled and solved in every step) on cavity-re100. Throughput is in pair
 //! interactions per second: `Throughput::Elements(pairs)`, pairs being the directed
 //! neighbour pairs within the support (each fluid pair counted for both particles, plus
 //! fluid–wall pairs), the count the speed issue's 20.3 pairs per particle refer to.
@@ -43,6 +44,7 @@ fn bench(c: &mut Criterion) {
     for (variant, scene, warm) in [
         ("paper-adami", "stokes-mms", 20),
         ("recommended", "cavity-re100", 2000),
+        ("recommended-least-squares", "cavity-re100", 2000),
     ] {
         let mut g = c.benchmark_group(variant);
         for nx in [40usize, 160] {

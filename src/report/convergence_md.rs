@@ -721,6 +721,11 @@ pub fn write(
         let scenes = crate::study::analysis::verdicts::unclean_sequences(rows, v);
         super::verification_md::unclean(&mut out, v, &scenes);
     }
+    let _ = writeln!(out, "## Which change removes which floor\n");
+    super::verification_md::floors(
+        &mut out,
+        &crate::study::analysis::verdicts::floors(ctx.sequences),
+    );
     let _ = writeln!(out, "## Long-time check\n");
     super::verification_md::long_time(&mut out, ctx.long_time);
     let _ = writeln!(out, "## Warm starts against cold starts\n");

@@ -106,6 +106,40 @@ pub fn long_time(out: &mut String, checks: &[LongTime]) {
     md(out, &head, &body);
 }
 
+/// Which change removes which floor: the sequences of `FLOORS` on the problems with an
+/// exact solution, in the field L2 metric.
+pub fn floors(out: &mut String, rows: &[(&SequenceRow, &str)]) {
+    let _ = writeln!(out, "The error of `recommended` stops falling at a fixed error on every problem with an exact solution. The Morris sum of a quadratic field on the lattice is κ∇²φ, with κ fixed by the kernel, h/Δx and η (quintic at h = Δx: κ = 0.994 at η = 0.1h, 1.0008 at η = 0.001h), so the viscosity is κν at every resolution (docs/physics.md §4). Each row changes one thing from the row above it. Metric: field L2 over every fluid particle, clean runs only; orders and verdicts as in the three-grid table.\n");
+    let head = ["problem", "variant", "change", "errors by nx", "p (3 grids)", "E∞", "verdict", "left out"]
+        .map(String::from);
+    let body: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(r, change)| {
+            let t = r.seq.three;
+            vec![
+                r.scene.clone(),
+                format!("`{}`", r.variant),
+                change.to_string(),
+                r.seq
+                    .levels
+                    .iter()
+                    .map(|l| format!("{}: {}", l.nx, pct(l.error)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                opt(t.and_then(|t| t.order), |x| format!("{x:.2}")),
+                opt(t.and_then(|t| t.extrapolated), pct),
+                verdict(&r.seq),
+                r.left_out
+                    .iter()
+                    .map(|(nx, st)| format!("{nx}: {st}"))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            ]
+        })
+        .collect();
+    md(out, &head, &body);
+}
+
 /// A sequence's verdict in words: converging, approaching a floor, saturated, or why no
 /// order is fitted.
 pub fn verdict(s: &Sequence) -> String {

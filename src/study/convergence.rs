@@ -244,16 +244,21 @@ pub fn execute(
     Ok(records)
 }
 
-/// The order in which the missing runs start: the longest run of the plan (the low-Re
-/// companion's cavity-re1 at nx = 160, which its long-time check follows), the
-/// recommendation's matrix rows, the families on cavity-re100 (the ranking the report leads
+/// The order in which the missing runs start: the levels of the variants that remove the
+/// viscous floor on the problems with an exact solution (the question the report leads
+/// with), the longest run of the plan (the low-Re companion's cavity-re1 at nx = 160, which
+/// its long-time check follows), the recommendation's matrix rows, the families on cavity-re100 (the ranking the report leads
 /// with), the first base's other rows and the paper's departures, the recommendation's deep
 /// levels, then the rest.
 fn tier(p: &Planned) -> u8 {
     let first = crate::study::matrix::FULL.bases[0];
-    let longest = p.spec == crate::study::matrix::LOW_RE && p.scene == "cavity-re1";
+    use crate::study::matrix::{LEAST_SQUARES, LOW_RE, SMALL_ETA};
+    let longest = p.spec == LOW_RE && p.scene == "cavity-re1";
+    let floors = [SMALL_ETA, LEAST_SQUARES].contains(&p.spec.as_str())
+        && crate::study::analysis::verdicts::EXACT.contains(&p.scene);
     match (p.spec.as_str(), p.base.as_str()) {
-        _ if longest && p.nx >= 160 => 0,
+        _ if floors => 0,
+        _ if longest && p.nx >= 160 => 1,
         ("recommended", _) if p.nx <= 50 => 0,
         _ if p.scene == "cavity-re100" && p.nx <= 40 && p.family != "longtime" => 1,
         (_, "paper") => 2,

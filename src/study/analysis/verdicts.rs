@@ -291,6 +291,33 @@ pub fn sequences(rows: &[Record]) -> Vec<SequenceRow> {
         .collect()
 }
 
+/// The variants that show which change removes the floor of the problems with an exact
+/// solution, each with what it changes from the one before it.
+pub const FLOORS: &[(&str, &str)] = &[
+    ("recommended", "Morris' Laplacian, η = 0.1h, explicit"),
+    (crate::study::matrix::LOW_RE, "the implicit step where the Fourier limit binds"),
+    (crate::study::matrix::SMALL_ETA, "η = 0.001h"),
+    (crate::study::matrix::LEAST_SQUARES, "the least-squares Laplacian (implicit everywhere)"),
+];
+
+/// The problems whose exact solution lets the floors table say what is left.
+pub const EXACT: &[&str] = &["stokes-mms", "poiseuille", "couette", "taylor-green"];
+
+/// The base sequences of [`FLOORS`] on the [`EXACT`] problems, by problem, with what each
+/// changes.
+pub fn floors(seqs: &[SequenceRow]) -> Vec<(&SequenceRow, &'static str)> {
+    let mut out = Vec::new();
+    for scene in EXACT {
+        for &(variant, change) in FLOORS {
+            let hit = seqs
+                .iter()
+                .find(|s| s.family == "base" && s.scene == *scene && s.variant == variant);
+            out.extend(hit.map(|s| (s, change)));
+        }
+    }
+    out
+}
+
 /// One run of `variant` and what it varies, on a problem none of whose runs of it is clean,
 /// at every resolution it ran at: error and status, clean or not.
 #[derive(Clone, Debug)]
