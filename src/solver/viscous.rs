@@ -777,7 +777,7 @@ mod tests {
     use crate::problem::geometry::BoxGeometry;
     use crate::scheme::density::Summation;
     use crate::scheme::eos::Eos;
-    use crate::scheme::viscosity::{MonaghanLaminar, Morris};
+    use crate::scheme::viscosity::{LeastSquares, MonaghanLaminar, Morris};
     use crate::scheme::wall::LennardJones;
     use crate::solver::{PairLoop, Params, Physics, WallModel};
 
@@ -909,14 +909,48 @@ mod tests {
         action_equals_pair_sum::<MonaghanLaminar>();
     }
 
-    /// A step of 40 explicit limits: the solve brings the true residual ‖b − (I − sJ) x‖
-    /// below its tolerance ‖b‖, by CG (Lennard-Jones walls) and BiCGSTAB (Adami), and a
-    /// solve held to one iteration at tolerance 0 reports that it did not converge.
+    /// The least-squares rows, own and transposed entries alike, give ν∇²v exactly for a
+    /// quadratic field on the jittered lattice, at every particle whose support holds fluid
+    /// only.
+    #[test]
+    fn least_squares_rows_are_exact_for_a_quadratic_field() {
+        let (g, mut f) = setup(false);
+        for i in 0..f.len() {
+            let (x, y) = (f.x[i], f.y[i]);
+            (f.u[i], f.v[i]) = (x * x + 0.5 * y * y - x * y, 2.0 * x * y - y * y + x);
+        }
+        let mut pl = pair_loop::<LeastSquares>(&g, 2, true);
+        pl.rates(&mut f, 1.0);
+        pl.viscous(&mut f, None).unwrap();
+        let (nu, reach) = (1e-3, 2.0 * 1.3 * g.dx + 0.5 * g.dx);
+        let hi = g.hi();
+        let inside = (0..f.len()).filter(|&a| {
+            let (x, y) = (f.x[a], f.y[a]);
+            x > reach && y > reach && hi[0] - x > reach && hi[1] - y > reach
+        });
+        let mut checked = 0;
+        for a in inside {
+            let (eu, ev) = ((f.visc_u[a] - 3.0 * nu).abs(), (f.visc_v[a] + 2.0 * nu).abs());
+            assert!(eu.max(ev) < 1e-9 * nu, "particle {a}: ({}, {})", f.visc_u[a], f.visc_v[a]);
+            checked += 1;
+        }
+        assert!(checked >= 8, "{checked} interior particles");
+    }
+
     #[test]
     fn the_solve_reaches_its_tolerance() {
+        solve_reaches_its_tolerance::<Morris>();
+        solve_reaches_its_tolerance::<LeastSquares>();
+    }
+
+    /// A step of 40 explicit limits: the solve brings the true residual ‖b − (I − sJ) x‖
+    /// below its tolerance ‖b‖, by CG (Morris with Lennard-Jones walls) and BiCGSTAB (Adami,
+    /// or the least-squares rows), and a solve held to one iteration at tolerance 0 reports
+    /// that it did not converge.
+    fn solve_reaches_its_tolerance<V: Viscosity>() {
         for kind in [0, 2] {
             let (g, mut f) = setup(false);
-            let mut pl = PairLoop::<CubicSpline, Summation, Morris>::new(
+            let mut pl = PairLoop::<CubicSpline, Summation, V>::new(
                 params(&g, true),
                 walls(&g, kind).0,
                 walls(&g, kind).1,
