@@ -76,7 +76,7 @@ fn with_density<K: Kernel, D: DensityForm>(
 /// (see `scheme::viscosity::lattice_rate`).
 pub fn lattice_rates(v: &Variant, hdx: f64) -> (f64, f64) {
     use crate::scheme::viscosity::lattice_rate;
-    struct Rates(ViscosityKind, f64, f64);
+    struct Rates(ViscosityKind, f64, Option<f64>);
     impl KernelVisitor for Rates {
         type Out = (f64, f64);
         fn visit<K: Kernel>(self) -> (f64, f64) {

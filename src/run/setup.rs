@@ -204,7 +204,7 @@ impl ResolvedRun {
             rho0: case.rho0,
             c2,
             nu: case.nu,
-            eta2: (v.viscosity_eta * h).powi(2),
+            eta2: crate::scheme::viscosity::eta2(v.viscosity_eta, h),
             eos: v.eos,
             delta_sph: v.delta_sph,
             background_pressure: v.tvf_background * c2 * case.rho0,

@@ -67,8 +67,17 @@ impl Viscosity for MonaghanLaminar {
     }
 }
 
+/// η² at smoothing length h for the variant's η/h: Morris' 0.01h² when it sets none
+/// (written as the pair loop always wrote it, so the default keeps its bits).
+pub fn eta2(eta_over_h: Option<f64>, h: f64) -> f64 {
+    match eta_over_h {
+        None => 0.01 * h * h,
+        Some(e) => (e * h).powi(2),
+    }
+}
+
 /// Λ = λ_max h²/ν: the fastest decay rate of an operator's lattice modes, on the square
-/// lattice at h/Δx with η = `eta_over_h`·h, in units of ν/h².
+/// lattice at h/Δx with η = `eta_over_h`·h (None: 0.1h), in units of ν/h².
 ///
 /// Derivation. For a velocity mode v_b = v̂ e^{ik·x_b} on a lattice of spacing Δx (V_b = Δx²)
 /// both operators are linear in v, and with F_ab ≤ 0
@@ -81,11 +90,11 @@ impl Viscosity for MonaghanLaminar {
 /// Measured with this function: Morris 5.67 and Monaghan 15.8 for the cubic at h = 1.3Δx, so
 /// Morris' Δt = 0.125h²/ν puts the Morris operator at λΔt = 0.71 and the Monaghan one at
 /// 1.97, at the stability edge; for the quintic at h = Δx, 3.81 and 10.4.
-pub fn lattice_rate<K: Kernel, V: Viscosity>(h_over_dx: f64, eta_over_h: f64) -> f64 {
+pub fn lattice_rate<K: Kernel, V: Viscosity>(h_over_dx: f64, eta_over_h: Option<f64>) -> f64 {
     let (dx, h) = (1.0, h_over_dx);
     let k = Scaled::<K>::new(h);
     let reach = (K::SUPPORT * h).ceil() as i32 + 1;
-    let eta2 = (eta_over_h * h).powi(2);
+    let eta2 = eta2(eta_over_h, h);
     let mut offsets = Vec::new();
     for i in -reach..=reach {
         for j in -reach..=reach {
@@ -129,10 +138,10 @@ mod tests {
     /// v = (y², x²) — ∇²v = (2, 2) — at an interior point, with η = 0.1h; returns the ratio
     /// to ν∇²v.
     fn lattice_ratio<K: Kernel, V: Viscosity>(h_over_dx: f64) -> [f64; 2] {
-        lattice_ratio_eta::<K, V>(h_over_dx, 0.1)
+        lattice_ratio_eta::<K, V>(h_over_dx, None)
     }
 
-    fn lattice_ratio_eta<K: Kernel, V: Viscosity>(h_over_dx: f64, eta: f64) -> [f64; 2] {
+    fn lattice_ratio_eta<K: Kernel, V: Viscosity>(h_over_dx: f64, eta: Option<f64>) -> [f64; 2] {
         let dx = 0.01;
         let h = h_over_dx * dx;
         let k = Scaled::<K>::new(h);
@@ -156,7 +165,7 @@ mod tests {
                 }
                 let vb = [yb * yb, xb * xb];
                 let vab = [va[0] - vb[0], va[1] - vb[1]];
-                let (f, eta2) = (k.f(r2.sqrt()), (eta * h).powi(2));
+                let (f, eta2) = (k.f(r2.sqrt()), eta2(eta, h));
                 let c = m * nu * (1.0 / rho + 1.0 / rho);
                 let (d, fvis) = (f / (r2 + eta2), f * r2 / (r2 + eta2));
                 let p = V::accel(c, vab[0], vab[1], rab[0], rab[1], fvis, d);
@@ -172,15 +181,15 @@ mod tests {
     #[test]
     fn lattice_rates_of_the_operators() {
         let (m, p) = (
-            lattice_rate::<CubicSpline, Morris>(1.3, 0.1),
-            lattice_rate::<CubicSpline, MonaghanLaminar>(1.3, 0.1),
+            lattice_rate::<CubicSpline, Morris>(1.3, None),
+            lattice_rate::<CubicSpline, MonaghanLaminar>(1.3, None),
         );
         assert!(
             (m - 5.67).abs() < 0.01 && (p - 15.76).abs() < 0.02,
             "{m} {p}"
         );
         assert!(0.125 * m < 1.0 && 0.125 * p > 1.9);
-        let q = lattice_rate::<QuinticSpline, Morris>(1.0, 0.1);
+        let q = lattice_rate::<QuinticSpline, Morris>(1.0, None);
         assert!((q - 3.81).abs() < 0.01, "{q}");
     }
 
@@ -201,11 +210,11 @@ mod tests {
     /// η = 0.001h, where only the lattice sum's own error is left.
     #[test]
     fn the_regularisation_sets_a_resolution_free_bias() {
-        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, 0.1);
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, None);
         assert!((r - 0.99396).abs() < 1e-4, "{r}");
-        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, 1e-3);
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(1.0, Some(1e-3));
         assert!((r - 1.0008).abs() < 1e-4, "{r}");
-        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(2.0, 1e-3);
+        let [r, _] = lattice_ratio_eta::<QuinticSpline, Morris>(2.0, Some(1e-3));
         assert!((r - 1.0).abs() < 1e-4, "{r}");
     }
 

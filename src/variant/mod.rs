@@ -111,8 +111,8 @@ pub struct Variant {
     /// Viscous length of the sound-speed rule is h (else L).
     pub local_sound_speed: bool,
     pub c_over_u: Option<f64>,
-    /// η/h of the viscous regularisation r² + η².
-    pub viscosity_eta: f64,
+    /// η/h of the viscous regularisation r² + η² (None: 0.1).
+    pub viscosity_eta: Option<f64>,
     pub delta_sph: f64,
     /// Background pressure of the transport velocity, in c²ρ₀.
     pub tvf_background: f64,
@@ -308,7 +308,7 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
         delta: num(map, "delta").unwrap_or(0.01),
         local_sound_speed: text(map, "sound_speed") == Some("morris-local"),
         c_over_u: num(map, "c_over_u"),
-        viscosity_eta: num(map, "viscosity_eta").unwrap_or(0.1),
+        viscosity_eta: num(map, "viscosity_eta"),
         delta_sph: num(map, "delta_sph").unwrap_or(0.1),
         tvf_background: num(map, "tvf_background").unwrap_or(1.0),
         density_bound: num(map, "density_bound").unwrap_or(1.0),
