@@ -637,7 +637,8 @@ impl<R: Stored> Store<R> {
         }
     }
 
-    /// The earlier revisions whose records stand for `revision`'s, newest first, from
+    /// The earlier revisions whose records stand for `revision`'s, nearest first (a
+    /// revision may have been shown equal to several: each is followed), from
     /// `equivalent.csv` (`revision,same_numbers_as,except,evidence` per line, written by
     /// `scripts/store_equivalence.py` only when every record it reran came out equal). A
     /// record keeps the revision it was computed at, so a report shows where it came from.
@@ -661,13 +662,18 @@ impl<R: Stored> Store<R> {
             })
             .collect();
         let mut out: Vec<Earlier> = Vec::new();
-        let mut at = revision;
-        while let Some((_, e)) = links.iter().find(|(new, _)| *new == at) {
-            if e.revision == revision || out.iter().any(|o| o.revision == e.revision) {
-                break;
+        let mut next = 0;
+        let mut at = revision.to_string();
+        loop {
+            for (_, e) in links.iter().filter(|(new, _)| *new == at) {
+                if e.revision != revision && !out.iter().any(|o| o.revision == e.revision) {
+                    out.push(e.clone());
+                }
             }
-            out.push(e.clone());
-            at = &e.revision;
+            match out.get(next) {
+                Some(e) => (at, next) = (e.revision.clone(), next + 1),
+                None => break,
+            }
         }
         out
     }
@@ -859,6 +865,10 @@ mod tests {
             Some("kernel=gaussian")
         );
         assert_eq!(st.equivalent("b")[1].except, None);
+        // A revision shown equal to two earlier ones reaches both, and what each reaches.
+        let csv = "revision,same_numbers_as,except,evidence\nd,b,,5 runs\nd,x,,4 runs\nb,a,,3 runs\n";
+        std::fs::write(tmp.path().join("equivalent.csv"), csv).unwrap();
+        assert_eq!(revisions("d"), ["b", "x", "a"]);
     }
 
     /// An exception leaves out the runs of its component or scene only, and one that names
