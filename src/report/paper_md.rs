@@ -94,7 +94,7 @@ fn cell(r: Option<&Record>) -> String {
                 (None, Some(f)) => f.clone(),
                 (None, None) => "clean".into(),
             };
-            format!("{} ({status}; {flag})", pct(r.error()))
+            format!("{} ({status}; {flag})", pct(r.centreline_error()))
         }
     }
 }
@@ -184,7 +184,7 @@ fn closing(out: &mut String, open: &[SetRow], figs: &[Figure]) {
                 drawn.map_or("none".into(), |f| {
                     format!(
                         "{} ({}, nx = {})",
-                        pct(f.record.error()),
+                        pct(f.record.centreline_error()),
                         f.record.status,
                         f.choice.nx
                     )

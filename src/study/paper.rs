@@ -404,7 +404,7 @@ pub fn figure_choices(open: &[SetRow], departures: &[SetRow]) -> Vec<FigureChoic
             .filter_map(|s| Some((s.size, s.cases[i].as_ref()?)))
             .filter(|(_, r)| Fate::of(Some(r)) >= fate)
             .min_by(|a, b| {
-                let e = |r: &Record| r.error().unwrap_or(f64::INFINITY);
+                let e = |r: &Record| r.centreline_error().unwrap_or(f64::INFINITY);
                 (a.0, e(a.1))
                     .partial_cmp(&(b.0, e(b.1)))
                     .unwrap_or(std::cmp::Ordering::Equal)

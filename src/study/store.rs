@@ -257,6 +257,17 @@ impl Record {
         }
     }
 
+    /// The paper's figure of merit: the particle L2 error at the last scored time of a
+    /// problem scored in time, otherwise the mean of the centreline RMS errors (the paper
+    /// compares centrelines; so do its report's tables).
+    pub fn centreline_error(&self) -> Option<f64> {
+        match (self.l2, self.u_rms, self.v_rms) {
+            (Some(l2), _, _) => Some(l2),
+            (None, Some(u), Some(v)) => Some(0.5 * (u + v)),
+            _ => None,
+        }
+    }
+
     /// The field L2 error against the exact solution; from `field_rms` (steady) or `l2` (the
     /// last checkpoint) on a record older than the field norms.
     pub fn field_l2(&self) -> Option<f64> {
