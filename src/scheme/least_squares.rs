@@ -42,7 +42,9 @@ pub fn weights(r: &[(f64, f64)], omega: &[f64], h: f64) -> Option<Vec<f64>> {
     }
     let chol = m.cholesky()?;
     let l = chol.l_dirty();
-    let pivot = (0..5).map(|i| l[(i, i)] * l[(i, i)]).fold(f64::MAX, f64::min);
+    let pivot = (0..5)
+        .map(|i| l[(i, i)] * l[(i, i)])
+        .fold(f64::MAX, f64::min);
     if pivot < MIN_PIVOT * scale {
         return None;
     }
@@ -68,7 +70,9 @@ mod tests {
         let k = Scaled::<QuinticSpline>::new(h);
         let mut seed = 12345u64;
         let mut rand = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let (mut r, mut omega) = (Vec::new(), Vec::new());
@@ -112,7 +116,10 @@ mod tests {
             (&|_, y| -2.0 * y, 0.0),
             (&|x, y| x * x + 0.5 * y * y, 3.0),
             (&|x, y| 4.0 * x * y, 0.0),
-            (&|x, y| 2.0 * x * x - 7.0 * x * y + 0.5 * y - 3.0 * y * y, -2.0),
+            (
+                &|x, y| 2.0 * x * x - 7.0 * x * y + 0.5 * y - 3.0 * y * y,
+                -2.0,
+            ),
         ];
         for (k, (phi, want)) in cases.iter().enumerate() {
             let got = apply(&w, &r, phi);

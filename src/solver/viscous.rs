@@ -387,7 +387,10 @@ impl ViscousOp {
                 }
                 for j in walls.clone() {
                     let iw = self.wcol[j] as usize;
-                    (r.push((w.x[iw] - xa, w.y[iw] - ya)), vb.push(w.mass / w.rho[iw]));
+                    (
+                        r.push((w.x[iw] - xa, w.y[iw] - ya)),
+                        vb.push(w.mass / w.rho[iw]),
+                    );
                 }
                 let omega: Vec<f64> = r
                     .iter()
@@ -404,7 +407,9 @@ impl ViscousOp {
                 };
                 let (o, rest) = b.split_at(own.len());
                 let (e, wl) = rest.split_at(earlier.len());
-                let wl = walls.zip(wl).map(|(j, x)| x * scale(a, self.wcol[j] as usize));
+                let wl = walls
+                    .zip(wl)
+                    .map(|(j, x)| x * scale(a, self.wcol[j] as usize));
                 (o.to_vec(), e.to_vec(), wl.collect())
             })
             .collect();
@@ -930,8 +935,16 @@ mod tests {
         });
         let mut checked = 0;
         for a in inside {
-            let (eu, ev) = ((f.visc_u[a] - 3.0 * nu).abs(), (f.visc_v[a] + 2.0 * nu).abs());
-            assert!(eu.max(ev) < 1e-9 * nu, "particle {a}: ({}, {})", f.visc_u[a], f.visc_v[a]);
+            let (eu, ev) = (
+                (f.visc_u[a] - 3.0 * nu).abs(),
+                (f.visc_v[a] + 2.0 * nu).abs(),
+            );
+            assert!(
+                eu.max(ev) < 1e-9 * nu,
+                "particle {a}: ({}, {})",
+                f.visc_u[a],
+                f.visc_v[a]
+            );
             checked += 1;
         }
         assert!(checked >= 8, "{checked} interior particles");

@@ -877,7 +877,8 @@ mod tests {
         );
         assert_eq!(st.equivalent("b")[1].except, None);
         // A revision shown equal to two earlier ones reaches both, and what each reaches.
-        let csv = "revision,same_numbers_as,except,evidence\nd,b,,5 runs\nd,x,,4 runs\nb,a,,3 runs\n";
+        let csv =
+            "revision,same_numbers_as,except,evidence\nd,b,,5 runs\nd,x,,4 runs\nb,a,,3 runs\n";
         std::fs::write(tmp.path().join("equivalent.csv"), csv).unwrap();
         assert_eq!(revisions("d"), ["b", "x", "a"]);
     }

@@ -295,9 +295,15 @@ pub fn sequences(rows: &[Record]) -> Vec<SequenceRow> {
 /// solution, each with what it changes from the one before it.
 pub const FLOORS: &[(&str, &str)] = &[
     ("recommended", "Morris' Laplacian, η = 0.1h, explicit"),
-    (crate::study::matrix::LOW_RE, "the implicit step where the Fourier limit binds"),
+    (
+        crate::study::matrix::LOW_RE,
+        "the implicit step where the Fourier limit binds",
+    ),
     (crate::study::matrix::SMALL_ETA, "η = 0.001h"),
-    (crate::study::matrix::LEAST_SQUARES, "the least-squares Laplacian (implicit everywhere)"),
+    (
+        crate::study::matrix::LEAST_SQUARES,
+        "the least-squares Laplacian (implicit everywhere)",
+    ),
 ];
 
 /// The problems whose exact solution lets the floors table say what is left.
