@@ -176,6 +176,9 @@ pub struct Walls {
     pub continuity_prescribed: bool,
     /// The walls enter the continuity sum (`wall_continuity = "excluded"`: not).
     pub in_continuity: bool,
+    /// Adami dummy particles with the linear velocity: each one's plane
+    /// (`scheme::wall::adami2012::Plane`); empty: the mirror.
+    pub plane: Vec<[f64; 3]>,
 }
 
 impl Walls {
@@ -214,6 +217,9 @@ impl Walls {
             &mut self.p,
         ] {
             a.push(a[w]);
+        }
+        if !self.plane.is_empty() {
+            self.plane.push(self.plane[w]);
         }
     }
 }

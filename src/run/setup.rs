@@ -7,7 +7,7 @@ use crate::particles::Walls;
 use serde::Serialize;
 
 use crate::problem::{self, BodyForce, Case, Start, Termination};
-use crate::scheme::wall::LennardJones;
+use crate::scheme::wall::{adami2012, LennardJones};
 use crate::solver::{Params, WallModel};
 use crate::variant::{Variant, WallKind};
 
@@ -216,6 +216,10 @@ impl ResolvedRun {
             implicit_viscosity: self.viscous.is_some(),
         };
         let (mut walls, model) = walls(case, v, self.hdx, c2);
+        if v.wall_velocity_linear {
+            let (x, y) = (&walls.x, &walls.y);
+            walls.plane = adami2012::planes(x, y, [0.0, 0.0], hi, case.geometry.periodic);
+        }
         walls.in_continuity = v.wall_continuity != crate::variant::WallContinuity::Excluded;
         let mut fluid = initial_fluid(case, v, options, c2, self.summation);
         if let Some(w) = &options.warm {

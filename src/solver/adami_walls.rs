@@ -159,3 +159,49 @@ fn continuity_velocity_follows_the_variant() {
         );
     }
 }
+
+/// `wall_velocity = "linear"`: on a lattice jittered by 15 % of Δx, with a shear flow that
+/// vanishes on the bottom wall, every bottom dummy particle that the fluid reaches takes
+/// the field's own value v(x_w) to round-off. The mirror 2v_w − ṽ misses it by a fraction
+/// of γΔx, since the fluid's Shepard mean point is not the dummy's mirror image.
+#[test]
+fn linear_dummy_velocity_is_exact_for_a_linear_shear() {
+    let g = cavity(0.0);
+    let (gu, gv) = (2.0, -0.5);
+    let worst = |linear: bool| {
+        let mut w = dummies(&g, 0.0, false);
+        if linear {
+            let planes = crate::scheme::wall::adami2012::planes;
+            w.plane = planes(&w.x, &w.y, [0.0, 0.0], g.hi(), [false, false]);
+        }
+        let prm = params(&g, 0.01, Eos::Morris, [0.0, 0.0]);
+        let mut pl = PairLoop::<QuinticSpline, Summation, Morris>::new(prm, w, WallModel::Adami);
+        let mut f = g.fluid(RHO0);
+        ready(&mut f);
+        let mut s = 11u64;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for i in 0..f.len() {
+            f.x[i] += 0.3 * g.dx * r();
+            f.y[i] += 0.3 * g.dx * r();
+            (f.u[i], f.v[i]) = (gu * f.y[i], gv * f.y[i]);
+        }
+        pl.rates(&mut f, 1.0);
+        let w = pl.walls();
+        let l = g.hi()[0];
+        let bottom = (0..w.len())
+            .filter(|&i| (0.0..=l).contains(&w.x[i]) && w.y[i] < 0.0 && w.y[i] > -2.0 * g.dx);
+        let miss = bottom.map(|i| {
+            (w.u[i] - gu * w.y[i])
+                .abs()
+                .max((w.v[i] - gv * w.y[i]).abs())
+        });
+        miss.fold(0.0f64, f64::max) / (gu * g.dx)
+    };
+    assert!(worst(true) < 1e-10, "linear: {} γΔx", worst(true));
+    assert!(worst(false) > 0.05, "mirror: {} γΔx", worst(false));
+}

@@ -616,8 +616,9 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
         fluid.rate = out;
     }
 
-    /// Adami 2012 eqs. 22, 23, 27: every wall particle takes ṽ_w, v̂_w = 2v_w − ṽ_w,
-    /// p_w and ρ_w = EOS⁻¹(p_w) from the fluid around it (see `scheme::wall::adami2012`).
+    /// Adami 2012 eqs. 22, 23, 27: every wall particle takes ṽ_w, v̂_w = 2v_w − ṽ_w (or
+    /// its linear extrapolation, where the walls carry planes), p_w and ρ_w = EOS⁻¹(p_w)
+    /// from the fluid around it (see `scheme::wall::adami2012`).
     pub(super) fn adami_update(&mut self) {
         let k = self.kernel;
         let prm = &self.params;
@@ -631,7 +632,7 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
             .map(|iw| {
                 let (x, y) = (F2::splat(w.x[iw]), F2::splat(w.y[iw]));
                 let z = F2::splat(0.0);
-                let mut s = [[z; 6]; 2];
+                let mut s = [[z; 8]; 2];
                 for (g, pair) in l.wall_fluid.row(iw).chunks_exact(TAIL).enumerate() {
                     let h = g % 2;
                     {
@@ -648,6 +649,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
                             wk * gt(&e.p),
                             rw * rx,
                             rw * ry,
+                            wk * rx,
+                            wk * ry,
                         ];
                         for (acc, t) in s[h].iter_mut().zip(terms) {
                             *acc = *acc + t;
@@ -658,7 +661,8 @@ impl<K: Kernel, D: DensityForm, V: Viscosity> PairLoop<K, D, V> {
                     (s[0][f].lo() + s[0][f].hi()) + (s[1][f].lo() + s[1][f].hi())
                 });
                 let prescribed = [w.factor * w.up[iw], w.factor * w.vp[iw]];
-                adami2012::dummy_state(&t, prescribed, g, k.w(0.0), p0)
+                let linear = w.plane.get(iw).map(|&pl| (pl, prm.h));
+                adami2012::dummy_state(&t, prescribed, g, (k.w(0.0), p0), linear)
             })
             .collect();
         let c = if w.continuity_prescribed {

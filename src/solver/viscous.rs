@@ -5,8 +5,9 @@
 //!   L(v)_a = Σ_b B_ab (v_a − v_b) + Σ_w B_aw (v_a − v̂_w),
 //! with B the 2 × 2 block of `Viscosity::accel` (Morris: a multiple of I; Monaghan's projected
 //! form: a multiple of r rᵀ), symmetric in a and b. Adami's dummy velocity
-//! v̂_w = 2v_w − Σ_f s_wf v_f (s_wf = W_wf / Σ W, Adami et al. 2012 eq. 22) is affine in the
-//! fluid's, so L(v) = J v + g₀ with a constant g₀ from the prescribed wall velocities.
+//! v̂_w = 2v_w − Σ_f s_wf v_f (s_wf = W_wf / Σ W, Adami et al. 2012 eq. 22), or its linear
+//! extrapolation (1 + β_w) v_w − β_w Σ_f s_wf v_f (`adami2012::extrapolation`), is affine in
+//! the fluid's, so L(v) = J v + g₀ with a constant g₀ from the prescribed wall velocities.
 //! A θ-step solves (I − θΔt J) v = b with faer's matrix-free Krylov solvers: conjugate
 //! gradients where J is symmetric (no dummy coupling), BiCGSTAB where the dummy velocities
 //! make it not, both with a block-Jacobi preconditioner.
@@ -35,6 +36,7 @@ use super::PAR_MIN;
 use crate::kernel::{Kernel, Scaled};
 use crate::particles::{Fluid, Walls};
 use crate::scheme::viscosity::Viscosity;
+use crate::scheme::wall::adami2012;
 
 /// A symmetric 2 × 2 block [[xx, xy], [xy, yy]].
 type Block = [f64; 3];
@@ -207,6 +209,8 @@ pub struct ViscousOp {
     sext: Vec<u32>,
     scol: Vec<u32>,
     sw: Vec<f64>,
+    /// β_w of each real wall particle with the linear dummy velocity (empty: the mirror).
+    beta: Vec<f64>,
     wall_src: Vec<u32>,
     coupled: bool,
 }
@@ -422,7 +426,8 @@ impl ViscousOp {
     }
 
     /// Adami's Shepard weights s_wf = W_wf / Σ W per real wall particle (all zero where no
-    /// fluid reaches it, which then keeps its prescribed velocity: `adami2012::dummy_state`).
+    /// fluid reaches it, which then keeps its prescribed velocity: `adami2012::dummy_state`),
+    /// scaled by β_w where the walls carry planes (the linear velocity), with β_w in `beta`.
     fn shepard<K: Kernel>(
         &mut self,
         pos: &(dyn Fn(usize) -> (f64, f64) + Sync),
@@ -431,22 +436,36 @@ impl ViscousOp {
     ) {
         let w0 = k.w(0.0);
         let (sstart, sext) = (&self.sstart, &self.sext);
-        by_rows(&mut self.sw, sstart, 64)
+        let beta: Vec<f64> = by_rows(&mut self.sw, sstart, 64)
             .into_par_iter()
-            .for_each(|(rows, out)| {
+            .flat_map_iter(|(rows, out)| {
                 let base = sstart[rows.start];
+                let mut beta = Vec::with_capacity(rows.len());
                 for iw in rows {
                     let (lo, hi) = (sstart[iw] - base, sstart[iw + 1] - base);
+                    let mut offset = [0.0; 2];
                     for (o, &b) in out[lo..hi].iter_mut().zip(&sext[lo + base..hi + base]) {
                         let (x, y) = pos(b as usize);
-                        let r2 = (w.x[iw] - x).powi(2) + (w.y[iw] - y).powi(2);
+                        let (rx, ry) = (w.x[iw] - x, w.y[iw] - y);
+                        let r2 = rx * rx + ry * ry;
                         *o = if r2 < k.support2 { k.w(r2.sqrt()) } else { 0.0 };
+                        (offset[0] += *o * rx, offset[1] += *o * ry);
                     }
                     let sum: f64 = out[lo..hi].iter().sum();
                     let inv = if sum > 1e-12 * w0 { 1.0 / sum } else { 0.0 };
-                    out[lo..hi].iter_mut().for_each(|s| *s *= inv);
+                    let mean = offset.map(|o| o * inv);
+                    let b = w.plane.get(iw).and_then(|&p| match inv > 0.0 {
+                        true => adami2012::extrapolation(mean, p, k.h),
+                        false => None,
+                    });
+                    let scale = b.map_or(inv, |b| b * inv);
+                    out[lo..hi].iter_mut().for_each(|s| *s *= scale);
+                    beta.push(b.unwrap_or(1.0));
                 }
-            });
+                beta
+            })
+            .collect();
+        self.beta = if w.plane.is_empty() { Vec::new() } else { beta };
     }
 
     /// Σ_b B_ab + Σ_w B_aw per row, and g₀_a = −Σ_w B_aw v̂⁰_w.
@@ -459,12 +478,15 @@ impl ViscousOp {
                     .any(|&s| s > 0.0)
             })
             .collect();
-        // v̂⁰_w: 2v_w for a coupled dummy particle that fluid reaches, else v_w.
+        // v̂⁰_w: (1 + β_w) v_w for a coupled dummy particle that fluid reaches (β = 1: the
+        // mirror), else v_w.
         let coupled = self.coupled;
         let constant = |iw: usize| {
-            let k = match coupled && reached[self.wall_src[iw] as usize] {
-                true => 2.0 * w.factor,
-                false => w.factor,
+            let src = self.wall_src[iw] as usize;
+            let k = match (coupled && reached[src], self.beta.get(src)) {
+                (true, Some(b)) => (1.0 + b) * w.factor,
+                (true, None) => 2.0 * w.factor,
+                (false, _) => w.factor,
             };
             [k * w.up[iw], k * w.vp[iw]]
         };
@@ -851,6 +873,11 @@ mod tests {
                 g.walls_from(g.wall_lattice(3), RHO0, 0.0, false),
                 WallModel::MorrisGhost,
             ),
+            3 => {
+                let mut w = g.walls_from(g.wall_lattice(3), RHO0, 0.0, false);
+                w.plane = adami2012::planes(&w.x, &w.y, [0.0, 0.0], g.hi(), g.periodic);
+                (w, WallModel::Adami)
+            }
             _ => (
                 g.walls_with_mass(g.wall_row(0.5), RHO0, 1.0, 0.0, false),
                 WallModel::LennardJones(LennardJones::new(1e-2, 0.5 * g.dx, 12, 4)),
@@ -869,10 +896,11 @@ mod tests {
 
     /// The operator's L(v) = J v + g₀ equals the pair loop's viscous term (its rates with ν
     /// less its rates without) to round-off, for every wall model, with periodic images,
-    /// a moving lid at part of its speed, and both operators.
+    /// a moving lid at part of its speed, and both operators (walls 3: Adami's with the
+    /// linear dummy velocity).
     fn action_equals_pair_sum<V: Viscosity>() {
         for periodic in [false, true] {
-            for kind in 0..3 {
+            for kind in 0..4 {
                 let (g, f0) = setup(periodic);
                 let (mut fe, mut fi) = (f0.clone(), f0);
                 let (mut pe, mut pi) = (
@@ -958,10 +986,10 @@ mod tests {
 
     /// A step of 40 explicit limits: the solve brings the true residual ‖b − (I − sJ) x‖
     /// below its tolerance ‖b‖, by CG (Morris with Lennard-Jones walls) and BiCGSTAB (Adami,
-    /// or the least-squares rows), and a solve held to one iteration at tolerance 0 reports
-    /// that it did not converge.
+    /// or the least-squares rows, with either dummy velocity), and a solve held to one
+    /// iteration at tolerance 0 reports that it did not converge.
     fn solve_reaches_its_tolerance<V: Viscosity>() {
-        for kind in [0, 2] {
+        for kind in [0, 2, 3] {
             let (g, mut f) = setup(false);
             let mut pl = PairLoop::<CubicSpline, Summation, V>::new(
                 params(&g, true),

@@ -252,9 +252,9 @@ pub fn execute(
 /// levels, then the rest.
 fn tier(p: &Planned) -> u8 {
     let first = crate::study::matrix::FULL.bases[0];
-    use crate::study::matrix::{LEAST_SQUARES, LOW_RE, SMALL_ETA};
+    use crate::study::matrix::{LEAST_SQUARES, LINEAR_WALLS, LOW_RE, SMALL_ETA};
     let longest = p.spec == LOW_RE && p.scene == "cavity-re1";
-    let floors = [SMALL_ETA, LEAST_SQUARES].contains(&p.spec.as_str())
+    let floors = [SMALL_ETA, LEAST_SQUARES, LINEAR_WALLS].contains(&p.spec.as_str())
         && crate::study::analysis::verdicts::EXACT.contains(&p.scene);
     match (p.spec.as_str(), p.base.as_str()) {
         _ if floors => 0,

@@ -129,6 +129,9 @@ pub const LOW_RE: &str = "recommended-lowre";
 /// §4): Morris' form with η = 0.001h, and the least-squares Laplacian.
 pub const SMALL_ETA: &str = "recommended-small-eta";
 pub const LEAST_SQUARES: &str = "recommended-least-squares";
+/// The least-squares Laplacian with the dummy velocity extrapolated linearly in the wall
+/// distance (`scheme::wall::adami2012`): the slip of Adami's mirror removed.
+pub const LINEAR_WALLS: &str = "recommended-least-squares-linear-walls";
 
 /// The variant the families, sweeps and ladders vary: `recommended`'s predecessor, whose
 /// families are in the store (their records are keyed by resolved settings).
@@ -191,6 +194,12 @@ pub const FULL: Size = Size {
         (LEAST_SQUARES, "taylor-green", &[20, 40, 80, 160]),
         (LEAST_SQUARES, "cavity-re100", &[20, 40]),
         (LEAST_SQUARES, "cavity-re1", &[20, 40]),
+        (LINEAR_WALLS, "stokes-mms", &[20, 40, 80, 160]),
+        (LINEAR_WALLS, "poiseuille", &[20, 40, 80, 160]),
+        (LINEAR_WALLS, "couette", &[20, 40, 80, 160]),
+        (LINEAR_WALLS, "taylor-green", &[20, 40, 80, 160]),
+        (LINEAR_WALLS, "cavity-re100", &[20, 40]),
+        (LINEAR_WALLS, "cavity-re1", &[20, 40]),
     ],
     deep_longtime: &[(LOW_RE, "cavity-re1", 160)],
     ladders: &[
@@ -287,6 +296,7 @@ pub const QUICK: Size = Size {
         (LOW_RE, "stokes-mms", &[48]),
         (SMALL_ETA, "stokes-mms", &[48]),
         (LEAST_SQUARES, "stokes-mms", &[48]),
+        (LINEAR_WALLS, "stokes-mms", &[48]),
     ],
     deep_longtime: &[],
     ladders: &[],

@@ -75,6 +75,7 @@ pub static KEYS: &[Key] = &[
     key!("density_bound", f_pos(1.0), Some("1"), "a run fails once some |ρ/ρ₀ − 1| exceeds this (1: ρ ≤ 0 or ρ ≥ 2ρ₀, where the weakly-compressible model has no meaning left)"),
     key!("wall_layers", Kind::Int { lo: 1, hi: 8 }, None, "lattice wall layers (absent: enough to cover the kernel support, the least allowed)"),
     key!("wall_continuity", Kind::Choice(&["kinematic", "prescribed", "excluded"]), Some("kinematic"), "the walls in the continuity sum: with velocity zero (the wall particles do not move), with the prescribed velocity, or left out of it"),
+    key!("wall_velocity", Kind::Choice(&["mirror", "linear"]), None, "Adami walls: the dummy velocity 2v_w − ṽ (mirror, Adami et al. 2012 eq. 23; absent) or v_w + (d_w/d̄)(v_w − ṽ), linear in the distance to the wall (Morris et al. 1997's ratio on Adami's Shepard mean: exact for a velocity linear in the wall distance)"),
     key!("wall_spacing", Kind::Choice(&["0.25", "0.5", "1"]), Some("0.5"), "spacing of the Lennard-Jones wall row, in Δx"),
     key!("wall_mass", f_pos(4.0), Some("1"), "mass of a Lennard-Jones wall particle, in ρ₀Δx²"),
     key!("wall_density", f(0.5, 2.0), Some("1"), "density of a Lennard-Jones wall particle, in ρ₀"),

@@ -118,6 +118,9 @@ pub struct Variant {
     pub tvf_background: f64,
     pub density_bound: f64,
     pub wall_continuity: WallContinuity,
+    /// Adami dummy velocities extrapolated linearly in the wall distance (else mirrored).
+    #[serde(default)]
+    pub wall_velocity_linear: bool,
     /// Integrated densities scaled back to fill the fluid's area after every step.
     pub volume_correction: bool,
     pub lid_start: LidStart,
@@ -317,6 +320,7 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
             Some("excluded") => WallContinuity::Excluded,
             _ => WallContinuity::Kinematic,
         },
+        wall_velocity_linear: text(map, "wall_velocity") == Some("linear"),
         volume_correction: text(map, "density_correction") == Some("volume"),
         lid_start: match text(map, "lid_start") {
             Some("impulsive") => LidStart::Impulsive,
@@ -339,6 +343,13 @@ fn build(map: &Map, name: String, description: String) -> Result<Variant> {
             key: "viscosity".into(),
             value: "least-squares".into(),
             reason: "its weights belong to each particle's row, so it is assembled for the implicit viscous step only; set viscous_step = \"implicit\"".into(),
+        });
+    }
+    if v.wall_velocity_linear && !matches!(v.wall, WallKind::Adami { .. }) {
+        return Err(Error::InvalidValue {
+            key: "wall_velocity".into(),
+            value: "linear".into(),
+            reason: "extrapolates Adami's dummy velocity; set wall = \"adami\"".into(),
         });
     }
     Ok(v)

@@ -304,6 +304,10 @@ pub const FLOORS: &[(&str, &str)] = &[
         crate::study::matrix::LEAST_SQUARES,
         "the least-squares Laplacian (implicit everywhere)",
     ),
+    (
+        crate::study::matrix::LINEAR_WALLS,
+        "Adami's dummy velocity extrapolated linearly, not mirrored",
+    ),
 ];
 
 /// The problems whose exact solution lets the floors table say what is left.
