@@ -23,39 +23,37 @@ fn monomials(sx: f64, sy: f64) -> Vector5<f64> {
 /// factor of M: below it the stencil does not resolve a quadratic.
 const MIN_PIVOT: f64 = 1e-8;
 
-/// Weights w_b with ∇²φ_a ≈ Σ_b w_b (φ_b − φ_a) for neighbours at offsets `r[b]` = x_b − x_a
-/// with weights `omega[b]` = V_b W_ab, at smoothing length h; None where M is
-/// near-singular.
-pub fn weights(r: &[(f64, f64)], omega: &[f64], h: f64) -> Option<Vec<f64>> {
+/// Weights w_b with ∇²φ_a ≈ Σ_b w_b (φ_b − φ_a) into `out`, for neighbours at offsets
+/// `r[b]` = x_b − x_a with weights `omega[b]` = V_b W_ab, at smoothing length h; false (and
+/// `out` untouched) where M is near-singular.
+pub fn weights(r: &[(f64, f64)], omega: &[f64], h: f64, out: &mut [f64]) -> bool {
     let inv_h = 1.0 / h;
-    let p: Vec<Vector5<f64>> = r
-        .iter()
-        .map(|&(x, y)| monomials(x * inv_h, y * inv_h))
-        .collect();
+    let p = |&(x, y): &(f64, f64)| monomials(x * inv_h, y * inv_h);
     let mut m = Matrix5::zeros();
-    for (pb, &w) in p.iter().zip(omega) {
-        m.ger(w, pb, pb, 1.0);
+    for (rb, &w) in r.iter().zip(omega) {
+        let pb = p(rb);
+        m.ger(w, &pb, &pb, 1.0);
     }
     let scale = m.diagonal().max();
     if !(scale > 0.0) {
-        return None;
+        return false;
     }
-    let chol = m.cholesky()?;
+    let Some(chol) = m.cholesky() else {
+        return false;
+    };
     let l = chol.l_dirty();
     let pivot = (0..5)
         .map(|i| l[(i, i)] * l[(i, i)])
         .fold(f64::MAX, f64::min);
     if pivot < MIN_PIVOT * scale {
-        return None;
+        return false;
     }
     let lambda = chol.solve(&Vector5::new(0.0, 0.0, 1.0, 0.0, 1.0));
     let k = inv_h * inv_h;
-    Some(
-        p.iter()
-            .zip(omega)
-            .map(|(pb, &w)| w * lambda.dot(pb) * k)
-            .collect(),
-    )
+    for ((o, rb), &w) in out.iter_mut().zip(r).zip(omega) {
+        *o = w * lambda.dot(&p(rb)) * k;
+    }
+    true
 }
 
 #[cfg(test)]
@@ -109,7 +107,8 @@ mod tests {
     #[test]
     fn exact_for_quadratics_on_a_perturbed_lattice() {
         let (r, omega, h) = perturbed(0.15);
-        let w = weights(&r, &omega, h).expect("a full support is regular");
+        let mut w = vec![0.0; r.len()];
+        assert!(weights(&r, &omega, h, &mut w), "a full support is regular");
         let cases: [(&dyn Fn(f64, f64) -> f64, f64); 6] = [
             (&|_, _| 1.0, 0.0),
             (&|x, _| 3.0 * x, 0.0),
@@ -134,7 +133,7 @@ mod tests {
     #[test]
     fn a_degenerate_support_has_no_weights() {
         let r: Vec<(f64, f64)> = (1..6).map(|i| (0.01 * i as f64, 0.0)).collect();
-        assert!(weights(&r, &[1.0; 5], 0.012).is_none());
-        assert!(weights(&[], &[], 0.012).is_none());
+        assert!(!weights(&r, &[1.0; 5], 0.012, &mut [0.0; 5]));
+        assert!(!weights(&[], &[], 0.012, &mut []));
     }
 }

@@ -371,57 +371,57 @@ impl ViscousOp {
             let c = f.mass * nu / f.rho[a] + vb * nu;
             pair_block::<K, crate::scheme::viscosity::Morris>(k, eta2, c, rx, ry)[0]
         };
-        let rows: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..self.n)
-            .into_par_iter()
-            .with_min_len(PAR_MIN)
-            .map(|a| {
-                let (xa, ya) = (f.x[a], f.y[a]);
-                let own = self.start[a]..self.start[a + 1];
-                let earlier = self.rstart[a]..self.rstart[a + 1];
-                let walls = self.wstart[a]..self.wstart[a + 1];
-                let mut r = Vec::with_capacity(own.len() + earlier.len() + walls.len());
-                let mut vb = Vec::with_capacity(r.capacity());
-                for j in own.clone() {
-                    let (x, y) = pos(self.ext[j] as usize);
-                    (r.push((x - xa, y - ya)), vb.push(vol(self.col[j] as usize)));
-                }
-                for q in earlier.clone() {
-                    let b = self.rcol[q] as usize;
-                    (r.push((f.x[b] - xa, f.y[b] - ya)), vb.push(vol(b)));
-                }
-                for j in walls.clone() {
-                    let iw = self.wcol[j] as usize;
-                    (
-                        r.push((w.x[iw] - xa, w.y[iw] - ya)),
-                        vb.push(w.mass / w.rho[iw]),
-                    );
-                }
-                let omega: Vec<f64> = r
-                    .iter()
-                    .zip(&vb)
-                    .map(|(&(x, y), v)| v * k.w(x.hypot(y)))
-                    .collect();
-                let b: Vec<f64> = match crate::scheme::least_squares::weights(&r, &omega, k.h) {
-                    Some(wts) => wts.iter().map(|x| -nu * x).collect(),
-                    None => r
-                        .iter()
-                        .zip(&vb)
-                        .map(|(&(x, y), &v)| morris(a, v, -x, -y))
-                        .collect(),
-                };
-                let (o, rest) = b.split_at(own.len());
-                let (e, wl) = rest.split_at(earlier.len());
-                let wl = walls
-                    .zip(wl)
-                    .map(|(j, x)| x * scale(a, self.wcol[j] as usize));
-                (o.to_vec(), e.to_vec(), wl.collect())
-            })
+        let mut earlier = self.tcoef.take().unwrap_or_default();
+        earlier.resize(self.rpair.len(), 0.0);
+        let (start, rstart, wstart) = (&self.start, &self.rstart, &self.wstart);
+        let (ext, col, rcol, wcol) = (&self.ext, &self.col, &self.rcol, &self.wcol);
+        let pieces: Vec<_> = by_rows(&mut self.coef.xx, start, PAR_MIN)
+            .into_iter()
+            .zip(by_rows(&mut earlier, rstart, PAR_MIN))
+            .zip(by_rows(&mut self.wcoef.xx, wstart, PAR_MIN))
             .collect();
-        let (mut own, mut earlier, mut walls) = (Vec::new(), Vec::new(), Vec::new());
-        for (o, e, wl) in rows {
-            (own.extend(o), earlier.extend(e), walls.extend(wl));
-        }
-        (self.coef.xx, self.wcoef.xx) = (own, walls);
+        pieces
+            .into_par_iter()
+            .for_each(|(((rows, own), (_, earl)), (_, wall))| {
+                let (o0, e0, w0) = (start[rows.start], rstart[rows.start], wstart[rows.start]);
+                let (mut r, mut vb, mut omega, mut b) =
+                    (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+                for a in rows {
+                    let (xa, ya) = (f.x[a], f.y[a]);
+                    (r.clear(), vb.clear());
+                    for j in start[a]..start[a + 1] {
+                        let (x, y) = pos(ext[j] as usize);
+                        (r.push((x - xa, y - ya)), vb.push(vol(col[j] as usize)));
+                    }
+                    for &q in &rcol[rstart[a]..rstart[a + 1]] {
+                        let q = q as usize;
+                        (r.push((f.x[q] - xa, f.y[q] - ya)), vb.push(vol(q)));
+                    }
+                    for &iw in &wcol[wstart[a]..wstart[a + 1]] {
+                        let iw = iw as usize;
+                        (
+                            r.push((w.x[iw] - xa, w.y[iw] - ya)),
+                            vb.push(w.mass / w.rho[iw]),
+                        );
+                    }
+                    omega.clear();
+                    omega.extend(r.iter().zip(&vb).map(|(&(x, y), v)| v * k.w(x.hypot(y))));
+                    b.resize(r.len(), 0.0);
+                    if crate::scheme::least_squares::weights(&r, &omega, k.h, &mut b) {
+                        b.iter_mut().for_each(|x| *x *= -nu);
+                    } else {
+                        for (o, (&(x, y), &v)) in b.iter_mut().zip(r.iter().zip(&vb)) {
+                            *o = morris(a, v, -x, -y);
+                        }
+                    }
+                    let (no, ne) = (start[a + 1] - start[a], rstart[a + 1] - rstart[a]);
+                    own[start[a] - o0..start[a + 1] - o0].copy_from_slice(&b[..no]);
+                    earl[rstart[a] - e0..rstart[a + 1] - e0].copy_from_slice(&b[no..no + ne]);
+                    for (k, j) in (wstart[a]..wstart[a + 1]).enumerate() {
+                        wall[j - w0] = b[no + ne + k] * scale(a, wcol[j] as usize);
+                    }
+                }
+            });
         self.tcoef = Some(earlier);
     }
 
