@@ -109,7 +109,7 @@ pub fn long_time(out: &mut String, checks: &[LongTime]) {
 /// Which change removes which floor: the sequences of `FLOORS` on the problems with an
 /// exact solution, in the field L2 metric.
 pub fn floors(out: &mut String, rows: &[(&SequenceRow, &str)]) {
-    let _ = writeln!(out, "The error of `recommended` stops falling at a fixed error on every problem with an exact solution. The Morris sum of a quadratic field on the lattice is κ∇²φ, with κ fixed by the kernel, h/Δx and η (quintic at h = Δx: κ = 0.994 at η = 0.1h, 1.0008 at η = 0.001h), so the viscosity is κν at every resolution (docs/physics.md §4). Each row changes one thing from the row above it. Metric: field L2 over every fluid particle, clean runs only; orders and verdicts as in the three-grid table.\n");
+    let _ = writeln!(out, "The error of `recommended` stops falling at a fixed error on every problem with an exact solution. The Morris sum of a quadratic field on the lattice is κ∇²φ, with κ fixed by the kernel, h/Δx and η but not by the resolution, so the viscosity is κν at every nx (docs/physics.md §4, which tabulates κ). On the channels a second floor is the wall: Adami's mirrored dummy velocity acts as a slip of a fraction of Δx (docs/physics.md §6c). Each row changes one thing from the row above it. Metric: field L2 over every fluid particle, clean runs only; orders and verdicts as in the three-grid table.\n");
     let head = [
         "problem",
         "variant",
