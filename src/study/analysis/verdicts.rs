@@ -152,8 +152,8 @@ pub fn mark_pending(rows: &mut [Record], planned: &[crate::study::matrix::Planne
         }) {
             r.clean = false;
             r.drift = Some(format!(
-                "long-time check pending: its rerun to t = {} has no record (`convergence` on this folder runs it)",
-                crate::error::short(p.t_end.unwrap_or(f64::NAN))
+                "long-time check pending: its rerun to t = {:.3} has no record (`convergence` on this folder runs it)",
+                p.t_end.unwrap_or(f64::NAN)
             ));
         }
     }
