@@ -19,11 +19,12 @@
 //! with d_w the dummy particle's depth behind the wall and d̄_w the Shepard mean distance of
 //! the fluid in front of it (ṽ_w is the Shepard value at that mean point). This is Morris,
 //! Fox & Zhu's (1997) distance ratio applied to Adami's average: v̂ is exact for a velocity
-//! linear in the wall distance, where the mirror (β = 1) is exact only if d̄_w = d_w, which
-//! no lattice gives (the fluid in reach of the first dummy layer sits about 1.1Δx from the
-//! wall, the layer 0.5Δx behind it). The mirror's error then acts like a slip length of a
-//! fraction of Δx: on Poiseuille with the least-squares Laplacian it is the floor of the
-//! field error (docs/physics.md §6c).
+//! linear in the wall distance, where the mirror (β = 1) is exact only if d̄_w = d_w. On the
+//! lattice (quintic, h = Δx) the first layer, 0.5Δx behind the wall, sees the fluid's mean
+//! 0.53Δx in front (β = 0.94), but the second, 1.5Δx behind, reaches only the first fluid row
+//! (β = 3): the mirror gives the deeper layers the first layer's velocity. That error acts
+//! like a slip of a fraction of Δx: on Poiseuille with the least-squares Laplacian it is the
+//! floor of the field error (docs/physics.md §6c).
 //!
 //! g is the uniform body acceleration of `Params::gravity` (zero in the three scenes) and
 //! a_w = 0 (walls at rest, or a lid moving steadily). The manufactured Stokes forcing is not
