@@ -109,6 +109,34 @@ pub fn lines_at(case: &Case, t: f64) -> Lines {
     }
 }
 
+/// Scores of one snapshot: the centrelines from `probes` (the reference lines' points, u line
+/// first) against the primary reference and Ghia's, and the field against the exact one.
+pub fn instant(
+    case: &Case,
+    probes: &[[f64; 2]],
+    snap: &Snapshot,
+) -> (Errors, Vec<ProfileRow>, Vec<ProfileRow>) {
+    let u0 = case.velocity_scale;
+    let (u_line, v_line) = line_rows(&lines_at(case, snap.t), probes, u0);
+    let mut e = Errors {
+        u_rms: profile_rms(&u_line),
+        v_rms: profile_rms(&v_line),
+        ..Default::default()
+    };
+    if let Some(g) = &case.reference.secondary {
+        let (gu, gv) = line_rows(g, probes, u0);
+        e.u_rms_ghia = profile_rms(&gu);
+        e.v_rms_ghia = profile_rms(&gv);
+    }
+    if case.reference.exact.is_some() {
+        let (l2, linf) = field_errors(case, snap);
+        let scale = field_scale(case, snap.t);
+        e.field_rms = Some(l2 / u0);
+        (e.field_l2, e.field_linf) = (Some(l2 / scale), Some(linf / scale));
+    }
+    (e, u_line, v_line)
+}
+
 /// Steady-state scores from the probe window and the final particles.
 pub fn steady(
     case: &Case,
@@ -118,16 +146,9 @@ pub fn steady(
 ) -> (Errors, Vec<ProfileRow>, Vec<ProfileRow>) {
     let u0 = case.velocity_scale;
     let lines = lines_at(case, snap.t);
-    let cut = |v: &[[f64; 2]]| v[..n_lines].to_vec();
-    let (u_line, v_line) = line_rows(&lines, &cut(&window.mean), u0);
-    let (u_last, v_last) = line_rows(&lines, &cut(&window.last), u0);
-    let mut e = Errors {
-        u_rms: profile_rms(&u_line),
-        v_rms: profile_rms(&v_line),
-        u_rms_last: profile_rms(&u_last),
-        v_rms_last: profile_rms(&v_last),
-        ..Default::default()
-    };
+    let (mut e, u_line, v_line) = instant(case, &window.mean[..n_lines], snap);
+    let (u_last, v_last) = line_rows(&lines, &window.last[..n_lines], u0);
+    (e.u_rms_last, e.v_rms_last) = (profile_rms(&u_last), profile_rms(&v_last));
     let spread = |pts: &[RefPoint], s: &[[f64; 2]], c: usize| {
         let d: Vec<f64> = pts
             .iter()
@@ -143,17 +164,6 @@ pub fn steady(
     let (eu, ev) = window.sem[..n_lines].split_at(lines.u.len());
     e.u_sem = spread(&lines.u, eu, 0);
     e.v_sem = spread(&lines.v, ev, 1);
-    if let Some(g) = &case.reference.secondary {
-        let (gu, gv) = line_rows(g, &cut(&window.mean), u0);
-        e.u_rms_ghia = profile_rms(&gu);
-        e.v_rms_ghia = profile_rms(&gv);
-    }
-    if case.reference.exact.is_some() {
-        let (l2, linf) = field_errors(case, snap);
-        let scale = field_scale(case, snap.t);
-        e.field_rms = Some(l2 / u0);
-        (e.field_l2, e.field_linf) = (Some(l2 / scale), Some(linf / scale));
-    }
     (e, u_line, v_line)
 }
 

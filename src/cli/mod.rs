@@ -4,9 +4,11 @@
 
 mod list;
 mod paper;
+mod peers;
 mod race;
 mod reference;
 mod run;
+mod score;
 mod slurm;
 mod stability;
 mod study;
@@ -50,6 +52,11 @@ enum Command {
     /// The cheapest configuration reaching the peer's cavity accuracy, on 1 and 2 threads
     /// (--quick: two coarse configurations, which do not reach it).
     Race(race::RaceArgs),
+    /// Rerun the peers this machine can run (PySPH), then render every stored peer row
+    /// into peers.md.
+    Peers(peers::PeersArgs),
+    /// Score another code's particle field (CSV or .vtu) as our runs are scored.
+    Score(score::ScoreArgs),
     /// The paper's three cases: its scheme under every combination of its open choices,
     /// then the departures; writes paper.md with the paper's figures.
     Paper(paper::PaperArgs),
@@ -246,6 +253,8 @@ where
         Command::Stability(a) => stability::run(a),
         Command::Race(a) => race::run(a),
         Command::Paper(a) => paper::run(a),
+        Command::Score(a) => score::run(a),
+        Command::Peers(a) => peers::run(a),
     };
     match r {
         Ok(()) => 0,

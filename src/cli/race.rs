@@ -6,7 +6,7 @@ use clap::Args;
 
 use super::{progress_bar, Stdout};
 use crate::study::race::{
-    choose, finalists, long_check, retime, run_config, scenes, Entry, Target, FULL, PEER_TARGET,
+    choose, finalists, long_check, peer_target, retime, run_config, scenes, Entry, Target, FULL,
     QUICK, TIMINGS,
 };
 
@@ -14,13 +14,13 @@ use crate::study::race::{
 pub struct RaceArgs {
     #[command(flatten)]
     pub plan: super::study_args::PlanArgs,
-    /// Target u error, RMS in units of U (default: the peer's 0.0081).
+    /// Target u error, RMS in units of U (default: the race peer's, from reference_data/peers/).
     #[arg(long, allow_hyphen_values = true)]
     pub target_u: Option<f64>,
-    /// Target v error, RMS in units of U (default: the peer's 0.0143).
+    /// Target v error, RMS in units of U (default: the race peer's).
     #[arg(long, allow_hyphen_values = true)]
     pub target_v: Option<f64>,
-    /// Target taylor-green L2 at t = 2, in units of max|v_exact| (default: the peer's 0.0144).
+    /// Target taylor-green L2 at t = 2, in units of max|v_exact| (default: the race peer's).
     #[arg(long, allow_hyphen_values = true)]
     pub target_l2: Option<f64>,
 }
@@ -67,8 +67,16 @@ fn retime_finalists(
 
 pub fn run(a: RaceArgs) -> Result<()> {
     let dir = a.plan.dir_for("race");
-    let bound = |key: &str, x: Option<f64>, default: f64| -> Result<f64> {
-        let x = x.unwrap_or(default);
+    let peers = crate::study::peers::load(&crate::study::peers::default_dir())
+        .context("reading the peers' measured points")?;
+    // A target given on the command line stands; the others are the stored peers' errors.
+    let stored = peer_target(&peers);
+    let target = |key: &str, given: Option<f64>, of: fn(&Target) -> f64| -> Result<f64> {
+        let x = match (given, &stored) {
+            (Some(x), _) => x,
+            (None, Ok(t)) => of(t),
+            (None, Err(m)) => anyhow::bail!("the race's target {key}: {m}"),
+        };
         anyhow::ensure!(
             x.is_finite() && x > 0.0 && x < 1.0,
             "invalid value for {key}: {} (allowed: (0, 1), in units of the velocity scale)",
@@ -77,15 +85,13 @@ pub fn run(a: RaceArgs) -> Result<()> {
         Ok(x)
     };
     let target = Target {
-        u: bound("target-u", a.target_u, PEER_TARGET.u)?,
-        v: bound("target-v", a.target_v, PEER_TARGET.v)?,
-        l2: bound("target-l2", a.target_l2, PEER_TARGET.l2)?,
+        u: target("target-u", a.target_u, |t| t.u)?,
+        v: target("target-v", a.target_v, |t| t.v)?,
+        l2: target("target-l2", a.target_l2, |t| t.l2)?,
     };
     crate::output::claim_dir(&dir, a.plan.force)
         .with_context(|| format!("output folder {}", dir.display()))?;
     let configs = if a.plan.quick { QUICK } else { FULL };
-    let peers = crate::study::peers::load(&crate::study::peers::default_dir())
-        .context("reading the peers' measured points")?;
     let pb = progress_bar("race".into());
     pb.set_length(2 * configs.len() as u64);
     let mut entries = Vec::new();

@@ -575,6 +575,19 @@ fn interactions(fact: &[Record]) -> String {
     lines.join("\n")
 }
 
+/// Our sequences with the peers' after the last of the same problem.
+fn with_peers(ctx: &Context) -> Vec<crate::study::analysis::verdicts::SequenceRow> {
+    let mut all = ctx.sequences.to_vec();
+    for p in crate::study::peers::sequences(ctx.peers) {
+        let at = all
+            .iter()
+            .rposition(|s| s.scene == p.scene)
+            .map_or(all.len(), |i| i + 1);
+        all.insert(at, p);
+    }
+    all
+}
+
 /// The work-precision figure of a scene: wall time against error for each variant of the
 /// base's matrix, one line per variant over nx.
 fn work_precision(
@@ -621,18 +634,18 @@ fn work_precision(
             )
         })
         .collect();
-    // The peer first, so it takes the palette's black and stands out from the variants.
-    let mut all: Vec<Series> = peers
-        .iter()
-        .filter(|p| p.scene == scene)
-        .map(|p| {
-            Series::new(
-                format!("{}, nx = {} (measured here)", p.label, p.nx),
+    // The peers first, so they take the palette's first colours, as points without a line.
+    let mut all: Vec<Series> = Vec::new();
+    for p in peers.iter().filter(|p| p.scene == scene) {
+        match all.iter_mut().find(|s| s.name.starts_with(&p.label)) {
+            Some(s) => s.points.push((p.wall_seconds, p.error)),
+            None => all.push(Series::new(
+                format!("{} (peer, {})", p.label, p.measured()),
                 vec![(p.wall_seconds, p.error)],
                 Style::Points,
-            )
-        })
-        .collect();
+            )),
+        }
+    }
     all.extend(series);
     let series = all;
     let name = format!("work_precision_{scene}_{base}.svg");
@@ -713,7 +726,7 @@ pub fn write(
         out,
         "## Convergence over resolutions: three-grid statistics\n"
     );
-    super::verification_md::sequences(&mut out, ctx.sequences, rows);
+    super::verification_md::sequences(&mut out, &with_peers(ctx), rows);
     for (scene, f) in super::verification_md::figures(dir, ctx.sequences)? {
         let _ = writeln!(out, "![{scene}: error against Δx]({f})\n");
     }

@@ -4,6 +4,7 @@ pub mod convergence_md;
 pub mod cost_md;
 pub mod markdown;
 pub mod paper_md;
+pub mod peers_md;
 pub mod race_md;
 pub mod reference_md;
 pub mod run_output;

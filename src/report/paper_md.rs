@@ -142,7 +142,12 @@ fn figures(out: &mut String, figs: &[Figure], dir: &Path) -> Result<()> {
             (_, m) => format!("the printed scheme with the departures `{m}`"),
         };
         if let Some(res) = &f.result {
-            super::run_output::centerlines_svg(&dir.join(f.file()), res)?;
+            let (title, sph) = (
+                super::run_output::run_title(res),
+                "SPH, window mean (129 points)",
+            );
+            let (pr, label) = (&res.profiles, &res.reference_label);
+            super::run_output::centerlines_svg(&dir.join(f.file()), &title, pr, label, sph)?;
             let _ = writeln!(out, "![{case}]({})\n", f.file());
         }
         let _ = writeln!(

@@ -142,7 +142,7 @@ fn chart(path: &Path, scene: &str, entries: &[&Entry], ctx: &Context) -> Result<
             )
         })
         .collect();
-    if let Some(p) = ctx.peers.iter().find(|p| p.scene == scene) {
+    if let Some(p) = crate::study::race::race_peer(ctx.peers, scene) {
         series.push(Series::new(
             format!("{} (measured here)", p.label),
             vec![(p.wall_seconds, 1.0)],
@@ -225,7 +225,7 @@ fn long_line(l: &crate::study::race::LongCheck) -> String {
 
 /// One problem's part of race.md: target, peer, the chosen rows, every row, the figure.
 fn section(out: &mut String, scene: &str, entries: &[&Entry], ctx: &Context) {
-    let peer = ctx.peers.iter().find(|p| p.scene == scene);
+    let peer = crate::study::race::race_peer(ctx.peers, scene);
     let _ = writeln!(out, "## {scene}\n");
     let _ = writeln!(out, "{}\n", target_line(scene, &ctx.target));
     if let Some(p) = peer {

@@ -7,7 +7,7 @@ use std::path::Path;
 use super::svg::{self, Axes, Series, Style};
 use crate::error::Result;
 use crate::metrics::ProfileRow;
-use crate::run::RunResult;
+use crate::run::{Profiles, RunResult};
 
 /// CSV text of a profile with the given column names. Values are written in Rust's
 /// shortest round-trip form, so a recomputation from the file reproduces the norms exactly.
@@ -61,7 +61,9 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
             p.join("centerline_v.csv"),
             profile_csv(&pr.v_line, "x", "v"),
         )?;
-        centerlines_svg(&p.join("centerlines.svg"), res)?;
+        let sph = "SPH, window mean (129 points)";
+        let (title, label) = (run_title(res), &res.reference_label);
+        centerlines_svg(&p.join("centerlines.svg"), &title, pr, label, sph)?;
     }
     if let Some((t, rows)) = res.fields.last() {
         let arrows: Vec<[f64; 4]> = rows.iter().map(|r| [r[0], r[1], r[2], r[3]]).collect();
@@ -86,20 +88,30 @@ pub fn write_run(p: &Path, res: &RunResult) -> Result<()> {
     Ok(())
 }
 
-/// The two centrelines of a run against its reference (and Ghia's points where it has them).
-pub fn centerlines_svg(path: &Path, res: &RunResult) -> Result<()> {
-    let pr = &res.profiles;
-    let title = format!("{} / {} / nx = {}", res.scene, res.variant, res.nx);
+/// A run's figure title: problem, variant and resolution.
+pub fn run_title(res: &RunResult) -> String {
+    format!("{} / {} / nx = {}", res.scene, res.variant, res.nx)
+}
+
+/// The two centrelines `pr` against their reference (and Ghia's points where there are
+/// some); `sph` labels the particle values.
+pub fn centerlines_svg(
+    path: &Path,
+    title: &str,
+    pr: &Profiles,
+    reference_label: &str,
+    sph: &str,
+) -> Result<()> {
     let ax = Axes::linear;
     let lines = |rows: &[ProfileRow],
                  reference: &[(f64, f64)],
                  marks: &[(f64, f64)],
-                 sph: &[(f64, f64)]| {
+                 values: &[(f64, f64)]| {
         let mut s = if reference.is_empty() {
-            profile_series(rows, "SPH at the scored points", &res.reference_label)
+            profile_series(rows, "SPH at the scored points", reference_label)
         } else {
             vec![Series::new(
-                &res.reference_label,
+                reference_label,
                 reference.to_vec(),
                 Style::Line,
             )]
@@ -111,11 +123,7 @@ pub fn centerlines_svg(path: &Path, res: &RunResult) -> Result<()> {
                 Style::Points,
             ));
         }
-        s.push(Series::new(
-            "SPH, window mean (129 points)",
-            sph.to_vec(),
-            Style::Line,
-        ));
+        s.push(Series::new(sph, values.to_vec(), Style::Line));
         s
     };
     svg::line_chart_pair(

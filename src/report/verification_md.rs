@@ -182,7 +182,12 @@ pub fn verdict(s: &Sequence) -> String {
 
 /// The sequences: errors by resolution, per-pair orders, and the three-grid statistics.
 pub fn sequences(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
-    let _ = writeln!(out, "Every base and scored variant over all its resolutions, clean runs only (a flagged or failed level is named and left out). **The metric:** on stokes-mms, taylor-green, poiseuille and couette, the field L2 error `field_l2` (RMS over every fluid particle of |v − v_exact| at the last scored time, divided by the exact field's scale); on the cavities, the mean of the two centreline RMS errors against the FD reference (at Ghia's stations where Ghia tabulates the Re, else at the FD solution's 129 nodes per line); their field norm against the FD field is not recorded yet. Per-pair order p = ln(E_c/E_f)/ln(nx_f/nx_c). On the finest three grids of ratio 2 (Roache 1998; ASME V&V 20): R = (E₁ − E₂)/(E₂ − E₃); where 0 < R < 1, the observed order p = ln((E₃ − E₂)/(E₂ − E₁))/ln 2, the Richardson limit E∞ = E₁ + (E₁ − E₂)/(2^p − 1) (the error left as Δx → 0: zero if the scheme converges to the solution, its floor if it saturates), the fine-grid GCI₁₂ = {SAFETY} |E₂ − E₁|/(2^p − 1) in % of U, and the asymptotic ratio GCI₂₃/(2^p GCI₁₂), ≈ 1 in the asymptotic range. `saturated from nx`: the first pair whose error falls by less than the combined standard error (at least 0.01 % of U), or rises. Wall time: the finest level, its grid sequence included.\n");
+    let _ = writeln!(out, "Every base and scored variant over all its resolutions, clean runs only (a flagged or failed level is named and left out). **The metric:** on stokes-mms, taylor-green, poiseuille and couette, the field L2 error `field_l2` (RMS over every fluid particle of |v − v_exact| at the last scored time, divided by the exact field's scale); on the cavities, the mean of the two centreline RMS errors against the FD reference (at Ghia's stations where Ghia tabulates the Re, else at the FD solution's 129 nodes per line); their field norm against the FD field is not recorded yet. Per-pair order p = ln(E_c/E_f)/ln(nx_f/nx_c). On the finest three grids of ratio 2 (Roache 1998; ASME V&V 20): R = (E₁ − E₂)/(E₂ − E₃); where 0 < R < 1, the observed order p = ln((E₃ − E₂)/(E₂ − E₁))/ln 2, the Richardson limit E∞ = E₁ + (E₁ − E₂)/(2^p − 1) (the error left as Δx → 0: zero if the scheme converges to the solution, its floor if it saturates), the fine-grid GCI₁₂ = {SAFETY} |E₂ − E₁|/(2^p − 1) in % of U, and the asymptotic ratio GCI₂₃/(2^p GCI₁₂), ≈ 1 in the asymptotic range. `saturated from nx`: the first pair whose error falls by less than the combined standard error (at least 0.01 % of U), or rises. Wall time: the finest level, its grid sequence included. A row marked *peer* is another code's own example (reference_data/peers/, reports/peers.md), its particles scored by `sphbench score` with the same metric; its wall time is its solve time on one core, and it has no standard error (one run per level).\n");
+    sequence_table(out, rows, records);
+}
+
+/// The table of [`sequences`], without its explanation.
+pub fn sequence_table(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
     let head = [
         "variant",
         "scene",
@@ -211,11 +216,12 @@ pub fn sequences(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
                         && (x.spec == r.variant || x.base == r.variant && r.family != "base")
                 })
             });
+            let wall = r.peer.as_ref().map(|p| p.wall_seconds);
             vec![
-                if r.family == "base" {
-                    format!("`{}`", r.variant)
-                } else {
-                    format!("`{}` ({})", r.variant, r.family)
+                match (&r.peer, r.family.as_str()) {
+                    (Some(p), _) => format!("{} (peer, {})", r.variant, p.measured),
+                    (None, "base") => format!("`{}`", r.variant),
+                    (None, family) => format!("`{}` ({family})", r.variant),
                 },
                 r.scene.clone(),
                 s.levels
@@ -239,7 +245,9 @@ pub fn sequences(out: &mut String, rows: &[SequenceRow], records: &[Record]) {
                     .map(|(nx, st)| format!("{nx}: {st}"))
                     .collect::<Vec<_>>()
                     .join("; "),
-                opt(finest.map(|f| f.wall_seconds), |x| format!("{x:.0}")),
+                opt(wall.or(finest.map(|f| f.wall_seconds)), |x| {
+                    format!("{x:.0}")
+                }),
             ]
         })
         .collect();

@@ -15,6 +15,7 @@ use crate::problem::{self, Case};
 use crate::variant::Variant;
 
 pub use request::{step_cap, RunOptions, RunRequest, MAX_STEPS, MAX_THREADS, MAX_WORK};
+pub(crate) use result::reference_dense;
 pub use result::{Level, Profiles, RunResult, Status, StepReport, VariantKey};
 pub use setup::{executor, initial_balance, sound_speed2, wall_ramp, InitialBalance, ResolvedRun};
 pub use warm::WarmState;
@@ -114,7 +115,7 @@ pub fn ladder(case: &Case, options: &RunOptions) -> Vec<usize> {
 }
 
 /// Probe points: the scored points on both centrelines, then 129 dense points per line.
-fn probes(case: &Case) -> (Vec<[f64; 2]>, Vec<bool>, usize) {
+pub(crate) fn probes(case: &Case) -> (Vec<[f64; 2]>, Vec<bool>, usize) {
     let (l, hi) = (case.length, case.geometry.hi());
     let lines = &case.reference.lines;
     let mut pts: Vec<[f64; 2]> = lines.u.iter().map(|p| [0.5 * hi[0], p.s * l]).collect();

@@ -397,7 +397,7 @@ pub(super) fn result(
 
 /// The reference on both centrelines at 129 points each (u by y, v by x), in units of the
 /// velocity scale: the case's dense table, else its exact field at time `t`.
-fn reference_dense(case: &Case, t: f64) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+pub(crate) fn reference_dense(case: &Case, t: f64) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
     let r = &case.reference;
     if let Some(d) = &r.dense {
         let pts =

@@ -5,6 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::study::analysis::gci::{analyse, Level};
+use crate::study::analysis::verdicts::{PeerNote, SequenceRow};
 
 /// One measured peer run.
 #[derive(Clone, Debug, PartialEq)]
@@ -22,6 +24,10 @@ pub struct Peer {
     /// As `Record::error` scores our own runs: the L2 where there is one, else the mean of
     /// the u and v errors.
     pub error: f64,
+    /// When it was measured, and the machine's one-minute load average as it started (above
+    /// 1.5 on two cores, it shared its core), where the file says.
+    pub date: Option<String>,
+    pub load: Option<f64>,
 }
 
 /// reference_data/peers under the working folder if there, else under the build tree (the
@@ -77,8 +83,8 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
         col("v_rms")?,
     );
     let st = col("steps")?;
-    // Optional: a file of steady problems has no L2 column.
-    let l2_col = col("l2").ok();
+    // Optional: a file of steady problems has no L2 column; older files no date or load.
+    let (l2_col, date_col, load_col) = (col("l2").ok(), col("date").ok(), col("load").ok());
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
@@ -127,9 +133,69 @@ fn parse(text: &str) -> std::result::Result<Vec<Peer>, String> {
                 v_rms,
                 l2,
                 error,
+                date: date_col.map(text).transpose()?.filter(|d| !d.is_empty()),
+                load: opt(load_col)?,
             })
         })
         .collect()
+}
+
+/// Each peer (label) on each problem over its resolutions, as rows of the three-grid table:
+/// the same statistics as our sequences, with no standard error (one run per level).
+pub fn sequences(peers: &[Peer]) -> Vec<SequenceRow> {
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    for p in peers {
+        if !groups.contains(&(p.label.as_str(), p.scene.as_str())) {
+            groups.push((&p.label, &p.scene));
+        }
+    }
+    groups
+        .into_iter()
+        .filter_map(|(label, scene)| {
+            let mut here: Vec<&Peer> = peers
+                .iter()
+                .filter(|p| p.label == label && p.scene == scene)
+                .collect();
+            here.sort_by_key(|p| p.nx);
+            let finest = *here.last()?;
+            let levels: Vec<Level> = here
+                .iter()
+                .map(|p| Level {
+                    nx: p.nx,
+                    error: p.error,
+                    se: 0.0,
+                })
+                .collect();
+            Some(SequenceRow {
+                variant: label.to_string(),
+                scene: scene.to_string(),
+                family: "peer".into(),
+                seq: analyse(&levels),
+                left_out: vec![],
+                peer: Some(PeerNote {
+                    wall_seconds: finest.wall_seconds,
+                    measured: finest.measured(),
+                }),
+            })
+        })
+        .collect()
+}
+
+impl Peer {
+    /// When and how it was measured, in words.
+    pub fn measured(&self) -> String {
+        let date = self
+            .date
+            .as_deref()
+            .map_or(String::new(), |d| format!(" on {d}"));
+        let shared = match self.load {
+            Some(l) if l > 1.0 => {
+                format!(", beside other work (load {l:.1} on 2 cores: its time is an upper bound)")
+            }
+            _ => String::new(),
+        };
+        format!("measured on this machine{date}{shared}")
+    }
 }
 
 #[cfg(test)]
@@ -173,5 +239,37 @@ mod tests {
         let tg = parse(&format!("{head}\nA,taylor-green,50,9,2,,,0.0144")).unwrap();
         assert_eq!((tg[0].error, tg[0].u_rms), (0.0144, None));
         assert!(parse(&format!("{head}\nA,taylor-green,50,9,2,0.1,,")).is_err());
+    }
+
+    /// A peer over three resolutions is one row of the three-grid table, with its finest
+    /// level's time and when it was measured.
+    #[test]
+    fn a_peer_over_its_resolutions_is_one_sequence() {
+        let head = "peer,scene,nx,steps,wall_seconds,u_rms,v_rms,l2,date,load";
+        let rows = [
+            "A,couette,20,9,2,,,0.004,2026-12-25,0.5",
+            "A,couette,40,9,5,,,0.002,2026-12-25,0.5",
+            "A,couette,80,9,30,,,0.001,2026-12-25,3.2",
+            "B,couette,20,9,1,,,0.01,,",
+        ];
+        let peers = parse(&format!("{head}\n{}", rows.join("\n"))).unwrap();
+        let seqs = sequences(&peers);
+        assert_eq!(seqs.len(), 2, "A and B");
+        let a = &seqs[0];
+        assert_eq!(
+            (a.variant.as_str(), a.family.as_str(), a.seq.levels.len()),
+            ("A", "peer", 3)
+        );
+        let note = a.peer.as_ref().unwrap();
+        assert_eq!(note.wall_seconds, 30.0);
+        assert!(
+            note.measured.contains("2026-12-25") && note.measured.contains("upper bound"),
+            "{}",
+            note.measured
+        );
+        assert!(
+            (a.seq.three.unwrap().order.unwrap() - 1.0).abs() < 1e-12,
+            "halving errors: order 1"
+        );
     }
 }

@@ -13,6 +13,7 @@
 
 use crate::run::{run, RunOptions, RunRequest, RunResult, Status};
 use crate::study::analysis::verdicts::{larger_se, long_time_change, long_time_threshold};
+use crate::study::peers::Peer;
 
 /// Target accuracy. On the cavity: RMS of U over Ghia's interior points against the FD
 /// reference, at a steady state. On taylor-green: the particle L2 over max|v_exact| at the
@@ -25,11 +26,34 @@ pub struct Target {
     pub l2: f64,
 }
 
-pub const PEER_TARGET: Target = Target {
-    u: 0.0081,
-    v: 0.0143,
-    l2: 0.0144,
-};
+/// The peer each problem's race runs against: PySPH's own example with this scheme (in its
+/// label, any case) at its default resolution.
+pub const RACE_PEERS: &[(&str, &str, usize)] = &[
+    ("cavity-re100", "(tvf)", 50),
+    ("taylor-green", "(edac)", 50),
+];
+
+/// The stored row the race on `scene` runs against.
+pub fn race_peer<'a>(peers: &'a [Peer], scene: &str) -> Option<&'a Peer> {
+    let &(_, scheme, nx) = RACE_PEERS.iter().find(|r| r.0 == scene)?;
+    peers
+        .iter()
+        .find(|p| p.scene == scene && p.nx == nx && p.label.to_lowercase().contains(scheme))
+}
+
+/// The target: the race peers' own errors by our metric (reference_data/peers/).
+pub fn peer_target(peers: &[Peer]) -> Result<Target, String> {
+    let missing = |scene: &str| {
+        format!("no stored peer row for the {scene} race (reference_data/peers/; `sphbench peers` makes it)")
+    };
+    let cavity = race_peer(peers, "cavity-re100").ok_or_else(|| missing("cavity-re100"))?;
+    let tg = race_peer(peers, "taylor-green").ok_or_else(|| missing("taylor-green"))?;
+    let (u, v, l2) = (cavity.u_rms, cavity.v_rms, tg.l2);
+    match (u, v, l2) {
+        (Some(u), Some(v), Some(l2)) => Ok(Target { u, v, l2 }),
+        _ => Err("the race's peer rows lack their errors (u_rms, v_rms on the cavity, l2 on taylor-green)".into()),
+    }
+}
 
 impl Target {
     /// Whether a run reached the target: steady within u and v, or completed within L2.
@@ -369,6 +393,22 @@ fn passes_long(
 mod tests {
     use super::*;
     use crate::study::analysis::verdicts::LONG_TIME_FLOOR;
+
+    /// The race's targets are the committed peer rows at the examples' default resolution.
+    #[test]
+    fn the_target_is_the_stored_race_peers_errors() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_data/peers");
+        let peers = crate::study::peers::load(&dir).unwrap();
+        let t = peer_target(&peers).unwrap();
+        let cavity = race_peer(&peers, "cavity-re100").unwrap();
+        assert_eq!(
+            (cavity.nx, t.u, t.v),
+            (50, cavity.u_rms.unwrap(), cavity.v_rms.unwrap())
+        );
+        assert_eq!(t.l2, race_peer(&peers, "taylor-green").unwrap().l2.unwrap());
+        let others: Vec<Peer> = peers.into_iter().filter(|p| p.nx != 50).collect();
+        assert!(peer_target(&others).is_err(), "no race peer, no target");
+    }
 
     fn entry(threads: usize, wall: f64, reached: bool) -> Entry {
         let mut result = RunResult::default();

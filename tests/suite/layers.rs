@@ -18,9 +18,9 @@ pub const LAYERS: &[&[&str]] = &[
     &["executor"],
     &["solver"],
     &["scheme"],
-    &["problem"],
+    &["problem", "scattered"],
     &["kernel", "reference"],
-    &["particles", "table"],
+    &["particles", "table", "particle_field"],
     &["neighbors", "output"],
     &["simd", "metrics", "hash", "suggest", "error"],
 ];

@@ -10,5 +10,6 @@ mod fuzz;
 mod inputs;
 mod layers;
 mod pins;
+mod score;
 mod untrusted;
 mod vtk;

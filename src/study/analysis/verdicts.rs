@@ -233,6 +233,17 @@ pub struct SequenceRow {
     pub seq: Sequence,
     /// Planned levels without a usable record: (nx, status).
     pub left_out: Vec<(usize, String)>,
+    /// Another code's runs (`study::peers`): its finest level's solve seconds and when and
+    /// how it was measured; `None` for ours.
+    pub peer: Option<PeerNote>,
+}
+
+/// How a peer's sequence was measured.
+#[derive(Clone, Debug)]
+pub struct PeerNote {
+    pub wall_seconds: f64,
+    /// "measured here on DATE", with the load when the machine was shared.
+    pub measured: String,
 }
 
 /// The sequences of the bases, the scored variants and the ladders, over every resolution
@@ -286,6 +297,7 @@ pub fn sequences(rows: &[Record]) -> Vec<SequenceRow> {
                 family,
                 seq: analyse(&levels),
                 left_out,
+                peer: None,
             })
         })
         .collect()
