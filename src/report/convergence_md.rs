@@ -640,7 +640,7 @@ fn work_precision(
         match all.iter_mut().find(|s| s.name.starts_with(&p.label)) {
             Some(s) => s.points.push((p.wall_seconds, p.error)),
             None => all.push(Series::new(
-                format!("{} (peer, {})", p.label, p.measured()),
+                format!("{} (peer)", p.label),
                 vec![(p.wall_seconds, p.error)],
                 Style::Points,
             )),

@@ -23,7 +23,7 @@ fn rows(out: &mut String, peers: &[&Peer]) {
         "solve s",
         "error",
         "u, v (centrelines)",
-        "measured",
+        "measured here",
     ]
     .map(String::from);
     let body: Vec<Vec<String>> = peers

@@ -174,7 +174,13 @@ pub fn sequences(peers: &[Peer]) -> Vec<SequenceRow> {
                 left_out: vec![],
                 peer: Some(PeerNote {
                     wall_seconds: finest.wall_seconds,
-                    measured: finest.measured(),
+                    measured: match here.iter().all(|p| p.timed_alone()) {
+                        true => format!("measured {}", finest.measured()),
+                        false => format!(
+                            "measured {}; some times are upper bounds (reports/peers.md)",
+                            finest.date.as_deref().unwrap_or("here")
+                        ),
+                    },
                 }),
             })
         })
@@ -182,19 +188,22 @@ pub fn sequences(peers: &[Peer]) -> Vec<SequenceRow> {
 }
 
 impl Peer {
-    /// When and how it was measured, in words.
+    /// When it was measured, and whether it shared its core: one other one-thread job
+    /// leaves it a core of its own on this 2-core machine, more does not.
     pub fn measured(&self) -> String {
         let date = self
             .date
-            .as_deref()
-            .map_or(String::new(), |d| format!(" on {d}"));
-        let shared = match self.load {
-            Some(l) if l > 1.0 => {
-                format!(", beside other work (load {l:.1} on 2 cores: its time is an upper bound)")
-            }
-            _ => String::new(),
-        };
-        format!("measured on this machine{date}{shared}")
+            .clone()
+            .unwrap_or_else(|| "date in its file".into());
+        match self.load {
+            Some(l) if l > 1.5 => format!("{date}, load {l:.1}: its time is an upper bound"),
+            _ => date,
+        }
+    }
+
+    /// Whether its time was measured on a core of its own.
+    pub fn timed_alone(&self) -> bool {
+        self.load.is_none_or(|l| l <= 1.5)
     }
 }
 
