@@ -35,7 +35,7 @@ RUNS = [
     ("taylor-green", "wcsph", "taylor_green", ["--scheme", "wcsph"] + TG, [20, 40, 80], []),
     ("taylor-green", "wcsph+kernel-correction=gradient", "taylor_green",
      ["--scheme", "wcsph", "--kernel-correction", "gradient"] + TG, [20, 40, 80], []),
-    ("cavity-re100", "edac", "cavity", ["--scheme", "edac", "--tf", "10", "--re", "100"], [10, 20, 40, 80], []),
+    ("cavity-re100", "edac", "cavity", ["--scheme", "edac", "--tf", "10", "--re", "100"], [10, 20, 40], []),
 ]
 # The race's two peers, at the examples' default resolution (`study::race::RACE_PEERS`):
 # their times are ratios in race.md, so run them on an idle machine (`--race`).
