@@ -59,7 +59,7 @@ pub fn run(a: PeersArgs) -> Result<()> {
     };
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the stored peer rows")?;
-    crate::report::peers_md::write(&dir, &peers, &how)
+    crate::report::peers_md::write(&dir, &peers, &how, &crate::output::environment())
         .with_context(|| format!("writing {}", dir.join("peers.md").display()))?;
     Stdout.line(&format!(
         "{how} {} stored rows rendered into {}",

@@ -68,7 +68,8 @@ fn figure(dir: &Path, scene: &str, peers: &[&Peer]) -> Result<String> {
 }
 
 /// Writes `dir/peers.md` and its figures. `how` says whether the rows were rerun here.
-pub fn write(dir: &Path, peers: &[Peer], how: &str) -> Result<()> {
+/// `env` names the revision and machine (`output::environment`).
+pub fn write(dir: &Path, peers: &[Peer], how: &str, env: &str) -> Result<()> {
     let mut out = String::from("# Other codes on our problems\n\n");
     let _ = writeln!(out, "{how} Each row is another code's own example, run unmodified on one core of this machine, its particles scored by `sphbench score` with the metric of our runs: on a problem with an exact solution the field L2 (RMS of |v − v_exact| over the particles at the scored time, over the exact field's scale), on the cavities the mean of the two centreline RMS errors against our FD reference. The rows, with the exact command of each, are in reference_data/peers/.\n");
     let mut scenes: Vec<&str> = peers.iter().map(|p| p.scene.as_str()).collect();
@@ -89,7 +90,7 @@ pub fn write(dir: &Path, peers: &[Peer], how: &str) -> Result<()> {
         let f = figure(dir, scene, &here)?;
         let _ = writeln!(out, "![{scene}: the peers' error against nx]({f})\n");
     }
-    let _ = writeln!(out, "## How to rerun\n\n```\ncargo run --release -- peers          # every peer where PySPH is importable (scripts/peers/README.md)\ncargo run --release -- peers --quick  # one small taylor-green run\n```\n");
+    let _ = writeln!(out, "## How to rerun\n\n```\ncargo run --release -- peers          # every peer where PySPH is importable (scripts/peers/README.md)\ncargo run --release -- peers --quick  # one small taylor-green run\n```\n\nRendered by {env}.");
     crate::output::write_atomic(&dir.join("peers.md"), out.as_bytes())?;
     Ok(())
 }
