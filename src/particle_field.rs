@@ -1,6 +1,6 @@
 //! Another code's particles for `sphbench score`: positions and velocities (and the time) read
-//! from a CSV table or a VTK XML unstructured grid (.vtu, as PySPH's `pysph dump_vtk` and
-//! DualSPHysics' PartVTK write them), brought to the units of our field.csv (x/L, u/U, t in
+//! from a CSV table or a VTK XML unstructured grid (.vtu, what vtkio reads: inline, or appended
+//! as one base64 stream), brought to the units of our field.csv (x/L, u/U, t in
 //! the problem's time unit) by the caller's scales. docs/usage.md, "Scoring another code's
 //! field", documents both formats.
 

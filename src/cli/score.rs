@@ -38,7 +38,7 @@ pub struct ScoreArgs {
     pub x_column: Option<String>,
     #[arg(long)]
     pub y_column: Option<String>,
-    /// Column or array of u (default u; DualSPHysics: 'Vel[0]').
+    /// Column or array of u (default u; component 0 of a vector array Vel: 'Vel[0]').
     #[arg(long, default_value = "u")]
     pub u_column: String,
     #[arg(long, default_value = "v")]
