@@ -53,9 +53,9 @@ pub fn run(a: PeersArgs) -> Result<()> {
             .status()
             .with_context(|| format!("running scripts/peers/run_pysph.py with {}", a.python))?;
         anyhow::ensure!(status.success(), "scripts/peers/run_pysph.py failed ({status}); the stored rows are unchanged where no run finished");
-        format!("PySPH is importable by `{}`: `sphbench peers{}` ran what the store lacked and stored its rows.", a.python, if a.quick { " --quick" } else { "" })
+        format!("PySPH is importable by the Python given (`--python`): `sphbench peers{}` ran what the store lacked and stored its rows.", if a.quick { " --quick" } else { "" })
     } else {
-        format!("PySPH is not importable by `{}` here, so nothing was rerun: these are the stored rows.", a.python)
+        String::from("PySPH is not importable by the Python given (`--python`, default python3), so nothing was rerun: these are the stored rows.")
     };
     let peers = crate::study::peers::load(&crate::study::peers::default_dir())
         .context("reading the stored peer rows")?;
